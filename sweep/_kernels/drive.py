@@ -1,0 +1,237 @@
+"""The two drivers: ``run_exact`` (closed forms, event to event) and ``run_rk4``.
+
+Both take plain floats and preallocated output arrays, record the located events in a
+growing log, and share ``events.locate`` / ``events.settle`` for everything about events
+and sticking.  Output samples are at t_k = k dt for k < n_regular, plus t_end as a last
+sample when dt does not divide t_end.  Time is accumulated with a compensated sum, so
+thousands of event times do not drift (NUMERICS.md).
+"""
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..model import active_spring, region_of
+from .events import (
+    CREEP, CREEPING, CYCLE_LIMIT, END, ESCAPE, ESCAPED, EXACT, MOVING, NO_EVENT, RK4, START_TURN,
+    STUCK, event_direction, is_turning_point, locate, settle, start,
+)
+from .regions import acceleration, closed_form, make_region, step_map
+
+#: Samples advanced by the step map between two evaluations of the closed form.
+_REANCHOR = 1024
+
+
+@njit(cache=True)
+def _two_sum(hi, lo, a):
+    """(hi, lo) + a as a new compensated pair."""
+    s = hi + a
+    bp = s - hi
+    err = (hi - (s - bp)) + (a - bp)
+    lo = lo + err
+    new_hi = s + lo
+    return new_hi, lo - (new_hi - s)
+
+
+@njit(cache=True)
+def new_log(capacity):
+    """Empty event log: times, kinds, x, v and direction (``events.event_direction``)."""
+    capacity = max(capacity, 4)
+    return (np.empty(capacity), np.empty(capacity, np.int8), np.empty(capacity),
+            np.empty(capacity), np.empty(capacity, np.int8))
+
+
+@njit(cache=True)
+def _push(log, n, t, kind, x, v, direction):
+    """Append one event, doubling the log when full; returns the log."""
+    ev_t, ev_kind, ev_x, ev_v, ev_dir = log
+    if n == ev_t.shape[0]:
+        grown = new_log(2 * n)
+        grown[0][:n] = ev_t
+        grown[1][:n] = ev_kind
+        grown[2][:n] = ev_x
+        grown[3][:n] = ev_v
+        grown[4][:n] = ev_dir
+        ev_t, ev_kind, ev_x, ev_v, ev_dir = grown
+    ev_t[n] = t
+    ev_kind[n] = kind
+    ev_x[n] = x
+    ev_v[n] = v
+    ev_dir[n] = np.int8(direction)
+    return ev_t, ev_kind, ev_x, ev_v, ev_dir
+
+
+@njit(cache=True)
+def _sample_time(k, n_regular, dt, t_end):
+    return k * dt if k < n_regular else t_end
+
+
+@njit(cache=True)
+def _fill_stuck(x, k, xs, vs, acc):
+    for j in range(k, xs.shape[0]):
+        xs[j] = x
+        vs[j] = 0.0
+        acc[j] = 0.0
+
+
+@njit(cache=True)
+def _fill_segment(r, x0, v0, t0_hi, t0_lo, t_stop, k, n_regular, dt, t_end, xs, vs, acc):
+    """Write the samples with t_k < t_stop of the segment entered at (x0, v0), t0.
+
+    Each run of samples starts from the closed form at its own time and continues by
+    the exact step map for at most ``_REANCHOR`` samples, so the recursion's rounding
+    never accumulates past that.  Returns the next sample index.
+    """
+    n_out = xs.shape[0]
+    if k >= n_out or not _sample_time(k, n_regular, dt, t_end) < t_stop:
+        return k
+    shift, d11, d12, d21, d22, b1, b2 = step_map(r, dt)
+    while k < n_out:
+        t_k = _sample_time(k, n_regular, dt, t_end)
+        if not t_k < t_stop:
+            break
+        x, v = closed_form(r, x0, v0, (t_k - t0_hi) - t0_lo)
+        xs[k] = x
+        vs[k] = v
+        acc[k] = acceleration(r, x, v)
+        k += 1
+        u = x - shift
+        stop = min(n_regular, k + _REANCHOR)
+        while k < stop and k * dt < t_stop:
+            u, v = u + (d11 * u + d12 * v + b1), v + (d21 * u + d22 * v + b2)
+            x = u + shift
+            xs[k] = x
+            vs[k] = v
+            acc[k] = acceleration(r, x, v)
+            k += 1
+    return k
+
+
+@njit(cache=True)
+def _region(x, s, m, k1, k2, l, c, ffmax):
+    region = region_of(x, s, l)
+    k, xo = active_spring(region, k1, k2, l)
+    return region, make_region(k, xo, s, m, c, ffmax)
+
+
+@njit(cache=True)
+def run_exact(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, xs, vs, acc,
+              max_events, max_maxima):
+    """Closed-form run from (x0, v0) to t_end [s], event to event.
+
+    Samples are written into xs, vs, acc (length 0: events only).  The run stops early
+    when ``max_events`` events are logged or ``max_maxima`` maxima are passed.
+    Returns (log, n_events, status, rest_time, rest_position, event_limit_hit).
+    """
+    log = new_log(64)
+    kind, s, stuck = start(x0, v0, k1, k2, l, ffmax)
+    log = _push(log, 0, 0.0, kind, x0, v0, event_direction(kind, s, s))
+    n_ev = 1
+    n_max = 1 if (kind == START_TURN and s < 0.0) else 0
+    x, v = x0, v0
+    t_hi, t_lo = 0.0, 0.0
+    k = 0
+    status, rest_t, rest_x, limit_hit = MOVING, math.nan, math.nan, False
+    while True:
+        if stuck:
+            _fill_stuck(x, k, xs, vs, acc)
+            status, rest_t, rest_x = STUCK, t_hi + t_lo, x
+            break
+        region, r = _region(x, s, m, k1, k2, l, c, ffmax)
+        tau, kind, x_e, v_e = locate(EXACT, r, region, l, x, v, math.inf)
+        te_hi, te_lo = _two_sum(t_hi, t_lo, tau)
+        if tau == math.inf or te_hi > t_end or n_ev >= max_events:
+            _fill_segment(r, x, v, t_hi, t_lo, math.inf, k, n_regular, dt, t_end, xs,
+                          vs, acc)
+            if tau == math.inf:
+                status = CREEPING if kind == CREEP else ESCAPED
+                rest_x = x_e if kind == CREEP else math.nan
+            limit_hit = n_ev >= max_events and te_hi <= t_end
+            x_end, v_end = closed_form(r, x, v, (t_end - t_hi) - t_lo)
+            log = _push(log, n_ev, t_end, END, x_end, v_end, s)
+            n_ev += 1
+            break
+        k = _fill_segment(r, x, v, t_hi, t_lo, te_hi, k, n_regular, dt, t_end, xs, vs,
+                          acc)
+        kind, v, s_new, stuck = settle(kind, x_e, v_e, s, k1, k2, l, ffmax)
+        log = _push(log, n_ev, te_hi, kind, x_e, v, s)
+        n_ev += 1
+        if is_turning_point(kind) and s > 0.0:
+            n_max += 1
+        x, s = x_e, s_new
+        t_hi, t_lo = te_hi, te_lo
+        if n_max > max_maxima:
+            status = CYCLE_LIMIT
+            break
+    return log, n_ev, status, rest_t, rest_x, limit_hit
+
+
+@njit(cache=True)
+def run_rk4(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, n_out, xs, vs, acc,
+            max_events, max_maxima):
+    """Classical RK4 with located events on the output grid; as ``run_exact``.
+
+    Every step ends on the next output time (n_out of them) or on an event, whichever
+    is first; an event is located on the RK4 polynomial of its step and the step
+    restarts from it.
+    """
+    store = xs.shape[0] > 0
+    log = new_log(64)
+    kind, s, stuck = start(x0, v0, k1, k2, l, ffmax)
+    log = _push(log, 0, 0.0, kind, x0, v0, event_direction(kind, s, s))
+    n_ev = 1
+    n_max = 1 if (kind == START_TURN and s < 0.0) else 0
+    x, v = x0, v0
+    t_hi, t_lo = 0.0, 0.0
+    region, r = _region(x, s, m, k1, k2, l, c, ffmax)
+    if store:
+        xs[0] = x0
+        vs[0] = v0
+        acc[0] = 0.0 if stuck else acceleration(r, x0, v0)
+    k = 1
+    status, rest_t, rest_x, limit_hit = MOVING, math.nan, math.nan, False
+    while k < n_out:
+        if stuck:
+            if store:
+                _fill_stuck(x, k, xs, vs, acc)
+            status, rest_t, rest_x = STUCK, t_hi + t_lo, x
+            break
+        region, r = _region(x, s, m, k1, k2, l, c, ffmax)
+        t_k = _sample_time(k, n_regular, dt, t_end)
+        tau, kind, x_e, v_e = locate(RK4, r, region, l, x, v, (t_k - t_hi) - t_lo)
+        if kind == NO_EVENT:
+            x, v = x_e, v_e
+            t_hi, t_lo = t_k, 0.0
+            if store:
+                xs[k] = x
+                vs[k] = v
+                acc[k] = acceleration(r, x, v)
+            k += 1
+            continue
+        if n_ev >= max_events:
+            limit_hit = True
+            break
+        t_hi, t_lo = _two_sum(t_hi, t_lo, tau)
+        kind, v, s_new, stuck = settle(kind, x_e, v_e, s, k1, k2, l, ffmax)
+        log = _push(log, n_ev, t_hi, kind, x_e, v, s)
+        n_ev += 1
+        if is_turning_point(kind) and s > 0.0:
+            n_max += 1
+        x, s = x_e, s_new
+        if n_max > max_maxima:
+            status = CYCLE_LIMIT
+            break
+    if stuck and status != STUCK:  # stuck from the start of a run with t_end = 0
+        status, rest_t, rest_x = STUCK, 0.0, x0
+    if status == MOVING and not limit_hit:
+        # What the model says of the last region: a coast that never ends?
+        region, r = _region(x, s, m, k1, k2, l, c, ffmax)
+        _, final, limit, _ = locate(EXACT, r, region, l, x, v, math.inf)
+        if final == CREEP:
+            status, rest_x = CREEPING, limit
+        elif final == ESCAPE:
+            status = ESCAPED
+        log = _push(log, n_ev, t_end, END, x, v, s)
+        n_ev += 1
+    return log, n_ev, status, rest_t, rest_x, limit_hit

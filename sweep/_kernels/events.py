@@ -1,0 +1,233 @@
+"""Event location and the transitions at events, shared by every stepper.
+
+A stepper differs only in how it carries the state across a region (``propagate``:
+the closed form, or one classical Runge-Kutta 4 step) and in how it finds the
+velocity zero (closed form, or a bracketed root of the propagated velocity).  All the
+rest is here, once: which edge lies ahead, locating a crossing on [0, t_v] (x is
+monotonic before the next velocity zero, so a graze cannot be stepped over), the stick
+rule at a velocity zero, the region ahead after a crossing, the start of a run.
+"""
+
+import math
+
+from numba import njit
+
+from ..model import SPRING1, SPRING2, slide_direction, spring_force, sticks
+from .regions import FREE, acceleration, closed_form, limit_position, time_scale
+from .regions import velocity_zero_time
+
+# Steppers.
+EXACT = 0
+RK4 = 1
+
+# Event kinds, in the order of the names in ``sweep._events.EVENT_KINDS``.
+START = 0
+START_TURN = 1
+START_STICK = 2
+TURN = 3
+STICK = 4
+CROSS_L_UP = 5
+CROSS_L_DOWN = 6
+CROSS_0_UP = 7
+CROSS_0_DOWN = 8
+END = 9
+# Outcomes of ``locate`` that are not recorded as events.
+NO_EVENT = 10  # the horizon came first
+CREEP = 11  # no event ever: the motion tends to a finite limit
+ESCAPE = 12  # no event ever: |x| grows without bound
+
+# Status of a run (GUIDE 3), in the order of the names in ``sweep._events.STATUSES``.
+ESCAPED = 0
+STUCK = 1
+CREEPING = 2
+CYCLE_LIMIT = 3
+MOVING = 4
+
+_MAX_ROOT_ITERATIONS = 200
+
+
+@njit(cache=True)
+def rk4_step(r, x, v, h):
+    """One classical RK4 step of length h [s] of the region's equation of motion."""
+    a1 = acceleration(r, x, v)
+    x2 = x + 0.5 * h * v
+    v2 = v + 0.5 * h * a1
+    a2 = acceleration(r, x2, v2)
+    x3 = x + 0.5 * h * v2
+    v3 = v + 0.5 * h * a2
+    a3 = acceleration(r, x3, v3)
+    x4 = x + h * v3
+    v4 = v + h * a3
+    a4 = acceleration(r, x4, v4)
+    return (x + h * (v + 2.0 * v2 + 2.0 * v3 + v4) / 6.0,
+            v + h * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0)
+
+
+@njit(cache=True)
+def propagate(method, r, x0, v0, t):
+    """State t [s] after (x0, v0) inside region r, by the stepper ``method``."""
+    if method == EXACT:
+        return closed_form(r, x0, v0, t)
+    return rk4_step(r, x0, v0, t)
+
+
+@njit(cache=True)
+def find_root(method, r, x0, v0, velocity, target, lo, hi):
+    """Time in [lo, hi] where x (or v, when ``velocity``) equals ``target``.
+
+    The caller guarantees a sign change on the bracket.  Newton steps (the derivative
+    of x is v, that of v is a) are kept inside the bracket and fall back to bisection,
+    so the iteration converges whatever the conditioning (a graze is a double root).
+    """
+    x_lo, v_lo = propagate(method, r, x0, v0, lo)
+    f_lo = (v_lo if velocity else x_lo) - target
+    if f_lo == 0.0:
+        return lo
+    t = 0.5 * (lo + hi)
+    for _ in range(_MAX_ROOT_ITERATIONS):
+        x, v = propagate(method, r, x0, v0, t)
+        f = (v if velocity else x) - target
+        if f == 0.0:
+            return t
+        if (f < 0.0) == (f_lo < 0.0):
+            lo = t
+        else:
+            hi = t
+        if hi - lo <= 4.0 * 2.220446049250313e-16 * hi:
+            break
+        df = acceleration(r, x, v) if velocity else v
+        t_new = t - f / df if df != 0.0 else lo - 1.0
+        if not (lo < t_new < hi):
+            t_new = 0.5 * (lo + hi)
+        if t_new == t:
+            break
+        t = t_new
+    return t
+
+
+@njit(cache=True)
+def edge_ahead(region, s, l):
+    """The gap edge ahead of the motion (position [m]) and whether there is one."""
+    if region == SPRING1:
+        return l, s < 0.0
+    if region == SPRING2:
+        return 0.0, s > 0.0
+    return (l if s > 0.0 else 0.0), True
+
+
+@njit(cache=True)
+def crossing_kind(edge, s):
+    """Event kind of crossing ``edge`` in direction s (with l = 0 the edge is x = 0)."""
+    if edge == 0.0:
+        return CROSS_0_UP if s > 0.0 else CROSS_0_DOWN
+    return CROSS_L_UP if s > 0.0 else CROSS_L_DOWN
+
+
+@njit(cache=True)
+def _crossing_bracket_end(method, r, x0, v0, edge):
+    """A finite time by which a region without velocity zero has passed ``edge``."""
+    s = r.s
+    t = time_scale(r)
+    for _ in range(2100):
+        x, _ = propagate(method, r, x0, v0, t)
+        if s * (x - edge) > 0.0:
+            return t
+        t *= 2.0
+    return math.inf
+
+
+@njit(cache=True)
+def locate(method, r, region, l, x0, v0, horizon):
+    """The next event after entering region r at (x0, v0), within ``horizon`` [s].
+
+    Returns (tau, kind, x, v): the time after entry [s], the event kind (a crossing,
+    TURN, NO_EVENT when the horizon comes first, CREEP or ESCAPE when no event ever
+    comes), and the state there (the limit position for CREEP).  The velocity zero is
+    found first; the edge ahead is sought only on [0, min(t_v, horizon)], where x is
+    monotonic, so a boundary touched and left inside one step is never missed.
+    """
+    s = r.s
+    if method == EXACT:
+        t_v = velocity_zero_time(r, x0, v0)
+    else:
+        t_v = math.inf
+        if s * v0 > 0.0:
+            _, v_h = propagate(method, r, x0, v0, horizon)
+            if s * v_h <= 0.0:
+                t_v = find_root(method, r, x0, v0, True, 0.0, 0.0, horizon)
+    t_hi = min(t_v, horizon)
+    edge, has_edge = edge_ahead(region, s, l)
+    if has_edge:
+        if t_hi < math.inf:
+            x_hi, _ = propagate(method, r, x0, v0, t_hi)
+            crosses = s * (x_hi - edge) > 0.0
+        else:
+            crosses = s * (limit_position(r, x0, v0) - edge) > 0.0
+            if crosses:
+                t_hi = _crossing_bracket_end(method, r, x0, v0, edge)
+        if crosses:
+            if r.regime == FREE and r.c == 0.0 and r.ffmax == 0.0:
+                tau = (edge - x0) / v0  # uniform motion: exact
+            else:
+                tau = find_root(method, r, x0, v0, False, edge, 0.0, t_hi)
+            _, v_e = propagate(method, r, x0, v0, tau)
+            return tau, crossing_kind(edge, s), edge, v_e
+    if t_v < math.inf and t_v <= horizon:
+        x_v, _ = propagate(method, r, x0, v0, t_v)
+        return t_v, TURN, x_v, 0.0
+    if horizon < math.inf:
+        x_h, v_h = propagate(method, r, x0, v0, horizon)
+        return horizon, NO_EVENT, x_h, v_h
+    limit = limit_position(r, x0, v0)
+    if math.isinf(limit):
+        return math.inf, ESCAPE, limit, v0
+    return math.inf, CREEP, limit, 0.0
+
+
+@njit(cache=True)
+def at_velocity_zero(x, k1, k2, l, ffmax):
+    """The stick rule at a velocity zero at x: (stuck, direction the mass slides off)."""
+    force = spring_force(x, k1, k2, l)
+    if sticks(force, ffmax):
+        return True, 0.0
+    return False, slide_direction(force)
+
+
+@njit(cache=True)
+def start(x0, v0, k1, k2, l, ffmax):
+    """Event kind, sliding direction and stuck flag at t = 0."""
+    if v0 != 0.0:
+        return START, (1.0 if v0 > 0.0 else -1.0), False
+    stuck, s = at_velocity_zero(x0, k1, k2, l, ffmax)
+    if stuck:
+        return START_STICK, 0.0, True
+    return START_TURN, s, False
+
+
+@njit(cache=True)
+def settle(kind, x, v, s, k1, k2, l, ffmax):
+    """Apply an event found by ``locate``: (recorded kind, v, new direction, stuck)."""
+    if kind == TURN:
+        stuck, s_new = at_velocity_zero(x, k1, k2, l, ffmax)
+        return (STICK if stuck else TURN), 0.0, s_new, stuck
+    return kind, v, s, False
+
+
+@njit(cache=True)
+def event_direction(kind, s_before, s_after):
+    """Direction recorded with an event: +1 marks a maximum among the turning points.
+
+    For a turn or a stick it is the direction of arrival; for the start at a turning
+    point, minus the direction it leaves in; otherwise the direction of motion.
+    """
+    if kind == START_TURN:
+        return -s_after
+    if kind == START_STICK:
+        return 0.0
+    return s_before
+
+
+@njit(cache=True)
+def is_turning_point(kind):
+    """Whether an event kind is a turning point of the cycle metrics (GUIDE 3)."""
+    return kind == START_TURN or kind == TURN or kind == STICK

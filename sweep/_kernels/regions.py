@@ -1,0 +1,188 @@
+"""Closed-form motion inside one region (NUMERICS.md, "One region, one linear equation").
+
+In a region the active spring (k, xo) and the sliding direction s are fixed, so
+
+    m x'' + c x' + k x = k xo - s ffmax
+
+is linear with constant coefficients.  With k > 0 and y = x - xq, xq = xo - s ffmax / k
+(the friction-shifted centre), g = c / 2m, w2 = k / m:
+
+    y(t) = C(t) y0 + S(t) (v0 + g y0)
+    v(t) = C(t) v0 - S(t) (w2 y0 + g v0)
+
+where C = e^{-gt} cos(bt), S = e^{-gt} sin(bt) / b when under-damped (b^2 = w2 - g^2 > 0),
+C = e^{-gt}, S = t e^{-gt} when critical, and the hyperbolic analogues when over-damped,
+written with e^{-(g -+ mu) t} so that nothing overflows or cancels.  With k = 0 (the gap,
+or a side without spring) the motion is an exponential (c > 0) or a parabola (c = 0).
+"""
+
+import math
+from collections import namedtuple
+
+from numba import njit
+
+from ..model import region_force
+
+FREE = 0  # no spring: exponential or parabola
+UNDER = 1
+CRITICAL = 2
+OVER = 3
+
+Region = namedtuple(
+    "Region",
+    ["regime", "s", "m", "c", "ffmax", "k", "xo", "xq", "g", "w2", "root", "lam1", "vt",
+     "a0"],
+)
+Region.__doc__ = """Constants of the motion in one region.
+
+regime : FREE, UNDER, CRITICAL or OVER.
+s : sliding direction, +1 or -1.
+k, xo, xq : active stiffness [N/m], its origin [m] and the friction-shifted centre [m]
+    (k > 0 only; k = xo = xq = 0 in a free region).
+g, w2, root : c/2m [1/s], k/m [1/s^2], and b or mu [1/s] (the damped frequency or rate).
+lam1 : the slow decay rate g - mu = w2 / (g + mu) when over-damped [1/s].
+vt, a0 : terminal velocity -s ffmax / c [m/s] (c > 0) and acceleration -s ffmax / m
+    [m/s^2] (c = 0) in a free region.
+"""
+
+
+@njit(cache=True)
+def make_region(k, xo, s, m, c, ffmax):
+    """Region constants for spring (k [N/m], origin xo [m]) and sliding direction s."""
+    g = 0.5 * c / m
+    vt = -s * ffmax / c if c > 0.0 else 0.0
+    a0 = -s * ffmax / m
+    if k == 0.0:
+        return Region(FREE, s, m, c, ffmax, 0.0, 0.0, 0.0, g, 0.0, 0.0, 0.0, vt, a0)
+    w2 = k / m
+    xq = xo - s * ffmax / k
+    b2 = w2 - g * g
+    if b2 > 0.0:
+        return Region(UNDER, s, m, c, ffmax, k, xo, xq, g, w2, math.sqrt(b2), 0.0, vt, a0)
+    if b2 == 0.0:
+        return Region(CRITICAL, s, m, c, ffmax, k, xo, xq, g, w2, 0.0, g, vt, a0)
+    mu = math.sqrt(-b2)
+    return Region(OVER, s, m, c, ffmax, k, xo, xq, g, w2, mu, w2 / (g + mu), vt, a0)
+
+
+@njit(cache=True)
+def _cs(r, t):
+    """C(t), S(t) and C(t) - 1 of the module docstring, all without cancellation."""
+    if r.regime == UNDER:
+        e = math.exp(-r.g * t)
+        bt = r.root * t
+        cos_bt = math.cos(bt)
+        half = math.sin(0.5 * bt)
+        c_m1 = math.expm1(-r.g * t) * cos_bt - 2.0 * half * half
+        return e * cos_bt, e * math.sin(bt) / r.root, c_m1
+    if r.regime == CRITICAL:
+        e = math.exp(-r.g * t)
+        return e, t * e, math.expm1(-r.g * t)
+    lam2 = r.g + r.root
+    e1 = math.exp(-r.lam1 * t)
+    e2 = math.exp(-lam2 * t)
+    c_m1 = 0.5 * (math.expm1(-r.lam1 * t) + math.expm1(-lam2 * t))
+    return 0.5 * (e1 + e2), -e1 * math.expm1(-2.0 * r.root * t) / (2.0 * r.root), c_m1
+
+
+@njit(cache=True)
+def closed_form(r, x0, v0, t):
+    """State (x [m], v [m/s]) a time t [s] after entering the region at (x0, v0)."""
+    if r.regime == FREE:
+        if r.c > 0.0:
+            tau_c = r.m / r.c
+            e = math.expm1(-t / tau_c)
+            return x0 + r.vt * t - (v0 - r.vt) * tau_c * e, v0 + (v0 - r.vt) * e
+        return x0 + (v0 + 0.5 * r.a0 * t) * t, v0 + r.a0 * t
+    y0 = x0 - r.xq
+    cc, ss, _ = _cs(r, t)
+    y = cc * y0 + ss * (v0 + r.g * y0)
+    v = cc * v0 - ss * (r.w2 * y0 + r.g * v0)
+    return r.xq + y, v
+
+
+@njit(cache=True)
+def step_map(r, h):
+    """The exact step of length h [s] as u' = u + D u + b, with u = (x - shift, v).
+
+    Returns (shift, d11, d12, d21, d22, b1, b2).  D = M - I is formed from expm1 and
+    sin so that applying it for millions of steps keeps the closed form's accuracy
+    (NUMERICS.md: M z + b itself loses 2.5e-8 over 1e6 steps, this form 4e-11).
+    """
+    if r.regime == FREE:
+        if r.c > 0.0:
+            tau_c = r.m / r.c
+            e = math.expm1(-h / tau_c)
+            # x' - x = vt h - (v - vt) tau_c e,  v' - v = (v - vt) e
+            return (0.0, 0.0, -tau_c * e, 0.0, e,
+                    r.vt * h + r.vt * tau_c * e, -r.vt * e)
+        return 0.0, 0.0, h, 0.0, 0.0, 0.5 * r.a0 * h * h, r.a0 * h
+    _, ss, c_m1 = _cs(r, h)
+    return (r.xq, c_m1 + r.g * ss, ss, -r.w2 * ss, c_m1 - r.g * ss, 0.0, 0.0)
+
+
+@njit(cache=True)
+def acceleration(r, x, v):
+    """a [m/s^2] in the region, from the model's force law with the region's spring."""
+    return region_force(x, v, r.s, r.k, r.xo, r.c, r.ffmax) / r.m
+
+
+@njit(cache=True)
+def velocity_zero_time(r, x0, v0):
+    """Time [s] of the first velocity zero after entry, or inf when there is none.
+
+    v0 = 0 means the region was entered at a turning point (the motion leaves in
+    direction s): the next zero is then sought, never the one at t = 0.
+    """
+    s = r.s
+    if r.regime == FREE:
+        if r.ffmax == 0.0 or v0 == 0.0:
+            return math.inf
+        speed = abs(v0)
+        if r.c > 0.0:
+            return (r.m / r.c) * math.log1p(speed * r.c / r.ffmax)
+        return speed * r.m / r.ffmax
+    y0 = x0 - r.xq
+    if r.regime == UNDER:
+        if v0 == 0.0:
+            return math.pi / r.root
+        p = (r.w2 * y0 + r.g * v0) / r.root
+        # v ~ v0 cos(bt) - p sin(bt): its first zero in (0, pi/b)
+        return math.atan2(s * v0, s * p) / r.root
+    if v0 == 0.0:
+        return math.inf
+    if r.regime == CRITICAL:
+        denom = r.g * (v0 + r.g * y0)
+        t = v0 / denom if denom != 0.0 else math.inf
+        return t if t > 0.0 else math.inf
+    # over-damped: e^{2 mu t} = 1 + q, q = 2 mu v0 / (lam1 (v0 + lam2 y0))
+    lam2 = r.g + r.root
+    denom = r.lam1 * (v0 + lam2 * y0)
+    if denom == 0.0:
+        return math.inf
+    q = 2.0 * r.root * v0 / denom
+    if q <= 0.0:
+        return math.inf
+    return math.log1p(q) / (2.0 * r.root)
+
+
+@njit(cache=True)
+def limit_position(r, x0, v0):
+    """Where x tends when the region has no velocity zero ahead [m] (+-inf: escapes)."""
+    if r.regime == FREE:
+        if r.c > 0.0:
+            return x0 + v0 * r.m / r.c
+        if v0 == 0.0:
+            return x0
+        return math.inf if v0 > 0.0 else -math.inf
+    return r.xq
+
+
+@njit(cache=True)
+def time_scale(r):
+    """A time [s] over which the region's motion changes appreciably."""
+    if r.regime == FREE:
+        return r.m / r.c if r.c > 0.0 else 1.0
+    if r.regime == UNDER:
+        return 1.0 / r.root
+    return 1.0 / r.lam1

@@ -1,0 +1,94 @@
+"""Checks of run settings shared by ``simulate`` and the sweep (like scipy's _ivp/common)."""
+
+from __future__ import annotations
+
+import math
+
+from ._kernels.events import EXACT, RK4
+from .model import Params
+
+#: Steppers by name: kernel code and a one-line description.
+METHODS: dict[str, tuple[int, str]] = {
+    "exact": (EXACT, "closed-form solution of each region, events in closed form"),
+    "rk4": (RK4, "classical Runge-Kutta 4 with located events"),
+}
+
+#: RK4's stability interval on the negative real axis is [-2.785, 0] and on the
+#: imaginary axis [-2.828i, 2.828i]: dt times the largest rate must stay below both.
+RK4_STABILITY_LIMIT = 2.785
+
+
+def finite_float(name: str, value, unit: str) -> float:
+    """``value`` as a finite float, or ValueError naming ``name``."""
+    if isinstance(value, bool):
+        raise ValueError(f"{name} must be a finite number [{unit}], got {value!r}")
+    try:
+        value = float(value)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be a finite number [{unit}], got {value!r}") from None
+    if not math.isfinite(value):
+        raise ValueError(f"{name} must be a finite number [{unit}], got {value}")
+    return value
+
+
+def check_method(method: str) -> int:
+    """Kernel code of the stepper ``method``."""
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {sorted(METHODS)}, got {method!r}")
+    return METHODS[method][0]
+
+
+def rk4_dt_bound(params: Params) -> float:
+    """Largest stable dt [s] of the rk4 stepper for these parameters (inf if none)."""
+    rate = params.largest_rate()
+    return math.inf if rate == 0.0 else RK4_STABILITY_LIMIT / rate
+
+
+def check_time_grid(params: Params, t_end, dt, method: str) -> tuple[float, float, int]:
+    """Validate t_end [s] and dt [s]; return them with the number of regular samples.
+
+    Samples are at k dt for k = 0 .. n_regular - 1, plus t_end itself when dt does not
+    divide it (to within rounding).
+    """
+    t_end = finite_float("t_end", t_end, "s")
+    dt = finite_float("dt", dt, "s")
+    if t_end < 0.0:
+        raise ValueError(f"t_end must be >= 0 [s], got {t_end}")
+    if dt <= 0.0:
+        raise ValueError(f"dt must be > 0 [s], got {dt}")
+    if t_end > 0.0 and dt > t_end:
+        raise ValueError(f"dt must be <= t_end = {t_end} [s], got {dt}")
+    code = check_method(method)
+    if code == RK4:
+        bound = rk4_dt_bound(params)
+        if dt > bound:
+            raise ValueError(
+                f"dt = {dt} s is past the rk4 stability bound {bound:.6g} s "
+                f"({RK4_STABILITY_LIMIT} / largest rate {params.largest_rate():.6g} 1/s, "
+                "set by the stiffest spring or c/m); use a smaller dt or method='exact'"
+            )
+    n_regular = int(math.floor(t_end / dt * (1.0 + 4e-16))) + 1
+    if (n_regular - 1) * dt > t_end:
+        n_regular -= 1
+    return t_end, dt, n_regular
+
+
+def sample_count(t_end: float, dt: float, n_regular: int) -> int:
+    """Number of output samples: the regular ones, plus t_end when dt does not divide it.
+
+    A last regular sample within 1e-9 dt of t_end counts as t_end (no near-duplicate).
+    """
+    return n_regular + (1 if t_end - (n_regular - 1) * dt > 1e-9 * dt else 0)
+
+
+def event_bound(params: Params, t_end: float) -> int:
+    """Most events a run may log before it is stopped and flagged.
+
+    A half-cycle lasts at least a quarter of the shortest natural period, and holds at
+    most three events (two edge crossings and a turn); chatter cannot run away past
+    this bound.
+    """
+    k_max = max(params.k1, params.k2)
+    t_short = 0.5 * math.pi * math.sqrt(params.m / k_max) if k_max > 0.0 else math.inf
+    half_cycles = t_end / t_short if math.isfinite(t_short) else 0.0
+    return int(min(4.0 * half_cycles + 64.0, 2.0**62))
