@@ -72,14 +72,12 @@ class Params:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                try:
-                    value = float(value)
-                except (TypeError, ValueError):
-                    raise ValueError(
-                        f"{f.name} must be a real number, got {value!r}"
-                    ) from None
-            value = float(value)
+            try:
+                if isinstance(value, (bool, str, bytes)):
+                    raise TypeError
+                value = float(value)
+            except (TypeError, ValueError):
+                raise ValueError(f"{f.name} must be a real number, got {value!r}") from None
             if not math.isfinite(value):
                 raise ValueError(f"{f.name} must be finite, got {value}")
             object.__setattr__(self, f.name, value)
@@ -107,15 +105,9 @@ class Params:
         It is set by the stiffest spring or by c/m, whichever is larger, and bounds the
         step of explicit steppers.
         """
-        rate = self.c / self.m
-        g = 0.5 * self.c / self.m
-        for k in (self.k1, self.k2):
-            w2 = k / self.m
-            if g * g > w2:
-                rate = max(rate, g + math.sqrt(g * g - w2))
-            else:
-                rate = max(rate, math.sqrt(w2))
-        return rate
+        # Eigenvalues: -c/m in the gap; |lambda| = sqrt(k/m) in an under-damped spring;
+        # g + sqrt(g^2 - k/m) < 2 g = c/m in an over-damped one.
+        return max(self.c / self.m, math.sqrt(max(self.k1, self.k2) / self.m))
 
 
 # ---------------------------------------------------------------- the force law (jitted)

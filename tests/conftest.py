@@ -1,0 +1,14 @@
+import json
+from pathlib import Path
+
+import pytest
+
+#: A copy of shared/reference/cases.json (independent closed-form event-driven solver,
+#: cross-checked against scipy and mpmath; see its "description").
+REFERENCE = Path(__file__).resolve().parent / "data" / "cases.json"
+
+
+@pytest.fixture(scope="session")
+def reference_cases():
+    """The reference cases by name."""
+    return {c["name"]: c for c in json.loads(REFERENCE.read_text())["cases"]}

@@ -1,0 +1,97 @@
+"""Independent references written for the tests only (nothing here imports the package).
+
+``scipy_events``: scipy ``solve_ivp`` (DOP853) restarted at every event, with its own
+force law and stick rule, for the paper's model.  ``naive_rk4``: the textbook fixed-step
+RK4 with ``np.sign`` friction that steps over the switching surfaces.
+"""
+
+import math
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+
+def spring_force(x, k1, k2, l):
+    if x > l:
+        return -k1 * (x - l)
+    if x < 0.0:
+        return -k2 * x
+    return 0.0
+
+
+def scipy_events(m, k1, k2, l, c, ffmax, x0, v0, t_end, rtol=1e-13, atol=1e-13):
+    """Turning points [(t, x)] and the final (kind, t, x) by solve_ivp with restarts."""
+    t, x, v = 0.0, float(x0), float(v0)
+    turning = []
+    if v == 0.0:
+        force = spring_force(x, k1, k2, l)
+        if abs(force) <= ffmax:
+            return [], ("stick", 0.0, x)
+        s = math.copysign(1.0, force)
+        turning.append((0.0, x))
+    else:
+        s = math.copysign(1.0, v)
+    while t < t_end:
+        if x > l or (x == l and s > 0):
+            k, xo, edge = k1, l, (l if s < 0 else None)
+        elif x < 0 or (x == 0 and s < 0):
+            k, xo, edge = k2, 0.0, (0.0 if s > 0 else None)
+        else:
+            k, xo, edge = 0.0, 0.0, (l if s > 0 else 0.0)
+
+        def rhs(_, z, k=k, xo=xo, s=s):
+            return [z[1], (-k * (z[0] - xo) - c * z[1] - s * ffmax) / m]
+
+        def v_zero(_, z):
+            return z[1]
+
+        v_zero.terminal = True
+        v_zero.direction = -s
+        events = [v_zero]
+        if edge is not None:
+            def at_edge(_, z, edge=edge):
+                return z[0] - edge
+
+            at_edge.terminal = True
+            at_edge.direction = s
+            events.append(at_edge)
+        sol = solve_ivp(rhs, (t, t_end), [x, v], method="DOP853", rtol=rtol, atol=atol,
+                        events=events)
+        if sol.status != 1:
+            return turning, ("end", t_end, sol.y[0, -1])
+        hit = 0 if sol.t_events[0].size else 1
+        t = float(sol.t_events[hit][0])
+        x, v = (float(q) for q in sol.y_events[hit][0])
+        if hit == 1:
+            x = edge
+            continue
+        v = 0.0
+        turning.append((t, x))
+        force = spring_force(x, k1, k2, l)
+        if abs(force) <= ffmax:
+            return turning, ("stick", t, x)
+        s = math.copysign(1.0, force)
+    return turning, ("end", t_end, x)
+
+
+def naive_rk4(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt):
+    """Fixed-step RK4 on the full piecewise force law with np.sign friction."""
+    def acc(x, v):
+        return (spring_force(x, k1, k2, l) - c * v - ffmax * np.sign(v)) / m
+
+    n = int(round(t_end / dt))
+    xs = np.empty(n + 1)
+    vs = np.empty(n + 1)
+    x, v = x0, v0
+    xs[0], vs[0] = x, v
+    for i in range(n):
+        a1 = acc(x, v)
+        a2 = acc(x + 0.5 * dt * v, v + 0.5 * dt * a1)
+        v2 = v + 0.5 * dt * a1
+        v3 = v + 0.5 * dt * a2
+        a3 = acc(x + 0.5 * dt * v2, v3)
+        v4 = v + dt * a3
+        a4 = acc(x + dt * v3, v4)
+        x, v = x + dt * (v + 2 * v2 + 2 * v3 + v4) / 6, v + dt * (a1 + 2 * a2 + 2 * a3 + a4) / 6
+        xs[i + 1], vs[i + 1] = x, v
+    return xs, vs
