@@ -20,7 +20,7 @@ from .events import (
 from .regions import acceleration, closed_form, make_region, step_map
 
 #: Samples advanced by the step map between two evaluations of the closed form.
-_REANCHOR = 1024
+_REANCHOR = 256
 
 
 @njit(cache=True)

@@ -160,7 +160,9 @@ def locate(method, r, region, l, x0, v0, horizon):
     if has_edge:
         if t_hi < math.inf:
             x_hi, _ = propagate(method, r, x0, v0, t_hi)
-            crosses = s * (x_hi - edge) > 0.0
+            # reaching the edge exactly at the horizon is a crossing; at a velocity zero
+            # it is a turn on the edge
+            crosses = s * (x_hi - edge) > 0.0 or (x_hi == edge and t_hi < t_v)
         else:
             crosses = s * (limit_position(r, x0, v0) - edge) > 0.0
             if crosses:
