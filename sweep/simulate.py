@@ -101,12 +101,13 @@ def simulate(params: Params, x0: float, v0: float = 0.0, t_end: float = 30.0,
         warnings.warn(
             f"the run was stopped at the event bound {event_bound(params, t_end)} "
             f"before t_end = {t_end} s (event chatter?)", RuntimeWarning, stacklevel=2)
-    ds = cycle_dataset(*events, status=status, rest_time=rest_t, rest_position=rest_x)
-    ds = ds.merge(_event_dataset(*events))
+    parts = [cycle_dataset(*events, status=status, rest_time=rest_t,
+                           rest_position=rest_x), _event_dataset(*events)]
     if samples is not None:
         time = np.arange(n_out) * dt
         time[n_regular:] = t_end
-        ds = ds.merge(_history_dataset(time, *samples))
+        parts.append(_history_dataset(time, *samples))
+    ds = xr.merge(parts, combine_attrs="drop", join="exact", compat="no_conflicts")
     ds.attrs.update(global_attrs("simulation"))
     ds.attrs.update(run_attrs(params, t_end=t_end, dt=dt, method=method))
     ds.attrs.update(x0=x0, v0=v0, output=output, event_limit_hit=int(limit_hit))

@@ -10,7 +10,7 @@ import math
 import numpy as np
 import pytest
 
-from reference_solvers import scipy_events
+from baselines import scipy_events
 from sweep import Params, simulate
 from sweep._kernels.drive import _REANCHOR, run_exact, run_rk4
 

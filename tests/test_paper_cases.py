@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from reference_solvers import scipy_events
+from baselines import scipy_events
 from sweep import Params, simulate
 
 CASE_A = Params()  # m = 1, k1 = k2 = 4, l = 1, c = ffmax = 0

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from reference_solvers import naive_rk4
+from baselines import naive_rk4
 from sweep import Params, simulate
 
 DTS = 0.02 / 2.0 ** np.arange(5)  # four halvings

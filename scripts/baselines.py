@@ -1,14 +1,34 @@
-"""Independent references written for the tests only (nothing here imports the package).
+"""Independent baselines for the tests and the benchmarks (nothing here imports sweep).
 
-``scipy_events``: scipy ``solve_ivp`` (DOP853) restarted at every event, with its own
-force law and stick rule, for the paper's model.  ``naive_rk4``: the textbook fixed-step
-RK4 with ``np.sign`` friction that steps over the switching surfaces.
+``scipy_events``: scipy ``solve_ivp`` restarted at every event, with its own force law
+and stick rule.  ``scipy_sign``: ``solve_ivp`` on the piecewise force law with
+``np.sign`` friction and no events, as a user would write it first.  ``naive_rk4``: the
+textbook fixed-step RK4 that steps over the switching surfaces.  Each can be capped in
+wall time: a run past the cap raises ``TimeCap``.
 """
 
 import math
+import time
 
 import numpy as np
 from scipy.integrate import solve_ivp
+
+
+class TimeCap(Exception):
+    """A baseline run went past its wall-time cap."""
+
+
+def _capped(fun, cap):
+    if cap is None:
+        return fun
+    deadline = time.perf_counter() + cap
+
+    def wrapped(t, z):
+        if time.perf_counter() > deadline:
+            raise TimeCap
+        return fun(t, z)
+
+    return wrapped
 
 
 def spring_force(x, k1, k2, l):
@@ -19,8 +39,10 @@ def spring_force(x, k1, k2, l):
     return 0.0
 
 
-def scipy_events(m, k1, k2, l, c, ffmax, x0, v0, t_end, rtol=1e-13, atol=1e-13):
+def scipy_events(m, k1, k2, l, c, ffmax, x0, v0, t_end, rtol=1e-13, atol=1e-13,
+                 method="DOP853", cap=None):
     """Turning points [(t, x)] and the final (kind, t, x) by solve_ivp with restarts."""
+    deadline = None if cap is None else time.perf_counter() + cap
     t, x, v = 0.0, float(x0), float(v0)
     turning = []
     if v == 0.0:
@@ -55,8 +77,11 @@ def scipy_events(m, k1, k2, l, c, ffmax, x0, v0, t_end, rtol=1e-13, atol=1e-13):
             at_edge.terminal = True
             at_edge.direction = s
             events.append(at_edge)
-        sol = solve_ivp(rhs, (t, t_end), [x, v], method="DOP853", rtol=rtol, atol=atol,
-                        events=events)
+        remaining = None if deadline is None else deadline - time.perf_counter()
+        if remaining is not None and remaining <= 0:
+            raise TimeCap
+        sol = solve_ivp(_capped(rhs, remaining), (t, t_end), [x, v], method=method,
+                        rtol=rtol, atol=atol, events=events)
         if sol.status != 1:
             return turning, ("end", t_end, sol.y[0, -1])
         hit = 0 if sol.t_events[0].size else 1
@@ -72,6 +97,17 @@ def scipy_events(m, k1, k2, l, c, ffmax, x0, v0, t_end, rtol=1e-13, atol=1e-13):
             return turning, ("stick", t, x)
         s = math.copysign(1.0, force)
     return turning, ("end", t_end, x)
+
+
+def scipy_sign(m, k1, k2, l, c, ffmax, x0, v0, t_end, t_eval, rtol, atol=None,
+               method="RK45", cap=None):
+    """x at ``t_eval`` from solve_ivp on the raw force law with np.sign friction."""
+    def rhs(_, z):
+        return [z[1], (spring_force(z[0], k1, k2, l) - c * z[1] - ffmax * np.sign(z[1])) / m]
+
+    sol = solve_ivp(_capped(rhs, cap), (0.0, t_end), [x0, v0], method=method, rtol=rtol,
+                    atol=rtol if atol is None else atol, t_eval=t_eval)
+    return sol.y[0]
 
 
 def naive_rk4(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt):

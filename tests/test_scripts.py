@@ -1,0 +1,20 @@
+"""The scripts in scripts/ run and write what they say."""
+
+import runpy
+import sys
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+
+
+def test_paper_cases_script_writes_three_files(tmp_path, monkeypatch):
+    monkeypatch.setattr(sys, "argv", ["paper_cases.py", str(tmp_path)])
+    runpy.run_path(str(SCRIPTS / "paper_cases.py"), run_name="__main__")
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["case_A.nc", "case_B.nc", "case_C.nc"]
+    with xr.open_dataset(tmp_path / "case_C.nc") as ds:
+        assert ds.attrs["ffmax"] == 0.9 and ds.status.item() == "stuck"
+        assert np.isfinite(ds.x.values).all()
