@@ -107,7 +107,7 @@ def simulate(params: Params, x0: float, v0: float = 0.0, t_end: float = 30.0,
         time = np.arange(n_out) * dt
         time[n_regular:] = t_end
         parts.append(_history_dataset(time, *samples))
-    ds = xr.merge(parts, combine_attrs="drop", join="exact", compat="no_conflicts")
+    ds = xr.merge(parts, combine_attrs="override", join="exact", compat="no_conflicts")
     ds.attrs.update(global_attrs("simulation"))
     ds.attrs.update(run_attrs(params, t_end=t_end, dt=dt, method=method))
     ds.attrs.update(x0=x0, v0=v0, output=output, event_limit_hit=int(limit_hit))
