@@ -1,11 +1,14 @@
 """Simulation of an oscillator with clearance, viscous damping and dry friction.
 
-Public API: :class:`Params`, :func:`simulate`, :data:`METHODS`.
+Public API: :class:`Params`, :func:`simulate` (one run), :func:`run` (a sweep),
+:func:`period_map` (amplitude-period map of a sweep), :data:`METHODS` (the steppers).
 """
 
 from ._version import __version__
 from .common import METHODS
+from .grid import run
+from .maps import period_map
 from .model import Params
 from .simulate import simulate
 
-__all__ = ["METHODS", "Params", "__version__", "simulate"]
+__all__ = ["METHODS", "Params", "__version__", "period_map", "run", "simulate"]

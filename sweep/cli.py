@@ -3,13 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import sys
 from collections.abc import Sequence
 
+from . import config
 from ._version import __version__
 from .common import METHODS
+from .grid import run
+from .maps import with_period_map
 from .io import DISTRIBUTION, write_netcdf
 from .model import PARAMETER_INFO, Params
+from .progress import ProgressBar
 from .simulate import simulate
 
 #: Defaults of a run: the paper's first case (Kostek, Figs. 2 and 3).
@@ -23,14 +28,17 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _add_model_flags(parser: argparse.ArgumentParser) -> None:
+def _add_model_flags(parser: argparse.ArgumentParser, *, with_defaults: bool = True) -> None:
     defaults = Params()
     for name, (unit, long_name) in PARAMETER_INFO.items():
         if name in ("f0", "omega"):
             continue  # reserved for forcing
-        parser.add_argument(f"--{name}", type=float, default=getattr(defaults, name),
-                            metavar="VALUE",
-                            help=f"{long_name} [{unit}] (default {getattr(defaults, name)})")
+        default = getattr(defaults, name)
+        parser.add_argument(
+            f"--{name}", type=float, default=default if with_defaults else None,
+            metavar="VALUE",
+            help=f"{long_name} [{unit}] (default {default})" if with_defaults
+            else f"{long_name} [{unit}]: overrides [params] {name}")
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -64,6 +72,33 @@ def _build_parser() -> argparse.ArgumentParser:
     sim.add_argument("-o", "--output", required=True, metavar="FILE.nc",
                      help="netCDF file to write")
     sim.set_defaults(handler=_simulate)
+
+    smap = commands.add_parser(
+        "map", help="a parameter sweep and its amplitude-period map to netCDF",
+        description="Run a sweep defined in a TOML file (or the built-in default: the "
+                    "paper's parameters with c = 0.3, x0 and l swept) and write the "
+                    "per-cycle results and the amplitude-period map to netCDF.")
+    smap.add_argument("config", nargs="?", metavar="CONFIG.toml",
+                      help="sweep definition ([params], [sweep] or [cases], [run])")
+    _add_model_flags(smap, with_defaults=False)
+    smap.add_argument("--x0", type=float, metavar="VALUE", help="overrides [params] x0 [m]")
+    smap.add_argument("--v0", type=float, metavar="VALUE", help="overrides [params] v0 [m/s]")
+    smap.add_argument("--t-end", type=float, metavar="S", help="overrides [run] t_end [s]")
+    smap.add_argument("--dt", type=float, metavar="S", help="overrides [run] dt [s]")
+    smap.add_argument("--method", choices=sorted(METHODS), help="overrides [run] method")
+    smap.add_argument("--max-cycles", type=int, metavar="N",
+                      help="overrides [run] max_cycles (default 100)")
+    smap.add_argument("--threads", type=int, metavar="N",
+                      help="threads of the parallel kernel (default: all cores)")
+    where = smap.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run on the Dask scheduler at ADDRESS (tcp://host:port)")
+    where.add_argument("--local-cluster", action="store_true",
+                       help="run on a Dask LocalCluster on loopback (2 workers)")
+    smap.add_argument("--quiet", action="store_true", help="no progress bar")
+    smap.add_argument("-o", "--output", required=True, metavar="FILE.nc",
+                      help="netCDF file to write")
+    smap.set_defaults(handler=_map)
     return parser
 
 
@@ -78,6 +113,32 @@ def _simulate(args: argparse.Namespace) -> None:
           f"status {ds.status.item()}", file=sys.stderr)
 
 
+def _map(args: argparse.Namespace) -> None:
+    definition = config.load(args.config)
+    kwargs = definition.run_kwargs()
+    params = dict(kwargs.pop("params"))
+    for name in PARAMETER_INFO:
+        if getattr(args, name, None) is not None:
+            params[name] = getattr(args, name)
+    kwargs["params"] = params
+    overrides = {"x0": args.x0, "v0": args.v0, "t_end": args.t_end, "dt": args.dt,
+                 "method": args.method, "max_cycles": args.max_cycles,
+                 "threads": args.threads}
+    kwargs |= {k: v for k, v in overrides.items() if v is not None}
+    if args.scheduler or args.local_cluster:
+        kwargs["scheduler"] = args.scheduler or "local"
+        kwargs.pop("threads", None)
+    if not args.quiet:
+        kwargs["progress"] = ProgressBar("sweep map")
+    ds = with_period_map(run(**kwargs))
+    write_netcdf(ds, args.output)
+    print(f"wrote {args.output}: {dict(ds.sizes)}", file=sys.stderr)
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sweep`` console command; returns the exit status."""
     parser = _build_parser()
@@ -85,6 +146,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return 2
+    signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM ends a run like Ctrl-C: no file
     try:
         args.handler(args)
     except ValueError as err:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 from ._kernels.events import EXACT, RK4
+from ._kernels.events import event_bound as _event_bound
 from .model import Params
 
 #: Steppers by name: kernel code and a one-line description.
@@ -82,13 +83,5 @@ def sample_count(t_end: float, dt: float, n_regular: int) -> int:
 
 
 def event_bound(params: Params, t_end: float) -> int:
-    """Most events a run may log before it is stopped and flagged.
-
-    A half-cycle lasts at least a quarter of the shortest natural period, and holds at
-    most three events (two edge crossings and a turn); chatter cannot run away past
-    this bound.
-    """
-    k_max = max(params.k1, params.k2)
-    t_short = 0.5 * math.pi * math.sqrt(params.m / k_max) if k_max > 0.0 else math.inf
-    half_cycles = t_end / t_short if math.isfinite(t_short) else 0.0
-    return int(min(4.0 * half_cycles + 64.0, 2.0**62))
+    """Most events a run may log before it is stopped and flagged (``events.event_bound``)."""
+    return int(_event_bound(params.m, params.k1, params.k2, t_end))

@@ -101,7 +101,7 @@ def simulate(params: Params, x0: float, v0: float = 0.0, t_end: float = 30.0,
         warnings.warn(
             f"the run was stopped at the event bound {event_bound(params, t_end)} "
             f"before t_end = {t_end} s (event chatter?)", RuntimeWarning, stacklevel=2)
-    parts = [cycle_dataset(*events, status=status, rest_time=rest_t,
+    parts = [cycle_dataset(*events, l=params.l, status=status, rest_time=rest_t,
                            rest_position=rest_x), _event_dataset(*events)]
     if samples is not None:
         time = np.arange(n_out) * dt

@@ -47,6 +47,20 @@ _MAX_ROOT_ITERATIONS = 200
 
 
 @njit(cache=True)
+def event_bound(m, k1, k2, t_end):
+    """Most events a run from 0 to t_end [s] may log before it is stopped and flagged.
+
+    A half-cycle lasts at least a quarter of the shortest natural period and holds at
+    most three events (two edge crossings and a turn), so chatter cannot run away.
+    """
+    k_max = max(k1, k2)
+    if k_max == 0.0:
+        return 64
+    half_cycles = t_end / (0.5 * math.pi * math.sqrt(m / k_max))
+    return int(min(4.0 * half_cycles + 64.0, 4.0e18))
+
+
+@njit(cache=True)
 def rk4_step(r, x, v, h):
     """One classical RK4 step of length h [s] of the region's equation of motion."""
     a1 = acceleration(r, x, v)

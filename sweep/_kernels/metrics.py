@@ -10,7 +10,7 @@ import math
 
 from numba import njit
 
-from .events import is_turning_point
+from .events import CROSS_0_DOWN, CROSS_0_UP, CROSS_L_UP, is_turning_point
 
 
 @njit(cache=True)
@@ -58,3 +58,41 @@ def cycle_metrics(ev_t, ev_kind, ev_x, ev_dir, n_events, period, amplitude, x_ma
                 amplitude[n_max - 1] = 0.5 * (x_max[n_max - 1] - ev_x[i])
             wants_min = False
     return max(n_max - 1, 0)
+
+
+@njit(cache=True)
+def spring_metrics(ev_kind, ev_x, ev_v, ev_dir, n_events, l, penetration_1, penetration_2,
+                   impact_speed_1, impact_speed_2):
+    """Fill, per cycle, the largest penetration [m] into each spring and the speed [m/s]
+    at the first entry into it (the impact speed that wears a bearing).
+
+    Cycle i spans maximum i up to maximum i + 1 (or the end of the run).  Penetrations
+    are largest at turning points: x - l into spring 1, -x into spring 2.  An entry into
+    spring 1 is a crossing of x = l upwards (x = 0 when l = 0), into spring 2 a crossing
+    of x = 0 downwards.  NaN where a cycle has no such turning point or entry.
+    """
+    n_slots = penetration_1.shape[0]
+    for i in range(n_slots):
+        penetration_1[i] = math.nan
+        penetration_2[i] = math.nan
+        impact_speed_1[i] = math.nan
+        impact_speed_2[i] = math.nan
+    cycle = -1
+    for i in range(n_events):
+        kind = ev_kind[i]
+        turning = is_turning_point(kind)
+        if turning and ev_dir[i] > 0:
+            cycle += 1
+        if cycle < 0 or cycle >= n_slots:
+            continue
+        if turning:
+            if ev_x[i] > l and not ev_x[i] - l <= penetration_1[cycle]:
+                penetration_1[cycle] = ev_x[i] - l
+            elif ev_x[i] < 0.0 and not -ev_x[i] <= penetration_2[cycle]:
+                penetration_2[cycle] = -ev_x[i]
+        elif kind == CROSS_L_UP or (kind == CROSS_0_UP and l == 0.0):
+            if math.isnan(impact_speed_1[cycle]):
+                impact_speed_1[cycle] = abs(ev_v[i])
+        elif kind == CROSS_0_DOWN:
+            if math.isnan(impact_speed_2[cycle]):
+                impact_speed_2[cycle] = abs(ev_v[i])

@@ -1,0 +1,149 @@
+"""Sweep definitions in TOML (stdlib ``tomllib``) -> validated arguments of ``sweep.run``.
+
+    [params]                # fixed values; defaults are the paper's first case
+    c = 0.3
+    [sweep]                 # swept axes, in this order: a list, or {start, stop, num}
+    x0 = {start = 1.5, stop = 5.0, num = 200}
+    l = [0.0, 0.5, 1.0, 2.0]
+    [run]
+    t_end = 30.0
+    dt = 1e-3
+    method = "exact"
+    max_cycles = 100
+
+A ``[cases]`` table of equal-length lists replaces ``[sweep]`` for a list of cases.
+"""
+
+from __future__ import annotations
+
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .grid import DEFAULT_MAX_CYCLES, INPUT_INFO
+
+TABLES = ("params", "sweep", "cases", "run")
+RUN_KEYS = {"t_end": float, "dt": float, "method": str, "max_cycles": int, "threads": int}
+
+
+@dataclass
+class SweepDefinition:
+    """The arguments of ``sweep.run`` read from a sweep file."""
+
+    params: dict[str, float] = field(default_factory=dict)
+    axes: dict[str, np.ndarray] = field(default_factory=dict)
+    mode: str = "grid"
+    run: dict[str, Any] = field(default_factory=dict)
+
+    def run_kwargs(self) -> dict[str, Any]:
+        """Keyword arguments for ``sweep.run`` (fixed x0 and v0 moved out of params)."""
+        params = {k: v for k, v in self.params.items() if k not in ("x0", "v0")}
+        state = {k: v for k, v in self.params.items() if k in ("x0", "v0")}
+        return dict(axes=self.axes, params=params, mode=self.mode, **state, **self.run)
+
+
+#: The built-in sweep of ``sweep map`` with no file: the paper's parameters, x0 and l.
+DEFAULT_TOML = """
+[params]
+c = 0.3
+
+[sweep]
+x0 = {start = 1.5, stop = 5.0, num = 200}
+l = [0.0, 0.5, 1.0, 2.0]
+
+[run]
+t_end = 30.0
+dt = 1e-3
+method = "exact"
+max_cycles = 100
+"""
+
+
+def load(path: str | Path | None) -> SweepDefinition:
+    """Read a sweep file (the built-in default when ``path`` is None)."""
+    if path is None:
+        return parse(DEFAULT_TOML, "the built-in default")
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as err:
+        raise ValueError(f"cannot read sweep file {str(path)!r}: {err.strerror}") from None
+    return parse(text, str(path))
+
+
+def parse(text: str, where: str = "<string>") -> SweepDefinition:
+    """Parse and check a sweep definition; ValueError names what is wrong."""
+    try:
+        doc = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"{where} is not valid TOML: {err}") from None
+    unknown = [k for k in doc if k not in TABLES]
+    if unknown:
+        raise ValueError(f"{where}: unknown table [{unknown[0]}]; allowed: "
+                         + ", ".join(f"[{t}]" for t in TABLES))
+    for table in TABLES:
+        if table in doc and not isinstance(doc[table], dict):
+            raise ValueError(f"{where}: [{table}] must be a table")
+    if ("sweep" in doc) == ("cases" in doc):
+        raise ValueError(f"{where}: give exactly one of [sweep] (a grid) or [cases] "
+                         "(a list of cases)")
+    definition = SweepDefinition(mode="zip" if "cases" in doc else "grid")
+    for name, value in doc.get("params", {}).items():
+        _check_name(name, where, "params")
+        definition.params[name] = _number(value, f"[params] {name}", where)
+    for name, value in doc.get("sweep" if definition.mode == "grid" else "cases").items():
+        table = "sweep" if definition.mode == "grid" else "cases"
+        _check_name(name, where, table)
+        definition.axes[name] = _axis(value, f"[{table}] {name}", where)
+    for key, value in doc.get("run", {}).items():
+        if key not in RUN_KEYS:
+            raise ValueError(f"{where}: unknown key [run] {key}; allowed: "
+                             + ", ".join(RUN_KEYS))
+        definition.run[key] = _typed(value, RUN_KEYS[key], f"[run] {key}", where)
+    definition.run.setdefault("max_cycles", DEFAULT_MAX_CYCLES)
+    return definition
+
+
+def _check_name(name: str, where: str, table: str) -> None:
+    if name not in INPUT_INFO:
+        raise ValueError(f"{where}: unknown parameter [{table}] {name}; allowed: "
+                         + ", ".join(INPUT_INFO))
+
+
+def _number(value, what: str, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ValueError(f"{where}: {what} must be a number, got {value!r}")
+    return float(value)
+
+
+def _typed(value, kind, what: str, where: str):
+    if kind is float:
+        return _number(value, what, where)
+    if kind is int and (isinstance(value, bool) or not isinstance(value, int)):
+        raise ValueError(f"{where}: {what} must be a whole number, got {value!r}")
+    if kind is str and not isinstance(value, str):
+        raise ValueError(f"{where}: {what} must be a string, got {value!r}")
+    return value
+
+
+def _axis(value, what: str, where: str) -> np.ndarray:
+    if isinstance(value, dict):
+        keys = set(value)
+        if keys != {"start", "stop", "num"}:
+            raise ValueError(f"{where}: {what} must be a list or {{start, stop, num}}, got "
+                             f"keys {sorted(keys)}")
+        start = _number(value["start"], f"{what}.start", where)
+        stop = _number(value["stop"], f"{what}.stop", where)
+        num = value["num"]
+        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
+            raise ValueError(f"{where}: {what}.num must be a whole number >= 1, got {num!r}")
+        return np.linspace(start, stop, num)
+    if not isinstance(value, list):
+        raise ValueError(f"{where}: {what} must be a list or {{start, stop, num}}, got "
+                         f"{value!r}")
+    if not value:
+        raise ValueError(f"{where}: {what} is empty")
+    return np.array([_number(v, f"{what}[{i}]", where) for i, v in enumerate(value)])

@@ -1,0 +1,58 @@
+"""The same sweep on Dask (``dask.distributed``): chunks of cases as tasks (GUIDE 8).
+
+Each task runs ``grid.compute_chunk`` (the same jitted kernel) on its block of the case
+table; the blocks are put back in order, so the Dataset equals the local run bit for bit.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from typing import Any
+
+import numpy as np
+
+from .grid import DEFAULT_CHUNK, _concatenate, compute_chunk
+
+#: Seconds to keep trying to reach a scheduler given by address.
+CONNECT_TIMEOUT = 10.0
+
+
+def _client(scheduler: Any, stack: contextlib.ExitStack):
+    try:
+        from dask.distributed import Client, LocalCluster
+    except ImportError:  # pragma: no cover - depends on the environment
+        raise ValueError("Dask is not installed: pip install 'gapvib[dask]'") from None
+    if isinstance(scheduler, Client):
+        return scheduler
+    if scheduler == "local":
+        cluster = stack.enter_context(LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+            dashboard_address=None))
+        return stack.enter_context(Client(cluster))
+    if isinstance(scheduler, str):
+        try:
+            return stack.enter_context(Client(scheduler, timeout=CONNECT_TIMEOUT))
+        except (OSError, TimeoutError) as err:
+            raise ValueError(f"cannot reach the Dask scheduler {scheduler!r}: {err}") from None
+    raise ValueError(f"scheduler must be an address, 'local' or a Client, got {scheduler!r}")
+
+
+def run_dask(cases: np.ndarray, settings: tuple, scheduler: Any, *, chunk: int = DEFAULT_CHUNK,
+             progress=None) -> dict[str, np.ndarray]:
+    """Run the blocks of ``cases`` as Dask tasks and gather them in order."""
+    from dask.distributed import as_completed
+
+    with contextlib.ExitStack() as stack:
+        client = _client(scheduler, stack)
+        starts = list(range(0, cases.shape[0], chunk))
+        futures = [client.submit(compute_chunk, cases[s:s + chunk], settings, pure=False)
+                   for s in starts]
+        index = {f.key: i for i, f in enumerate(futures)}
+        parts: list[dict | None] = [None] * len(futures)
+        done = 0
+        for future in as_completed(futures):
+            parts[index[future.key]] = future.result()
+            done += len(cases[starts[index[future.key]]:starts[index[future.key]] + chunk])
+            if progress is not None:
+                progress(done, cases.shape[0])
+        return _concatenate(parts)

@@ -1,0 +1,122 @@
+"""Amplitude-period maps from sweep Datasets (GUIDE section 3)."""
+
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+from scipy.interpolate import CubicSpline, PchipInterpolator
+
+#: Name of the regular amplitude axis and of the map variable in a sweep file (they must
+#: not clash with the per-cycle variable ``amplitude``).
+MAP_DIM = "map_amplitude"
+MAP_VAR = "map_period"
+#: Points of the default amplitude axis.
+DEFAULT_POINTS = 200
+INTERPOLATIONS = ("cubic", "pchip", "linear")
+
+
+def default_amplitude_axis(ds: xr.Dataset, num: int = DEFAULT_POINTS) -> np.ndarray:
+    """A regular amplitude axis [m] over the range of the cycles that have a period."""
+    amp = ds["amplitude"].where(np.isfinite(ds["period"])).values
+    finite = amp[np.isfinite(amp)]
+    if finite.size == 0:
+        return np.zeros(0)
+    return np.linspace(finite.min(), finite.max(), num)
+
+
+def period_map(ds: xr.Dataset, amplitude: np.ndarray | None = None, *,
+               interpolation: str = "cubic") -> xr.DataArray:
+    """The period as a function of amplitude, pooled over ``x0``, on a regular axis.
+
+    Free runs from rest are autonomous: every maximum restarts the motion a run started
+    there would have, so the per-cycle (amplitude, period) pairs of all cases that
+    differ only in x0 lie on one curve.  They are pooled along ``x0`` (and over the
+    cycles), sorted by amplitude and interpolated onto ``amplitude``, keeping every
+    other swept dimension.  The result is NaN outside the amplitudes the cases cover:
+    the union over cycle index i of the range of amplitude[i] across x0.
+
+    Parameters
+    ----------
+    ds : xarray.Dataset
+        A sweep (``sweep.run``) with per-cycle ``amplitude`` [m] and ``period`` [s].
+    amplitude : 1-D array, optional
+        The regular amplitude axis [m]; by default ``DEFAULT_POINTS`` points over the
+        covered range.
+    interpolation : {"cubic", "pchip", "linear"}
+        Interpolant through the pooled points.  ``cubic`` (not-a-knot spline) has an
+        error of about 0.013 h^4 max|T''''|, h the spacing of the pooled amplitudes: for
+        the paper's undamped case (k = 4, l = 1, amplitudes 1 to 3.25 m) an x0 axis of
+        1000 points over [1.5, 5] m (h = 1.75e-3 m) reproduces eq. 8 to about 1e-10;
+        ``linear`` errs by h^2 |T''| / 8 and needs h near 1e-5 m for 1e-9.  ``pchip``
+        keeps monotone data monotone, where the curve has kinks.
+
+    Returns
+    -------
+    xarray.DataArray
+        ``map_period`` [s] on (``map_amplitude``, other swept dims...).
+    """
+    if interpolation not in INTERPOLATIONS:
+        raise ValueError(f"interpolation must be one of {INTERPOLATIONS}, got "
+                         f"{interpolation!r}")
+    for name in ("amplitude", "period"):
+        if name not in ds or "cycle" not in ds[name].dims:
+            raise ValueError(f"the Dataset has no per-cycle '{name}': not a sweep result")
+    axis = default_amplitude_axis(ds) if amplitude is None else np.asarray(amplitude, float)
+    if axis.ndim != 1:
+        raise ValueError("amplitude must be a 1-D array")
+    pooled = [d for d in ("x0", "cycle") if d in ds["period"].dims]
+    others = [d for d in ds["period"].dims if d not in pooled]
+    amp = ds["amplitude"].transpose(*others, *pooled).values
+    per = ds["period"].transpose(*others, *pooled).values
+    other_shape = amp.shape[: len(others)]
+    amp = amp.reshape(int(np.prod(other_shape)), -1, ds.sizes["cycle"])
+    per = per.reshape(amp.shape)
+    result = np.full((len(axis), amp.shape[0]), np.nan)
+    for j in range(amp.shape[0]):
+        result[:, j] = _one_curve(amp[j], per[j], axis, interpolation)
+    coords = {MAP_DIM: (MAP_DIM, axis, {"units": "m", "long_name":
+                                        "amplitude (x_max - following x_min) / 2"})}
+    coords |= {d: ds[d] for d in others if d in ds.coords}
+    return xr.DataArray(
+        result.reshape(len(axis), *other_shape), dims=(MAP_DIM, *others), coords=coords,
+        name=MAP_VAR,
+        attrs={"units": "s", "long_name": "period at a given amplitude, pooled over x0",
+               "interpolation": interpolation})
+
+
+def _one_curve(amp: np.ndarray, per: np.ndarray, axis: np.ndarray, interpolation: str):
+    """Interpolate the pooled pairs (rows: cases along x0, columns: cycles)."""
+    ok = np.isfinite(amp) & np.isfinite(per)
+    out = np.full(len(axis), np.nan)
+    if not ok.any():
+        return out
+    covered = np.zeros(len(axis), bool)
+    for i in range(amp.shape[1]):
+        col = amp[ok[:, i], i]
+        if col.size:
+            covered |= (axis >= col.min()) & (axis <= col.max())
+    a, p = amp[ok], per[ok]
+    order = np.argsort(a, kind="stable")
+    a, p = a[order], p[order]
+    # pairs with the same amplitude (to rounding) are the same point of the curve
+    keep = np.concatenate(([True], np.diff(a) > 1e-12 * np.maximum(1.0, np.abs(a[1:]))))
+    groups = np.cumsum(keep) - 1
+    a = a[keep]
+    p = np.bincount(groups, weights=p) / np.bincount(groups)
+    if a.size == 1:
+        out[covered & (axis == a[0])] = p[0]
+        return out
+    if interpolation == "linear" or a.size < 4:
+        values = np.interp(axis, a, p)
+    elif interpolation == "pchip":
+        values = PchipInterpolator(a, p, extrapolate=False)(axis)
+    else:
+        values = CubicSpline(a, p, extrapolate=False)(axis)
+    out[covered] = values[covered]
+    return out
+
+
+def with_period_map(ds: xr.Dataset, amplitude: np.ndarray | None = None) -> xr.Dataset:
+    """The sweep with its amplitude-period map added (``map_period`` on ``map_amplitude``),
+    so that a file holds what its plot needs."""
+    return ds.assign({MAP_VAR: period_map(ds, amplitude)})

@@ -1,0 +1,36 @@
+"""A progress line on stderr: cases done, total, rate and time left."""
+
+from __future__ import annotations
+
+import sys
+import time
+from typing import TextIO
+
+
+class ProgressBar:
+    """Callable ``(done, total)`` that redraws one line at most every ``interval`` s."""
+
+    def __init__(self, label: str = "sweep", stream: TextIO | None = None,
+                 interval: float = 0.2, width: int = 24) -> None:
+        self.label = label
+        self.stream = sys.stderr if stream is None else stream
+        self.interval = interval
+        self.width = width
+        self.start = time.perf_counter()
+        self._last = -float("inf")
+
+    def __call__(self, done: int, total: int) -> None:
+        now = time.perf_counter()
+        if 0 < done < total and now - self._last < self.interval:
+            return
+        self._last = now
+        elapsed = max(now - self.start, 1e-9)
+        rate = done / elapsed
+        left = (total - done) / rate if rate > 0 else float("inf")
+        filled = int(self.width * done / max(total, 1))
+        bar = "#" * filled + "-" * (self.width - filled)
+        self.stream.write(f"\r{self.label} [{bar}] {done}/{total} cases  "
+                          f"{rate:,.0f} cases/s  {left:5.1f} s left ")
+        if done >= total:
+            self.stream.write("\n")
+        self.stream.flush()

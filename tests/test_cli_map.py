@@ -1,0 +1,140 @@
+"""`sweep map`: TOML sweep files, overrides, progress, bad input, interruption."""
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from sweep import config
+from sweep.cli import main
+
+
+def run_cli(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "sweep.cli", *args], capture_output=True,
+                          text=True, timeout=600, cwd=cwd)
+
+
+SMALL = """
+[params]
+c = 0.3
+[sweep]
+x0 = {start = 1.5, stop = 5.0, num = 12}
+l = [0.0, 1.0]
+[run]
+t_end = 30.0
+dt = 1e-3
+method = "exact"
+max_cycles = 20
+"""
+
+
+def test_map_from_a_toml_file(tmp_path):
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(SMALL)
+    out = tmp_path / "map.nc"
+    res = run_cli("map", str(cfg), "-o", str(out))
+    assert res.returncode == 0, res.stderr
+    assert "cases/s" in res.stderr and "24/24 cases" in res.stderr  # the progress bar
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["kind"] == "sweep" and ds.attrs["c"] == 0.3
+        assert list(ds.period.dims) == ["x0", "l", "cycle"]
+        assert ds.sizes["x0"] == 12 and ds.attrs["max_cycles"] == 20
+        assert "map_period" in ds and ds.map_period.dims == ("map_amplitude", "l")
+        assert np.isfinite(ds.map_period.values).any()
+
+
+def test_flags_override_the_file_and_quiet_is_quiet(tmp_path):
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(SMALL)
+    out = tmp_path / "map.nc"
+    res = run_cli("map", str(cfg), "--c", "0.1", "--t-end", "12", "--method", "rk4",
+                  "--dt", "0.01", "--quiet", "-o", str(out))
+    assert res.returncode == 0, res.stderr
+    assert "cases/s" not in res.stderr
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["c"] == 0.1 and ds.attrs["t_end"] == 12 and ds.attrs["method"] == "rk4"
+        assert ds.attrs["stepping"].startswith("fixed steps")
+
+
+def test_cases_table_gives_a_case_dimension(tmp_path):
+    cfg = tmp_path / "cases.toml"
+    cfg.write_text("[cases]\nx0 = [3.0, 2.5]\nffmax = [0.0, 0.9]\n[run]\nt_end = 30.0\n")
+    out = tmp_path / "cases.nc"
+    assert main(["map", str(cfg), "--quiet", "-o", str(out)]) == 0
+    with xr.open_dataset(out) as ds:
+        assert ds.period.dims == ("case", "cycle")
+        assert ds.period.values[0, 0] == pytest.approx(math.pi + 0.5, rel=1e-12)
+        assert list(ds.status.values) == ["moving", "stuck"]
+
+
+def test_bare_map_runs_the_built_in_default(tmp_path):
+    res = run_cli("map", "-o", "map.nc", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    with xr.open_dataset(tmp_path / "map.nc") as ds:
+        assert ds.sizes["x0"] == 200 and list(ds.l.values) == [0.0, 0.5, 1.0, 2.0]
+
+
+@pytest.mark.parametrize("text,needle", [
+    ("[sweep\nx0 = [1]", "is not valid TOML"),
+    ("[sweep]\nq = [1.0]", "unknown parameter [sweep] q"),
+    ("[sweep]\nx0 = []", "[sweep] x0 is empty"),
+    ("[sweep]\nx0 = ['a']", "[sweep] x0[0] must be a number"),
+    ("[sweep]\nx0 = {start = 1, stop = 2}", "must be a list or {start, stop, num}"),
+    ("[sweep]\nl = [1.0, -1.0]", "l[1] = -1: l must be >= 0"),
+    ("[params]\nk1 = -4\n[sweep]\nx0 = [1.0]", "k1 must be >= 0"),
+    ("[sweep]\nx0 = [1.0]\n[run]\nspeed = 3", "unknown key [run] speed"),
+    ("[sweep]\nx0 = [1.0]\n[run]\ndt = 0", "dt must be > 0"),
+    ("[params]\nc = 1", "give exactly one of [sweep]"),
+    ("[sweep]\nx0 = [1.0]\n[cases]\nx0 = [1.0]", "give exactly one of [sweep]"),
+    ("[plot]\nx = 1\n[sweep]\nx0 = [1.0]", "unknown table [plot]"),
+    ("[sweep]\nx0 = [1.0]\n[run]\nmethod = 'euler'", "method must be one of"),
+    ("[sweep]\nx0 = [1.0]\n[run]\nmax_cycles = 0", "max_cycles must be a whole number"),
+])
+def test_bad_sweep_files_one_line_exit_2_no_file(tmp_path, text, needle):
+    cfg = tmp_path / "bad.toml"
+    cfg.write_text(text)
+    out = tmp_path / "out.nc"
+    res = run_cli("map", str(cfg), "--quiet", "-o", str(out))
+    assert res.returncode == 2, res.stderr
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and needle in lines[0], res.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]
+
+
+def test_missing_sweep_file(tmp_path):
+    res = run_cli("map", str(tmp_path / "none.toml"), "-o", str(tmp_path / "o.nc"))
+    assert res.returncode == 2 and "cannot read sweep file" in res.stderr
+
+
+def test_default_definition_parses():
+    d = config.load(None)
+    assert list(d.axes) == ["x0", "l"] and d.params == {"c": 0.3}
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupted_sweep_leaves_no_file(tmp_path, sig):
+    # long enough to be interrupted: rk4 at a small dt, about 0.1 s a case
+    cfg = tmp_path / "long.toml"
+    cfg.write_text("[sweep]\nx0 = {start = 1.5, stop = 5.0, num = 2000}\n"
+                   "[run]\nt_end = 100.0\ndt = 1e-4\nmethod = 'rk4'\n")
+    out = tmp_path / "long.nc"
+    proc = subprocess.Popen([sys.executable, "-m", "sweep.cli", "map", str(cfg), "-o",
+                             str(out), "--threads", "1"], stderr=subprocess.PIPE, text=True)
+    # wait for the first progress report after a block: the sweep is under way
+    deadline = time.time() + 120
+    buf = ""
+    while time.time() < deadline and proc.poll() is None and "] 0/2000 cases" not in buf:
+        buf += proc.stderr.read(1)
+    assert "] 0/2000 cases" in buf
+    time.sleep(1.0)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode != 0
+    assert "interrupted" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml"]
