@@ -18,3 +18,15 @@ def test_paper_cases_script_writes_three_files(tmp_path, monkeypatch):
     with xr.open_dataset(tmp_path / "case_C.nc") as ds:
         assert ds.attrs["ffmax"] == 0.9 and ds.status.item() == "stuck"
         assert np.isfinite(ds.x.values).all()
+
+
+def test_paper_maps_script_writes_maps_and_pictures(tmp_path, monkeypatch):
+    import matplotlib.image as mpimg
+
+    monkeypatch.setattr(sys, "argv", ["paper_maps.py", str(tmp_path)])
+    runpy.run_path(str(SCRIPTS / "paper_maps.py"), run_name="__main__")
+    for name in ("clearance", "damping", "friction"):
+        with xr.open_dataset(tmp_path / f"map_{name}.nc") as ds:
+            assert ds.attrs["kind"] == "sweep" and "map_period" in ds
+        img = mpimg.imread(tmp_path / f"map_{name}.png")
+        assert img.shape[0] > 200 and img[..., :3].std() > 0.05  # not blank

@@ -112,7 +112,8 @@ def test_file_round_trip_carries_the_metadata(tmp_path):
 
 
 def test_period_map_reproduces_eq8_as_a_function_of_amplitude():
-    x0 = np.linspace(1.5, 5.0, 1000)
+    # the docstring's claim: 500 x0 points over [1.5, 5] m give better than 1e-9
+    x0 = np.linspace(1.5, 5.0, 500)
     ds = run({"x0": x0, "l": [1.0]}, t_end=30.0, max_cycles=2)
     amp = np.linspace(1.1, 3.2, 57)
     pm = period_map(ds, amp)
