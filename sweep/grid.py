@@ -31,6 +31,7 @@ DEFAULT_MAX_CYCLES = 100
 DEFAULT_CHUNK = 2048
 CHUNK_SECONDS = 0.25
 _FIRST_CHUNK = 16
+_MAX_CHUNK = 4096  # bounds the reused per-cycle work buffer (and its page faults)
 MODES = ("grid", "zip")
 
 Progress = Callable[[int, int], None]
@@ -91,31 +92,49 @@ def _worst_case(cases: np.ndarray) -> Params:
     return Params(**dict(zip(CASE_COLUMNS[:6], row[:6])))
 
 
-def compute_chunk(cases: np.ndarray, settings: tuple) -> dict[str, np.ndarray]:
+def compute_chunk(cases: np.ndarray, settings: tuple,
+                  work: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Run a block of cases through the parallel kernel; returns its summaries.
 
     ``settings`` is (t_end, dt, n_regular, n_out, method code, max_cycles).  This is the
-    unit of work of the local run and of a Dask task alike.
+    unit of work of the local run and of a Dask task alike.  The per-cycle outputs are
+    filled in ``work`` (reused between blocks, so its pages are touched once) and
+    returned trimmed to the cycles this block has: memory grows with cases times the
+    cycles they have, never with the cycle limit or the steps.
     """
     t_end, dt, n_regular, n_out, method, max_cycles = settings
     n = cases.shape[0]
+    if work is None or work.shape[1] < n or work.shape[2] != max_cycles:
+        work = np.empty((N_PER_CYCLE, n, max_cycles))
+    per_cycle = work[:, :n]
     out = {
-        "per_cycle": np.empty((N_PER_CYCLE, n, max_cycles)),
         "n_cycles": np.empty(n, np.int64),
         "rest_time": np.empty(n),
         "rest_position": np.empty(n),
         "status": np.empty(n, np.int8),
         "event_limit_hit": np.empty(n, np.bool_),
     }
-    run_cases(cases, t_end, dt, n_regular, n_out, method, max_cycles, out["per_cycle"],
+    run_cases(cases, t_end, dt, n_regular, n_out, method, max_cycles, per_cycle,
               out["n_cycles"], out["rest_time"], out["rest_position"], out["status"],
               out["event_limit_hit"])
+    n_maxima = np.sum(~np.isnan(per_cycle[PER_CYCLE.index("x_max")]), axis=-1)
+    out["per_cycle"] = per_cycle[:, :, : int(n_maxima.max(initial=0))].copy()
     return out
 
 
 def _concatenate(parts: Sequence[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
-    return {key: np.concatenate([p[key] for p in parts], axis=1 if key == "per_cycle" else 0)
-            for key in parts[0]}
+    """Join blocks in order, padding their per-cycle outputs with NaN to a common width."""
+    width = max(1, max(p["per_cycle"].shape[2] for p in parts))
+    joined = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]
+              if key != "per_cycle"}
+    per_cycle = np.full((N_PER_CYCLE, len(joined["n_cycles"]), width), np.nan)
+    start = 0
+    for p in parts:
+        block = p["per_cycle"]
+        per_cycle[:, start:start + block.shape[1], : block.shape[2]] = block
+        start += block.shape[1]
+    joined["per_cycle"] = per_cycle
+    return joined
 
 
 @contextlib.contextmanager
@@ -146,18 +165,22 @@ def run_local(cases, settings, *, threads=None, chunk=None,
     with _threads(threads):
         size = _FIRST_CHUNK * numba.get_num_threads() if chunk is None else chunk
         start = 0
+        work = None
         if progress is not None:
             progress(0, n)
         while start < n:
             t0 = time.perf_counter()
-            parts.append(compute_chunk(cases[start:start + size], settings))
+            block = cases[start:start + size]
+            if work is None or work.shape[1] < len(block):
+                work = np.empty((N_PER_CYCLE, len(block), settings[5]))
+            parts.append(compute_chunk(block, settings, work))
             start += size
             if progress is not None:
                 progress(min(start, n), n)
             if chunk is None:
                 rate = size / max(time.perf_counter() - t0, 1e-6)
                 size = int(min(max(rate * CHUNK_SECONDS, numba.get_num_threads()),
-                               4 * size, 1 << 20))
+                               4 * size, _MAX_CHUNK))
     return _concatenate(parts)
 
 
@@ -249,9 +272,8 @@ def _dataset(results, axes, fixed, mode, settings, method) -> xr.Dataset:
         shape = [len(v) for v in axes.values()]
         coords = {name: (name, values, _input_attrs(name)) for name, values in axes.items()}
     per_cycle = results["per_cycle"]
-    n_maxima = np.sum(~np.isnan(per_cycle[PER_CYCLE.index("x_max")]), axis=-1)
-    n_slots = max(1, min(max_cycles, int(n_maxima.max(initial=0))))
-    per_cycle = per_cycle[:, :, :n_slots].reshape(N_PER_CYCLE, *shape, n_slots)
+    n_slots = per_cycle.shape[2]
+    per_cycle = per_cycle.reshape(N_PER_CYCLE, *shape, n_slots)
     coords["cycle"] = ("cycle", np.arange(n_slots),
                        {"units": "1", "long_name": "cycle index (counts the maxima)"})
     data = {name: ((*dims, "cycle"), per_cycle[j], CYCLE_ATTRS[name])

@@ -1,0 +1,155 @@
+"""Sweep throughput: cases per second for both steppers on 1 and 2 threads, peak memory,
+and scipy ``solve_ivp`` with event restarts on a sample, as a ratio measured in one run.
+
+    python scripts/bench_sweep.py [--cases 10000] [--scipy-sample 300] [--figure PATH]
+
+The cases are damped ones like the paper's case B: x0 in [1.5, 5] m times c in
+[0.1, 0.5] N s/m (a square grid), k1 = k2 = 4 N/m, l = 1 m, t_end = 30 s, dt = 1e-3 s.
+Each configuration runs in a fresh process, after a warm-up sweep that loads the
+compiled kernels, so its peak resident memory (ru_maxrss) is its own.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from baselines import scipy_events
+from bench_simulate import machine
+from sweep import run
+
+ROOT = Path(__file__).resolve().parents[1]
+T_END, DT = 30.0, 1e-3
+
+_CHILD = """
+import json, resource, sys, time
+import numpy as np
+from sweep import run
+n, method, threads = int(sys.argv[1]), sys.argv[2], int(sys.argv[3])
+side = int(round(n ** 0.5))
+axes = {"x0": np.linspace(1.5, 5.0, side), "c": np.linspace(0.1, 0.5, side)}
+run({"x0": [3.0, 2.0], "c": [0.3]}, method=method, threads=threads)  # load the kernels
+rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+t0 = time.perf_counter()
+ds = run(axes, method=method, threads=threads, t_end=%r, dt=%r)
+wall = time.perf_counter() - t0
+rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+print(json.dumps({"cases": side * side, "wall": wall, "rss_kib": rss, "rss0_kib": rss0,
+                  "cycles": int(ds.sizes["cycle"])}))
+""" % (T_END, DT)
+
+
+def child(n, method, threads):
+    out = subprocess.run([sys.executable, "-c", _CHILD, str(n), method, str(threads)],
+                         capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def scipy_sample(n, rtol, seed=0):
+    """Time per case and the turning-point times of a random sample of the grid."""
+    rng = np.random.default_rng(seed)
+    x0s = rng.uniform(1.5, 5.0, n)
+    cs = rng.uniform(0.1, 0.5, n)
+    t0 = time.perf_counter()
+    turning = [scipy_events(1.0, 4.0, 4.0, 1.0, c, 0.0, x0, 0.0, T_END, rtol=rtol, atol=rtol)[0]
+               for x0, c in zip(x0s, cs)]
+    return (time.perf_counter() - t0) / n, x0s, cs, turning
+
+
+def period_errors(x0s, cs, turning):
+    """Largest difference of per-cycle periods: project (exact) against scipy."""
+    ds = run({"x0": x0s, "c": cs}, mode="zip", t_end=T_END, dt=DT)
+    worst = 0.0
+    for i, tp in enumerate(turning):
+        # viscous damping only: turning points alternate, from the maximum at t = 0
+        ref = np.diff([q[0] for q in tp][::2])
+        n = min(len(ref), int(ds.n_cycles[i]))
+        if n:
+            worst = max(worst, float(np.max(np.abs(ds.period.values[i, :n] - ref[:n]))))
+    return worst
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cases", type=int, default=10_000)
+    parser.add_argument("--scipy-sample", type=int, default=300)
+    parser.add_argument("--figure", default=str(ROOT / "docs" / "bench-sweep.png"))
+    args = parser.parse_args(argv)
+    print(f"# bench_sweep: {machine()}")
+    print(f"# {args.cases} case-B-like cases (x0 x c grid), t_end = {T_END} s, dt = {DT} s")
+    rows = []
+    for method in ("exact", "rk4"):
+        for threads in (1, 2):
+            r = child(args.cases, method, threads)
+            r |= {"method": method, "threads": threads, "rate": r["cases"] / r["wall"]}
+            rows.append(r)
+    mem = [child(n, "exact", 2) for n in (args.cases, 4 * args.cases)]
+    sample = {}
+    for rtol in (1e-10, 1e-13):
+        per_case, x0s, cs, turning = scipy_sample(args.scipy_sample, rtol)
+        sample[rtol] = (per_case, period_errors(x0s, cs, turning))
+    # our rk4 against our exact on the same sample (accuracy of the rk4 sweep)
+    rng = np.random.default_rng(0)
+    x0s, cs = rng.uniform(1.5, 5.0, args.scipy_sample), rng.uniform(0.1, 0.5, args.scipy_sample)
+    ex = run({"x0": x0s, "c": cs}, mode="zip", t_end=T_END, dt=DT)
+    rk = run({"x0": x0s, "c": cs}, mode="zip", t_end=T_END, dt=DT, method="rk4")
+    rk_err = float(np.nanmax(np.abs(rk.period.values - ex.period.values)))
+
+    best_scipy = 1.0 / sample[1e-13][0]
+    print("\n| stepper | threads | cases/s | time for all | peak RSS | ratio to scipy "
+          "(rtol 1e-13) | period error |")
+    print("|---|---|---|---|---|---|---|")
+    for r in rows:
+        err = "reference" if r["method"] == "exact" else f"{rk_err:.1e} s vs exact"
+        print(f"| {r['method']} ({'event to event' if r['method'] == 'exact' else 'dt steps'})"
+              f" | {r['threads']} | {r['rate']:,.0f} | {r['wall']:.2f} s | "
+              f"{r['rss_kib'] / 1024:.0f} MiB | {r['rate'] / best_scipy:,.0f}x | {err} |")
+    for rtol, (per_case, err) in sample.items():
+        print(f"| scipy DOP853 + event restarts, rtol={rtol:g} (sample of "
+              f"{args.scipy_sample}) | 1 | {1 / per_case:,.1f} | "
+              f"{per_case * args.cases:.0f} s (extrapolated) | - | "
+              f"{(1 / per_case) / best_scipy:.2f}x | {err:.1e} s vs exact |")
+    print("\nmemory (exact, 2 threads): "
+          + "; ".join(f"{m['cases']} cases: peak RSS {m['rss_kib'] / 1024:.0f} MiB "
+                      f"(before the sweep {m['rss0_kib'] / 1024:.0f} MiB), "
+                      f"{m['cycles']} cycle slots" for m in mem))
+    grow = (mem[1]["rss_kib"] - mem[0]["rss_kib"]) * 1024 / (mem[1]["cases"] - mem[0]["cases"])
+    print(f"growth: {grow:,.0f} bytes per case (8 per-cycle float64 outputs x "
+          f"{mem[0]['cycles']} cycles = {8 * 8 * mem[0]['cycles']} bytes, plus work arrays)")
+    if args.figure:
+        plot(rows, sample, args)
+        print(f"figure: {args.figure}")
+
+
+def plot(rows, sample, args):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = [f"{r['method']}\n{r['threads']} thr" for r in rows]
+    rates = [r["rate"] for r in rows]
+    for rtol, (per_case, _) in sample.items():
+        labels.append(f"scipy\nrtol {rtol:g}")
+        rates.append(1 / per_case)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.bar(labels, rates, color=["C0", "C0", "C1", "C1", "C2", "C2"])
+    ax.set_yscale("log")
+    ax.set_ylabel("cases per second")
+    ax.set_title(f"{args.cases} damped cases (t_end = {T_END:g} s)", fontsize=10)
+    for i, v in enumerate(rates):
+        ax.text(i, v * 1.15, f"{v:,.0f}", ha="center", fontsize=8)
+    ax.set_ylim(top=max(rates) * 5)
+    fig.tight_layout()
+    Path(args.figure).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(args.figure, dpi=120)
+
+
+if __name__ == "__main__":
+    main()
