@@ -44,6 +44,7 @@ CYCLE_LIMIT = 3
 MOVING = 4
 
 _MAX_ROOT_ITERATIONS = 200
+_EPS = 2.220446049250313e-16
 
 
 @njit(cache=True)
@@ -107,14 +108,14 @@ def find_root(method, r, x0, v0, velocity, target, lo, hi):
             lo = t
         else:
             hi = t
-        if hi - lo <= 4.0 * 2.220446049250313e-16 * hi:
-            break
         df = acceleration(r, x, v) if velocity else v
+        if df != 0.0 and abs(f / df) <= 2.0 * _EPS * abs(t):
+            return t  # the Newton step is below the resolution of t
         t_new = t - f / df if df != 0.0 else lo - 1.0
         if not (lo < t_new < hi):
             t_new = 0.5 * (lo + hi)
-        if t_new == t:
-            break
+        if hi - lo <= 4.0 * _EPS * hi:
+            return t_new
         t = t_new
     return t
 
