@@ -6,7 +6,8 @@ and scipy ``solve_ivp`` with event restarts on a sample, as a ratio measured in 
 The cases are damped ones like the paper's case B: x0 in [1.5, 5] m times c in
 [0.1, 0.5] N s/m (a square grid), k1 = k2 = 4 N/m, l = 1 m, t_end = 30 s, dt = 1e-3 s.
 Each configuration runs in a fresh process, after a warm-up sweep that loads the
-compiled kernels, so its peak resident memory (ru_maxrss) is its own.
+compiled kernels, so its peak resident memory (ru_maxrss) is its own; exact sweeps are
+timed as the median of three (the Dataset's construction included).
 """
 
 from __future__ import annotations
@@ -36,9 +37,12 @@ side = int(round(n ** 0.5))
 axes = {"x0": np.linspace(1.5, 5.0, side), "c": np.linspace(0.1, 0.5, side)}
 run({"x0": [3.0, 2.0], "c": [0.3]}, method=method, threads=threads)  # load the kernels
 rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-t0 = time.perf_counter()
-ds = run(axes, method=method, threads=threads, t_end=%r, dt=%r)
-wall = time.perf_counter() - t0
+walls = []
+for _ in range(3 if method == "exact" else 1):  # exact sweeps are short: median of 3
+    t0 = time.perf_counter()
+    ds = run(axes, method=method, threads=threads, t_end=%r, dt=%r)
+    walls.append(time.perf_counter() - t0)
+wall = sorted(walls)[len(walls) // 2]
 rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
 print(json.dumps({"cases": side * side, "wall": wall, "rss_kib": rss, "rss0_kib": rss0,
                   "cycles": int(ds.sizes["cycle"])}))
