@@ -160,19 +160,26 @@ def plot(results, path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, len(results), figsize=(5 * len(results), 4.2), sharey=True)
+    fig, axes = plt.subplots(1, len(results), figsize=(5 * len(results), 4.6), sharey=True)
+    methods = list(dict.fromkeys(r["method"] for rows in results.values() for r in rows))
+    markers = dict(zip(methods, "o^sDvP*X"))
     for ax, (name, rows) in zip(axes, results.items()):
         for r in rows:
             err = r["e_tp"] if not np.isnan(r["e_tp"]) else r["e_x"]
-            if np.isnan(err):
+            i = methods.index(r["method"])
+            if np.isnan(err):  # hit the cap: drawn at the cap, at the top
+                ax.annotate("cap", (r["wall"], 1e-3), color=f"C{i}", fontsize=8)
                 continue
-            ax.loglog(r["wall"], max(err, 1e-16), "o", label=r["method"])
+            ax.loglog(r["wall"], max(err, 1e-16), markers[r["method"]], color=f"C{i}",
+                      ms=7, label=r["method"])
         ax.set_title(f"case {name}")
         ax.set_xlabel("wall time per run [s]")
         ax.grid(True, which="both", alpha=0.3)
-    axes[0].set_ylabel("largest error (turning-point time [s], else x [m])")
-    axes[-1].legend(fontsize=7, loc="upper right")
-    fig.tight_layout()
+    axes[0].set_ylabel("largest error: turning-point time [s] (else x [m])")
+    handles = [plt.Line2D([], [], ls="", marker=markers[m], color=f"C{i}", label=m)
+               for i, m in enumerate(methods)]
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.14, 1, 1))
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=120)
 

@@ -17,7 +17,7 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, fields
 
-from numba import njit
+from numba import njit, vectorize
 
 #: Parameter names in the paper's order, with units and long names (CF attributes).
 PARAMETER_INFO: dict[str, tuple[str, str]] = {
@@ -142,9 +142,9 @@ def active_spring(region, k1, k2, l):
     return 0.0, 0.0
 
 
-@njit(cache=True)
+@vectorize(["float64(float64, float64, float64, float64)"], cache=True)
 def spring_force(x, k1, k2, l):
-    """Fs(x) [N], paper eqs. 2-4."""
+    """Fs(x) [N], paper eqs. 2-4 (a ufunc: scalars in kernels, arrays elsewhere)."""
     if x > l:
         return -k1 * (x - l)
     if x < 0.0:

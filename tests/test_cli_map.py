@@ -138,3 +138,15 @@ def test_an_interrupted_sweep_leaves_no_file(tmp_path, sig):
     assert proc.returncode != 0
     assert "interrupted" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml"]
+
+
+def test_map_on_a_local_cluster_equals_the_local_run(tmp_path):
+    pytest.importorskip("dask.distributed")
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(SMALL)
+    local, dask = tmp_path / "local.nc", tmp_path / "dask.nc"
+    assert main(["map", str(cfg), "--quiet", "-o", str(local)]) == 0
+    res = run_cli("map", str(cfg), "--quiet", "--local-cluster", "-o", str(dask))
+    assert res.returncode == 0, res.stderr
+    with xr.open_dataset(local) as a, xr.open_dataset(dask) as b:
+        xr.testing.assert_identical(a.load(), b.load())

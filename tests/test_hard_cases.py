@@ -248,3 +248,16 @@ def test_the_event_bound_stops_a_run_and_says_so(driver):
         args = args + (1000001,)
     log, n_ev, status, _, _, limit_hit = driver(*args, empty, empty, empty, 10, 2**62)
     assert limit_hit and n_ev <= 11
+
+
+@pytest.mark.parametrize("method", METHODS)
+def test_a_creep_that_decays_into_subnormals_stays_finite_and_creeping(method):
+    # c = 0.01 in the gap: v0 e^{-t c / m} is below 1e-300 after about 6.9e4 s
+    p = Params(c=0.01)
+    ds = simulate(p, 0.5, 0.001, t_end=8e4, dt=1.0 if method == "exact" else 0.5,
+                  method=method)
+    assert ds.status.item() == "creeping" and np.isnan(float(ds.rest_time))
+    assert float(ds.rest_position) == pytest.approx(0.6, rel=1e-12)
+    assert_finite(ds)
+    assert ds.v.values[-1] == 0.0 or abs(ds.v.values[-1]) < 1e-300
+    assert ds.x.values[-1] == pytest.approx(0.6, rel=1e-12)

@@ -21,6 +21,9 @@ from .regions import acceleration, closed_form, make_region, step_map
 
 #: Samples advanced by the step map between two evaluations of the closed form.
 _REANCHOR = 256
+#: A velocity below this is flushed to zero for the arithmetic of later samples: a
+#: viscous creep decays into subnormal numbers, which are tens of times slower.
+_TINY = 1e-300
 
 
 @njit(cache=True)
@@ -100,6 +103,8 @@ def _fill_segment(r, x0, v0, t0_hi, t0_lo, t_stop, k, n_regular, dt, t_end, xs, 
         stop = min(n_regular, k + _REANCHOR)
         while k < stop and k * dt < t_stop:
             u, v = u + (d11 * u + d12 * v + b1), v + (d21 * u + d22 * v + b2)
+            if abs(v) < _TINY:
+                v = 0.0
             x = u + shift
             xs[k] = x
             vs[k] = v
@@ -201,7 +206,7 @@ def run_rk4(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, n_out, xs, vs,
         t_k = _sample_time(k, n_regular, dt, t_end)
         tau, kind, x_e, v_e = locate(RK4, r, region, l, x, v, (t_k - t_hi) - t_lo)
         if kind == NO_EVENT:
-            x, v = x_e, v_e
+            x, v = x_e, (v_e if abs(v_e) >= _TINY else 0.0)
             t_hi, t_lo = t_k, 0.0
             if store:
                 xs[k] = x

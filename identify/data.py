@@ -1,0 +1,123 @@
+"""Measured or simulated signals in: CSV or netCDF, checked (GUIDE sections 4 and 6)."""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+#: Relative spread of the time steps above which sampling counts as non-uniform.
+UNIFORM_TOLERANCE = 1e-6
+
+
+@dataclass(frozen=True)
+class Signals:
+    """Checked signals: time t [s], displacement x [m], acceleration a [m/s^2] and,
+    optionally, velocity v [m/s]; all 1-D float arrays of one length."""
+
+    t: np.ndarray
+    x: np.ndarray
+    a: np.ndarray
+    v: np.ndarray | None = None
+
+    @property
+    def dt(self) -> float:
+        """The (uniform) sampling step [s]."""
+        return float((self.t[-1] - self.t[0]) / (len(self.t) - 1))
+
+
+def check_signals(t, x, a, v=None, *, min_samples: int = 8) -> Signals:
+    """Validate arrays; ValueError names the problem (one line)."""
+    arrays = {"t": t, "x": x, "a": a} | ({} if v is None else {"v": v})
+    checked = {}
+    for name, values in arrays.items():
+        try:
+            arr = np.asarray(values, dtype=float)
+        except (TypeError, ValueError):
+            raise ValueError(f"{name} is not numeric") from None
+        if arr.ndim != 1:
+            raise ValueError(f"{name} must be 1-D, got shape {arr.shape}")
+        bad = ~np.isfinite(arr)
+        if bad.any():
+            i = int(np.argmax(bad))
+            raise ValueError(f"{name} has {int(bad.sum())} NaN or inf values (first at "
+                             f"sample {i})")
+        checked[name] = arr
+    lengths = {name: len(arr) for name, arr in checked.items()}
+    if len(set(lengths.values())) != 1:
+        raise ValueError("mismatched lengths: " + ", ".join(f"{k} {n}" for k, n in
+                                                            lengths.items()))
+    n = lengths["t"]
+    if n < min_samples:
+        raise ValueError(f"{n} samples are fewer than the {min_samples} the fit needs "
+                         "(more than its unknowns)")
+    steps = np.diff(checked["t"])
+    if np.any(steps <= 0):
+        i = int(np.argmax(steps <= 0))
+        kind = "duplicated" if steps[i] == 0 else "decreasing"
+        raise ValueError(f"time must be strictly increasing: {kind} at sample {i + 1} "
+                         f"(t = {checked['t'][i + 1]:g} s)")
+    spread = (steps.max() - steps.min()) / steps.mean()
+    if spread > UNIFORM_TOLERANCE:
+        raise ValueError(f"time is not uniformly sampled (steps from {steps.min():g} to "
+                         f"{steps.max():g} s); resample onto a uniform grid first")
+    return Signals(checked["t"], checked["x"], checked["a"], checked.get("v"))
+
+
+def load(path: str | Path, *, time: str = "t", x: str = "x", a: str = "a",
+         v: str | None = "v") -> Signals:
+    """Read signals from a CSV file (header row) or a netCDF file.
+
+    In a netCDF file the time is the variable or coordinate ``time`` (as ``sweep
+    simulate`` writes it) unless ``time`` names another; ``v`` is used when present.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise ValueError(f"no such file: {str(path)!r}")
+    if path.suffix.lower() in (".nc", ".nc4", ".netcdf", ".cdf"):
+        return _load_netcdf(path, time, x, a, v)
+    return _load_csv(path, time, x, a, v)
+
+
+def _load_csv(path, time, x, a, v):
+    try:
+        with path.open(newline="") as f:
+            reader = csv.reader(f)
+            header = [h.strip() for h in next(reader)]
+            rows = [row for row in reader if row]
+    except (OSError, UnicodeDecodeError, StopIteration, csv.Error) as err:
+        raise ValueError(f"cannot read {str(path)!r} as CSV: {err}") from None
+    wanted = {"time": time, "x": x, "a": a}
+    missing = [col for col in wanted.values() if col not in header]
+    if missing:
+        raise ValueError(f"{str(path)!r} has no column {missing[0]!r} (columns: "
+                         f"{', '.join(header)})")
+    columns = {}
+    for key, col in list(wanted.items()) + ([("v", v)] if v in header else []):
+        j = header.index(col)
+        try:
+            columns[key] = np.array([float(row[j]) for row in rows])
+        except (ValueError, IndexError):
+            raise ValueError(f"column {col!r} of {str(path)!r} has a value that is not a "
+                             "number or a short row") from None
+    return check_signals(columns["time"], columns["x"], columns["a"], columns.get("v"))
+
+
+def _load_netcdf(path, time, x, a, v):
+    import xarray as xr
+
+    try:
+        ds = xr.open_dataset(path)
+    except Exception as err:  # netCDF4 raises its own errors
+        raise ValueError(f"{str(path)!r} is not a readable netCDF file ({err})") from None
+    with ds:
+        time_name = "time" if time == "t" and "t" not in ds.variables else time
+        for name in (time_name, x, a):
+            if name not in ds.variables:
+                raise ValueError(f"{str(path)!r} has no variable {name!r} (has: "
+                                 f"{', '.join(map(str, ds.variables))})")
+        has_v = v is not None and v in ds.variables
+        return check_signals(ds[time_name].values, ds[x].values, ds[a].values,
+                             ds[v].values if has_v else None)
