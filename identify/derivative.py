@@ -3,11 +3,12 @@ from the estimated noise level and the sampling step."""
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import savgol_coeffs, savgol_filter
+from scipy.signal import oaconvolve, savgol_coeffs
 
 #: Polynomial order of the local fits.
 POLYORDER = 3
@@ -46,23 +47,40 @@ def noise_level(signal: np.ndarray) -> float:
     return float(1.4826 * np.median(np.abs(d4 - np.median(d4))) / _D4)
 
 
+@functools.lru_cache(maxsize=256)
+def _coeffs(window: int, deriv: int, dt: float) -> np.ndarray:
+    return savgol_coeffs(window, POLYORDER, deriv=deriv, delta=dt)
+
+
 def derivative_gain(window: int, dt: float) -> float:
     """Factor from noise on x [m] to noise on the estimated v [m/s]."""
-    h = savgol_coeffs(window, POLYORDER, deriv=1, delta=dt, use="dot")
+    h = _coeffs(window, 1, dt)
     return float(np.sqrt(np.sum(h * h)))
 
 
-def estimate_velocity(x: np.ndarray, dt: float) -> VelocityEstimate:
-    """Estimate v from x sampled every dt [s]; the window follows the noise level."""
-    sigma = noise_level(x)
+def savgol(x: np.ndarray, window: int, deriv: int, dt: float) -> np.ndarray:
+    """Savitzky-Golay filter by overlap-add convolution (O(n log window)).  The first and
+    last window // 2 samples are not reliable (the fit excludes them)."""
+    return oaconvolve(x, _coeffs(window, deriv, dt), mode="same")
+
+
+def choose_window(x: np.ndarray, dt: float, sigma: float) -> int:
+    """Smallest window whose noise in v is at most NOISE_FRACTION of rms(v)."""
     largest = min(MAX_WINDOW, len(x) - (1 - len(x) % 2))
     window = MIN_WINDOW
     if sigma > 0.0:
-        rough = savgol_filter(x, min(largest, 51) | 1, POLYORDER, deriv=1, delta=dt)
+        rough = savgol(x, min(largest, 51) | 1, 1, dt)
         target = NOISE_FRACTION * float(np.sqrt(np.mean(rough * rough)))
         while window < largest and sigma * derivative_gain(window, dt) > target:
             window = min(largest, int(window * 1.25) | 1)
-    window = max(POLYORDER + 2 | 1, min(window, largest))
-    v = savgol_filter(x, window, POLYORDER, deriv=1, delta=dt, mode="interp")
-    xs = savgol_filter(x, window, POLYORDER, deriv=0, mode="interp")
-    return VelocityEstimate(v, xs, window, sigma, sigma * derivative_gain(window, dt))
+    return max(POLYORDER + 2 | 1, min(window, largest))
+
+
+def estimate_velocity(x: np.ndarray, dt: float, window: int | None = None) -> VelocityEstimate:
+    """Estimate v from x sampled every dt [s]; the window follows the noise level
+    unless given."""
+    sigma = noise_level(x)
+    if window is None:
+        window = choose_window(x, dt, sigma)
+    return VelocityEstimate(savgol(x, window, 1, dt), savgol(x, window, 0, dt), window,
+                            sigma, sigma * derivative_gain(window, dt))

@@ -162,7 +162,7 @@ def region_force(x, v, s, k, xo, c, ffmax):
     return -k * (x - xo) - c * v - s * ffmax
 
 
-@njit(cache=True)
+@vectorize(["boolean(float64, float64)"], cache=True)
 def sticks(force, ffmax):
     """The stick rule at v = 0: True when |force| <= ffmax (eq. 9, with <=)."""
     return abs(force) <= ffmax

@@ -1,0 +1,24 @@
+"""Identification of k1, k2, l, c, ffmax and the gap's position from x-a trajectories.
+
+Public API: :func:`fit`, :func:`fit_dataset`, :func:`load`, :class:`FitResult`.
+"""
+
+from sweep._version import __version__
+
+from .data import load
+from .fit import fit
+from .result import Estimate, FitResult
+
+
+def fit_dataset(ds, **kwargs) -> FitResult:
+    """Fit a Dataset written by ``sweep simulate`` (time, x, a and v; m from its
+    attributes unless given)."""
+    for name in ("time", "x", "a"):
+        if name not in ds.variables:
+            raise ValueError(f"the Dataset has no variable {name!r}: not a simulation")
+    kwargs.setdefault("m", float(ds.attrs.get("m", 1.0)))
+    v = ds["v"].values if "v" in ds.variables and kwargs.pop("use_v", True) else None
+    return fit(ds["time"].values, ds["x"].values, ds["a"].values, v, **kwargs)
+
+
+__all__ = ["Estimate", "FitResult", "__version__", "fit", "fit_dataset", "load"]
