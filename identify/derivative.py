@@ -34,8 +34,7 @@ class VelocityEstimate:
         return (f"v estimated from x by a Savitzky-Golay differentiator (order {POLYORDER}, "
                 f"window {self.window} samples), chosen so that its noise, "
                 f"{self.noise_v:.3g} m/s from the estimated noise of x "
-                f"({self.noise_x:.3g} m), is at most {NOISE_FRACTION:.1%} of rms(v); x "
-                "smoothed by the same filter")
+                f"({self.noise_x:.3g} m), is at most {NOISE_FRACTION:.1%} of rms(v)")
 
 
 def noise_level(signal: np.ndarray) -> float:

@@ -171,7 +171,7 @@ def point_fit(prep: Prepared) -> tuple[FitResult, Variant]:
     names, p, J, r = joint_refine(prep, best)
     sse = float(r @ r)
     cov = np.linalg.pinv(J.T @ J) * (sse / max(n_used - len(p), 1))
-    result = FitResult(m=prep.m, velocity=prep.velocity)
+    result = FitResult(m=prep.m, velocity=prep.velocity, v_used=prep.v, used=prep.used)
     y = prep.y[prep.used]
     result.rms_a = math.sqrt(sse / n_used) / prep.m
     result.r2 = 1.0 - sse / float(np.sum((y - y.mean()) ** 2))

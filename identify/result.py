@@ -57,7 +57,10 @@ class FitResult:
     intervals: str = ""
     model_selection: dict[str, dict] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
-    _internal: dict = field(default_factory=dict, repr=False)
+    output_error: dict[str, float] | None = None
+    #: The velocity the fit used [m/s] and the mask of samples in the residual.
+    v_used: Any = field(default=None, repr=False)
+    used: Any = field(default=None, repr=False)
 
     def __getitem__(self, name: str) -> Estimate:
         return self.params[name]
@@ -77,6 +80,8 @@ class FitResult:
             "units": dict(PARAMETERS) | {"m": "kg", "rms_a": "m/s2"},
             "notes": list(self.notes),
         }
+        if self.output_error is not None:
+            out["output_error"] = {k: _num(v) for k, v in self.output_error.items()}
         return out
 
     def to_json(self, path: str | Path | None = None) -> str:

@@ -1,0 +1,87 @@
+"""The ``identify`` command: argument parsing only, over ``identify.fit``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+
+from sweep._version import __version__
+
+from .data import load
+from .fit import DEFAULT_BOOT, INTERVALS, fit
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str) -> None:  # noqa: D102 - argparse's hook
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def _build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="identify",
+                description="Fit k1, k2, l, c, ffmax and the gap's position to measured or "
+                            "simulated x-a data (CSV with a header row, or netCDF).")
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__} (gapvib)")
+    p.add_argument("data", metavar="DATA", help="CSV (columns t,x,a[,v]) or netCDF file")
+    p.add_argument("-o", "--output", required=True, metavar="FIT.json",
+                   help="JSON file for the estimates")
+    p.add_argument("--m", type=float, default=None, metavar="KG",
+                   help="mass [kg] (default: the file's attribute m, else 1)")
+    p.add_argument("--time-col", default="t", help="name of the time column (default t)")
+    p.add_argument("--x-col", default="x", help="name of the displacement column (default x)")
+    p.add_argument("--a-col", default="a", help="name of the acceleration column (default a)")
+    p.add_argument("--v-col", default="v", help="name of the velocity column, used when "
+                                                "present (default v)")
+    p.add_argument("--no-v", action="store_true",
+                   help="ignore a velocity column and estimate v from x")
+    p.add_argument("--intervals", choices=INTERVALS, default="bootstrap",
+                   help="interval method (default bootstrap over noise)")
+    p.add_argument("--n-boot", type=int, default=DEFAULT_BOOT, help="bootstrap refits")
+    p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap's noise")
+    p.add_argument("--output-error", action="store_true",
+                   help="also refine by output error (simulate and match x(t))")
+    p.add_argument("--plot", metavar="FIT.png",
+                   help="write the x-a trajectory with the fitted force law and residuals")
+    return p
+
+
+def _mass(path, given):
+    if given is not None:
+        return given
+    if str(path).lower().endswith((".nc", ".nc4", ".cdf")):
+        import xarray as xr
+
+        with xr.open_dataset(path) as ds:
+            return float(ds.attrs.get("m", 1.0))
+    return 1.0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``identify`` console command; returns the exit status."""
+    args = _build_parser().parse_args(argv)
+    try:
+        sig = load(args.data, time=args.time_col, x=args.x_col, a=args.a_col,
+                   v=None if args.no_v else args.v_col)
+        result = fit(sig.t, sig.x, sig.a, sig.v, m=_mass(args.data, args.m),
+                     intervals=args.intervals, n_boot=args.n_boot, seed=args.seed,
+                     output_error=args.output_error)
+        result.to_json(args.output)
+        print(result.table())
+        if args.plot:
+            import matplotlib
+
+            matplotlib.use("Agg")
+            from .plot import fit_diagnostics
+
+            fit_diagnostics(result, sig.t, sig.x, sig.a).savefig(args.plot, dpi=120)
+    except ValueError as err:
+        print(f"identify: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("identify: interrupted", file=sys.stderr)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

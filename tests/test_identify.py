@@ -1,0 +1,265 @@
+"""Identification on data made by the simulator from known parameters (GUIDE section 6).
+
+Every record is sampled at dt = 1e-3 s over t in [0, 30] s (the coverage test: 5 s),
+with fixed seeds; the fit never sees its own output.
+"""
+
+import json
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import xarray as xr
+
+import identify
+from identify.design import regressors
+from sweep import Params, simulate
+from sweep.model import spring_force
+
+# name: (params, x0 in the data's coordinates, gap position)
+CASES = {
+    "A": (Params(), 3.0, 0.0),
+    "B": (Params(c=0.3), 3.0, 0.0),
+    "C": (Params(ffmax=0.9), 3.0, 0.0),
+    "asym": (Params(m=2.0, k1=9.0, k2=2.0, l=1.1, c=0.1, ffmax=0.3), 2.9, -0.4),
+}
+NAMES = ("k1", "k2", "l", "c", "ffmax", "x_gap")
+
+
+def record(name, t_end=30.0):
+    p, x0, gap = CASES[name]
+    ds = simulate(p, x0 - gap, 0.0, t_end=t_end, dt=1e-3)
+    return p, gap, ds.time.values, ds.x.values + gap, ds.a.values, ds.v.values
+
+
+def truth(p, gap):
+    return {"k1": p.k1, "k2": p.k2, "l": p.l, "c": p.c, "ffmax": p.ffmax, "x_gap": gap}
+
+
+def scale(name, p, a):
+    """Natural scale for a parameter whose true value is 0."""
+    return {"c": 2 * math.sqrt(max(p.k1, p.k2) * p.m), "ffmax": p.m * np.max(np.abs(a)),
+            "x_gap": p.l}.get(name, 1.0)
+
+
+def check(result, p, gap, a, tol):
+    for name, true in truth(p, gap).items():
+        est = result.value(name)
+        assert np.isfinite(est), name
+        if true == 0:
+            assert abs(est) <= tol[name] * scale(name, p, a), (name, est)
+        else:
+            assert est == pytest.approx(true, rel=tol[name]), (name, est)
+
+
+def noisy(x, a, seed, level=0.01):
+    rng = np.random.default_rng(seed)
+    return (x + level * np.sqrt(np.mean(x**2)) * rng.standard_normal(x.size),
+            a + level * np.sqrt(np.mean(a**2)) * rng.standard_normal(a.size))
+
+
+def test_regressors_are_the_force_law_of_sweep_model():
+    rng = np.random.default_rng(0)
+    x, v = rng.uniform(-3, 3, 200), rng.uniform(-2, 2, 200)
+    k1, k2, lo, hi, c, f = 9.0, 2.0, -0.4, 0.7, 0.1, 0.3
+    phi = regressors(x, v, lo, hi)
+    model = spring_force(x - lo, k1, k2, hi - lo) - c * v - f * np.sign(v)
+    np.testing.assert_allclose(phi @ [k1, k2, c, f], model, rtol=1e-13, atol=1e-13)
+
+
+@pytest.mark.parametrize("name", list(CASES))
+@pytest.mark.parametrize("given", [True, False], ids=["v given", "v estimated"])
+def test_noise_free_data_give_the_parameters(name, given):
+    p, gap, t, x, a, v = record(name)
+    result = identify.fit(t, x, a, v if given else None, m=p.m, intervals="wald")
+    tol = 1e-6 if given else 1e-3
+    check(result, p, gap, a, dict.fromkeys(NAMES, tol))
+
+
+@pytest.mark.parametrize("name", list(CASES))
+def test_one_percent_noise(name):
+    p, gap, t, x, a, _ = record(name)
+    xn, an = noisy(x, a, seed=7)
+    result = identify.fit(t, xn, an, None, m=p.m, intervals="wald")
+    check(result, p, gap, a, {"k1": 0.02, "k2": 0.02, "l": 0.02, "x_gap": 0.02,
+                              "c": 0.05, "ffmax": 0.05})
+
+
+def test_model_selection_on_noisy_data():
+    _, _, t, x, a, _ = record("B")
+    b = identify.fit(t, *noisy(x, a, seed=3), m=1.0, intervals="wald")
+    assert b.model_selection["ffmax"]["supported"] is False
+    assert b.model_selection["c"]["supported"] is True
+    assert any("dry friction is not supported" in n and "ffmax is not needed" in n
+               for n in b.notes)
+    _, _, t, x, a, _ = record("C")
+    c = identify.fit(t, *noisy(x, a, seed=4), m=1.0, intervals="wald")
+    assert c.model_selection["c"]["supported"] is False
+    assert c.model_selection["ffmax"]["supported"] is True
+    assert any("viscous damping is not supported" in n and "c is not needed" in n
+               for n in c.notes)
+
+
+def test_bootstrap_intervals_cover_the_truth():
+    # pooled over the six parameters and 100 noise draws of a 5 s record
+    p, gap, t, x, a, _ = record("asym", t_end=5.0)
+    true = truth(p, gap)
+    hits = total = 0
+    for seed in range(100):
+        xn, an = noisy(x, a, seed=1000 + seed)
+        result = identify.fit(t, xn, an, m=p.m, n_boot=100, seed=seed)
+        for name, value in true.items():
+            lo, hi = result[name].ci95
+            hits += lo <= value <= hi
+            total += 1
+    assert 0.90 <= hits / total <= 0.99, hits / total
+
+
+def test_wald_intervals_are_narrower_than_the_bootstrap():
+    p, gap, t, x, a, _ = record("asym", t_end=5.0)
+    xn, an = noisy(x, a, seed=11)
+    boot = identify.fit(t, xn, an, m=p.m, n_boot=60)
+    wald = identify.fit(t, xn, an, m=p.m, intervals="wald")
+    assert "bootstrap" in boot.intervals and "Wald" in wald.intervals
+    assert boot["k1"].stderr > wald["k1"].stderr
+
+
+def test_a_spring_never_reached_is_reported_unidentifiable(tmp_path):
+    # viscous gap: from x0 = -2 at rest the mass leaves spring 2 at 4 m/s and coasts
+    # 4 m / 1.5 = 2.67 m < l = 3 m: it never reaches spring 1
+    p = Params(l=3.0, c=1.5)
+    ds = simulate(p, -2.0, t_end=30.0)
+    assert ds.x.max() < p.l
+    result = identify.fit(ds.time.values, ds.x.values, ds.a.values, ds.v.values, m=1.0,
+                          intervals="wald")
+    for name in ("k1", "l"):
+        assert math.isnan(result.value(name))
+        assert "never reached spring 1" in result[name].reason
+    assert result.value("k2") == pytest.approx(4.0, rel=1e-6)
+    assert result.value("x_gap") == pytest.approx(0.0, abs=1e-6)
+    assert result.value("c") == pytest.approx(1.5, rel=1e-6)
+    out = json.loads(result.to_json(tmp_path / "fit.json"))
+    assert out["k1"]["value"] is None and out["l"]["ci95"] == [None, None]
+    assert "never reached spring 1" in out["k1"]["reason"]
+
+
+def test_fit_dataset_and_simulating_the_fit_back():
+    p, gap, t, x, a, v = record("asym")
+    ds = simulate(p, 3.3, t_end=30.0)
+    result = identify.fit_dataset(ds, intervals="wald")  # m from the file's attributes
+    assert result.m == 2.0 and result.value("k1") == pytest.approx(9.0, rel=1e-6)
+    # the shifted data: simulating the fit from the first sample gives x back
+    shifted = identify.fit(t, x, a, v, m=p.m, intervals="wald")
+    params, x_gap = shifted.simulation_params()
+    assert x_gap == pytest.approx(-0.4, abs=1e-6)
+    back = simulate(params, x[0] - x_gap, v[0], t_end=30.0).x.values + x_gap
+    np.testing.assert_allclose(back, x, atol=1e-5)
+
+
+def test_output_error_refinement_matches_x():
+    p, gap, t, x, a, _ = record("asym", t_end=10.0)
+    xn, an = noisy(x, a, seed=5)
+    result = identify.fit(t, xn, an, m=p.m, intervals="wald", output_error=True)
+    oe = result.output_error
+    noise = 0.01 * np.sqrt(np.mean(x**2))
+    assert oe["rms_x"] == pytest.approx(noise, rel=0.1)  # the fit reaches the noise floor
+    for name in ("k1", "k2", "l", "x_gap"):
+        assert oe[name] == pytest.approx(truth(p, gap)[name], rel=0.02, abs=0.02 * p.l)
+
+
+# ----------------------------------------------------------------- bad input
+@pytest.mark.parametrize("mutate,message", [
+    (lambda t, x, a: (t[::-1], x, a), "time must be strictly increasing"),
+    (lambda t, x, a: (np.r_[t[:5], t[4], t[6:]], x, a), "duplicated"),
+    (lambda t, x, a: (t, np.r_[x[:3], np.nan, x[4:]], a), "x has 1 NaN or inf"),
+    (lambda t, x, a: (t, x, np.r_[a[:3], np.inf, a[4:]]), "a has 1 NaN or inf"),
+    (lambda t, x, a: (t[:10], x[:10], a[:10]), "fewer than"),
+    (lambda t, x, a: (t, x[:-1], a), "mismatched lengths"),
+    (lambda t, x, a: (t ** 1.5, x, a), "not uniformly sampled"),
+])
+def test_bad_arrays_are_refused(mutate, message):
+    _, _, t, x, a, _ = record("C", t_end=2.0)
+    with pytest.raises(ValueError, match=message):
+        identify.fit(*mutate(t, x, a))
+
+
+@pytest.mark.parametrize("m", [0.0, -1.0, math.nan])
+def test_mass_must_be_positive(m):
+    _, _, t, x, a, _ = record("C", t_end=2.0)
+    with pytest.raises(ValueError, match="m must be"):
+        identify.fit(t, x, a, m=m)
+
+
+def run_cli(*args):
+    return subprocess.run([sys.executable, "-m", "identify.cli", *args], capture_output=True,
+                          text=True, timeout=300)
+
+
+def test_cli_on_csv_writes_json_and_a_plot(tmp_path):
+    import matplotlib.image as mpimg
+
+    p, gap, t, x, a, _ = record("asym", t_end=10.0)
+    xn, an = noisy(x, a, seed=2)
+    csv = tmp_path / "data.csv"
+    np.savetxt(csv, np.column_stack([t, xn, an]), delimiter=",", header="t,x,a",
+               comments="")
+    out, png = tmp_path / "fit.json", tmp_path / "fit.png"
+    res = run_cli(str(csv), "-o", str(out), "--m", "2", "--plot", str(png), "--n-boot", "30")
+    assert res.returncode == 0, res.stderr
+    assert "95 % interval" in res.stdout and "k1" in res.stdout
+    fit = json.loads(out.read_text())
+    assert set(NAMES) <= set(fit)
+    for name in NAMES:
+        assert set(fit[name]) >= {"value", "stderr", "ci95"}
+    assert fit["k1"]["value"] == pytest.approx(9.0, rel=0.02)
+    assert "rms_a" in fit and isinstance(fit["notes"], list)
+    img = mpimg.imread(png)
+    assert img.shape[0] > 300 and img[..., :3].std() > 0.05
+
+
+def test_cli_on_a_simulation_file_with_renamed_columns(tmp_path):
+    sim = tmp_path / "run.nc"
+    from sweep.cli import main as sweep_main
+
+    assert sweep_main(["simulate", "--c", "0.3", "--m", "2", "-o", str(sim)]) == 0
+    out = tmp_path / "fit.json"
+    res = run_cli(str(sim), "-o", str(out), "--intervals", "wald")
+    assert res.returncode == 0, res.stderr
+    fit = json.loads(out.read_text())
+    assert fit["m"] == 2.0 and fit["c"]["value"] == pytest.approx(0.3, rel=1e-6)
+    csv = tmp_path / "renamed.csv"
+    with xr.open_dataset(sim) as ds:
+        np.savetxt(csv, np.column_stack([ds.time, ds.x, ds.a]), delimiter=",",
+                   header="time_s,disp,acc", comments="")
+    res = run_cli(str(csv), "-o", str(out), "--time-col", "time_s", "--x-col", "disp",
+                  "--a-col", "acc", "--m", "2", "--intervals", "wald")
+    assert res.returncode == 0, res.stderr
+
+
+@pytest.mark.parametrize("content,args,message", [
+    ("t,x\n0,1\n1,2\n", [], "has no column 'a'"),
+    ("t,x,a\n0,1,2\n0,1,2\n" + "".join(f"{i},1,2\n" for i in range(1, 30)), [],
+     "time must be strictly increasing"),
+    ("t,x,a\n0,1,nan\n" + "".join(f"{i},1,2\n" for i in range(1, 30)), [], "NaN or inf"),
+    ("t,x,a\n0,1,zz\n", [], "not a number"),
+    ("t,x,a\n" + "".join(f"{i},{i},2\n" for i in range(5)), [], "fewer than"),
+    ("t,x,a\n" + "".join(f"{i},{i},2\n" for i in range(40)), ["--m", "0"], "m must be"),
+])
+def test_cli_bad_input_one_line_exit_2(tmp_path, content, args, message):
+    data = tmp_path / "bad.csv"
+    data.write_text(content)
+    out = tmp_path / "fit.json"
+    res = run_cli(str(data), "-o", str(out), *args)
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], res.stderr
+    assert not out.exists()
+
+
+def test_cli_missing_netcdf_variable(tmp_path):
+    path = tmp_path / "other.nc"
+    xr.Dataset({"x": ("time", np.zeros(20)), "time": ("time", np.arange(20.0))}).to_netcdf(path)
+    res = run_cli(str(path), "-o", str(tmp_path / "f.json"))
+    assert res.returncode == 2 and "has no variable 'a'" in res.stderr
