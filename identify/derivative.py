@@ -14,8 +14,12 @@ from scipy.signal import oaconvolve, savgol_coeffs
 POLYORDER = 3
 #: Smallest and largest windows [samples].
 MIN_WINDOW, MAX_WINDOW = 7, 2001
-#: The window is the smallest whose noise in v is at most this fraction of rms(v).
+#: The window is the smallest whose noise in v is at most this fraction of rms(v)...
 NOISE_FRACTION = 4e-3
+#: ... and at most this fraction of the median time between velocity zeros, so that the
+#: samples the fit excludes around each turning point (half a window on either side)
+#: leave most of a short visit to a stiff spring.
+TURN_FRACTION = 1.0 / 8.0
 #: White noise of variance s^2 gives a fourth difference of variance 70 s^2.
 _D4 = math.sqrt(70.0)
 
@@ -34,7 +38,9 @@ class VelocityEstimate:
         return (f"v estimated from x by a Savitzky-Golay differentiator (order {POLYORDER}, "
                 f"window {self.window} samples), chosen so that its noise, "
                 f"{self.noise_v:.3g} m/s from the estimated noise of x "
-                f"({self.noise_x:.3g} m), is at most {NOISE_FRACTION:.1%} of rms(v)")
+                f"({self.noise_x:.3g} m), is at most {NOISE_FRACTION:.1%} of rms(v), and "
+                f"the window at most {TURN_FRACTION:.3g} of the median time between "
+                "velocity zeros")
 
 
 def noise_level(signal: np.ndarray) -> float:
@@ -72,6 +78,15 @@ def choose_window(x: np.ndarray, dt: float, sigma: float) -> int:
         target = NOISE_FRACTION * float(np.sqrt(np.mean(rough * rough)))
         while window < largest and sigma * derivative_gain(window, dt) > target:
             window = min(largest, int(window * 1.25) | 1)
+        v = savgol(x, window, 1, dt)
+        # velocity zeros with hysteresis: only sign changes between samples clearly away
+        # from zero count (noise during a stick phase must not)
+        clear = np.flatnonzero(np.abs(v) > 3.0 * sigma * derivative_gain(window, dt))
+        signs = np.sign(v[clear])
+        turns = clear[1:][np.diff(signs) != 0]
+        if turns.size >= 3:
+            cap = int(TURN_FRACTION * np.median(np.diff(turns))) | 1
+            window = min(window, max(cap, MIN_WINDOW))
     return max(POLYORDER + 2 | 1, min(window, largest))
 
 

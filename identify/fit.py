@@ -240,12 +240,14 @@ def _fill_estimates(result, values, names, cov, best, prep):
             result.params[name] = Estimate.unidentifiable(f"{name} was not fitted")
     if not s1:
         result.params["k1"] = Estimate.unidentifiable(
-            f"the motion never reached spring 1 (x stays below {x_used.max():.6g} m): k1 and "
-            "the gap's upper edge, so l, are undetermined")
+            f"the motion never reached spring 1, or too few usable samples lie in it (the "
+            f"samples used stay below x = {x_used.max():.6g} m): k1 and the gap's upper "
+            "edge, so l, are undetermined")
     if not s2:
         result.params["k2"] = Estimate.unidentifiable(
-            f"the motion never reached spring 2 (x stays above {x_used.min():.6g} m): k2 "
-            "and the gap's lower edge x_gap, so l, are undetermined")
+            f"the motion never reached spring 2, or too few usable samples lie in it (the "
+            f"samples used stay above x = {x_used.min():.6g} m): k2 and the gap's lower "
+            "edge x_gap, so l, are undetermined")
     result.params["x_gap"] = (_wald(values["lo"], _std(cov, names, "lo")) if s2 else
                               Estimate.unidentifiable(result.params["k2"].reason))
     if s1 and s2:
