@@ -100,18 +100,20 @@ def scipy_events(m, k1, k2, l, c, ffmax, x0, v0, t_end, rtol=1e-13, atol=1e-13,
 
 
 def scipy_sign(m, k1, k2, l, c, ffmax, x0, v0, t_end, t_eval, rtol, atol=None,
-               method="RK45", cap=None):
-    """x at ``t_eval`` from solve_ivp on the raw force law with np.sign friction."""
+               method="RK45", cap=None, velocity=False):
+    """x (and v, with ``velocity``) at ``t_eval`` from solve_ivp on the raw force law with
+    np.sign friction."""
     def rhs(_, z):
         return [z[1], (spring_force(z[0], k1, k2, l) - c * z[1] - ffmax * np.sign(z[1])) / m]
 
     sol = solve_ivp(_capped(rhs, cap), (0.0, t_end), [x0, v0], method=method, rtol=rtol,
                     atol=rtol if atol is None else atol, t_eval=t_eval)
-    return sol.y[0]
+    return (sol.y[0], sol.y[1]) if velocity else sol.y[0]
 
 
-def naive_rk4(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt):
+def naive_rk4(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, cap=None):
     """Fixed-step RK4 on the full piecewise force law with np.sign friction."""
+    deadline = None if cap is None else time.perf_counter() + cap
     def acc(x, v):
         return (spring_force(x, k1, k2, l) - c * v - ffmax * np.sign(v)) / m
 
@@ -121,6 +123,8 @@ def naive_rk4(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt):
     x, v = x0, v0
     xs[0], vs[0] = x, v
     for i in range(n):
+        if deadline is not None and i % 4096 == 0 and time.perf_counter() > deadline:
+            raise TimeCap
         a1 = acc(x, v)
         a2 = acc(x + 0.5 * dt * v, v + 0.5 * dt * a1)
         v2 = v + 0.5 * dt * a1

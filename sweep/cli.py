@@ -99,6 +99,23 @@ def _build_parser() -> argparse.ArgumentParser:
     smap.add_argument("-o", "--output", required=True, metavar="FILE.nc",
                       help="netCDF file to write")
     smap.set_defaults(handler=_map)
+
+    splot = commands.add_parser(
+        "plot", help="pictures of a run or a sweep file",
+        description="Draw a file written by `sweep simulate` (time history, trajectories, "
+                    "3-D trajectory, spectrum, animation) or by `sweep map` (period "
+                    "against amplitude, or a colour map).  The file's kind is read from "
+                    "its global attributes.")
+    splot.add_argument("file", metavar="FILE.nc", help="a file written by sweep")
+    splot.add_argument("-o", "--output", required=True, metavar="FIG.png",
+                       help="image to write (.png, .pdf, .svg; .gif or .mp4 for an animation)")
+    splot.add_argument("--kind", choices=SIMULATION_PLOTS + SWEEP_PLOTS,
+                       help="what to draw (default: history for a run, map for a sweep)")
+    splot.add_argument("--along", metavar="PARAM",
+                       help="for a sweep: the swept parameter that labels the lines")
+    splot.add_argument("--surface", action="store_true",
+                       help="with --kind 3d: draw the force surface too")
+    splot.set_defaults(handler=_plot)
     return parser
 
 
@@ -133,6 +150,47 @@ def _map(args: argparse.Namespace) -> None:
     ds = with_period_map(run(**kwargs))
     write_netcdf(ds, args.output)
     print(f"wrote {args.output}: {dict(ds.sizes)}", file=sys.stderr)
+
+
+SIMULATION_PLOTS = ("history", "trajectories", "3d", "spectrum", "animation")
+SWEEP_PLOTS = ("map", "map-image")
+
+
+def _plot(args: argparse.Namespace) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from . import plot
+    from .io import read_netcdf
+
+    with read_netcdf(args.file) as ds:
+        ds.load()
+    file_kind = ds.attrs["kind"]
+    allowed = {"simulation": SIMULATION_PLOTS, "sweep": SWEEP_PLOTS}.get(file_kind, ())
+    kind = args.kind or (allowed[0] if allowed else None)
+    if kind not in allowed:
+        raise ValueError(f"--kind {kind} does not apply to a file of kind {file_kind!r}; "
+                         f"allowed: {', '.join(allowed) or 'none yet'}")
+    if kind == "animation":
+        plot.animate(ds, args.output)
+    else:
+        if kind == "history":
+            fig = plot.time_history(ds)
+        elif kind == "trajectories":
+            fig = plot.trajectories(ds, surface=args.surface)
+        elif kind == "3d":
+            fig = plot.trajectory_3d(ds, surface=args.surface).figure
+        elif kind == "spectrum":
+            fig = plot.spectrum(ds)
+        elif kind == "map":
+            fig = plot.period_amplitude(ds, along=args.along).figure
+        else:
+            fig = plot.period_image(ds, along=args.along).figure
+        fig.savefig(args.output, dpi=120)
+        plt.close(fig)
+    print(f"wrote {args.output}", file=sys.stderr)
 
 
 def _interrupt(signum, frame):

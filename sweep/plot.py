@@ -1,13 +1,27 @@
-"""Pictures from Datasets.  Each function takes a Dataset and an optional Axes and
-returns the Axes; nothing is computed here beyond what a picture needs."""
+"""Pictures from Datasets.  Each function takes a Dataset and an optional Axes (or
+Figure) and returns it; nothing is computed here beyond what a picture needs.
+
+Simulations: ``time_history`` (x, v, a with the located events lettered as in the
+paper and the gap crossings shaded), ``trajectories`` (the paper's Figs. 3, 5, 7: x-v,
+3-D x-v-a over its x-v projection, x-a with the spring energies shaded, v-a),
+``spectrum``, ``animate``.  Sweeps: ``period_amplitude`` (lines) and ``period_image``
+(colour map).
+"""
 
 from __future__ import annotations
+
+import string
 
 import numpy as np
 import xarray as xr
 
 from .grid import INPUT_INFO
 from .maps import MAP_DIM, MAP_VAR, period_map
+from .model import spring_force
+
+LABELS = {"x": "x [m]", "v": "dx/dt [m/s]", "a": "d²x/dt² [m/s²]", "time": "t [s]"}
+#: How many events get a letter (the rest are marked without one).
+LETTERED = 16
 
 
 def _axes(ax=None, **subplot_kw):
@@ -92,3 +106,241 @@ def _colours(n):
 
     cmap = matplotlib.colormaps["viridis"]
     return [cmap(x) for x in np.linspace(0.0, 0.85, max(n, 1))]
+
+
+# ------------------------------------------------------------------ simulations
+def _event_letters(ds):
+    """(time, x, letter) of the events: S for the start, then A, B, C, ... in order."""
+    kinds = ds.event_kind.values
+    keep = [i for i, k in enumerate(kinds) if k != "end"]
+    letters = ["S"] + list(string.ascii_uppercase.replace("S", ""))
+    return [(float(ds.event_time[i]), float(ds.event_x[i]), str(kinds[i]),
+             letters[j] if j < min(LETTERED, len(letters)) else "")
+            for j, i in enumerate(keep)]
+
+
+def _need_history(ds):
+    if "time" not in ds.dims or "x" not in ds:
+        raise ValueError("the Dataset has no time history (x, v, a on time): not a "
+                         "simulation written with its samples")
+
+
+def time_history(ds: xr.Dataset, fig=None):
+    """x, v and a on a shared time axis, the events lettered (S, A, B, ...), the
+    stretches in the gap (uniform motion when c = ffmax = 0) shaded.  Returns the Figure."""
+    import matplotlib.pyplot as plt
+
+    _need_history(ds)
+    fig = fig or plt.figure(figsize=(8, 7))
+    axes = fig.subplots(3, 1, sharex=True)
+    t = ds.time.values
+    in_gap = (ds.x.values >= 0.0) & (ds.x.values <= float(ds.attrs.get("l", 0.0)))
+    events = _event_letters(ds)
+    for ax, var, colour in zip(axes, ("x", "v", "a"), ("C0", "C1", "C2")):
+        ax.plot(t, ds[var].values, color=colour, lw=1.3)
+        ax.fill_between(t, 0, 1, where=in_gap, transform=ax.get_xaxis_transform(),
+                        color="0.85", alpha=0.6, lw=0, label="in the gap")
+        for te, _, kind, _ in events:
+            ax.axvline(te, color="0.5", lw=0.5, ls=":")
+        ax.set_ylabel(LABELS[var])
+        ax.grid(True, alpha=0.3)
+    for te, xe, kind, letter in events:
+        if letter:
+            axes[0].annotate(letter, (te, xe), textcoords="offset points", xytext=(0, 6),
+                             ha="center", fontsize=8, color="C3")
+            axes[0].plot(te, xe, "o", ms=3, color="C3")
+    axes[0].legend(loc="upper right", fontsize=8)
+    axes[-1].set_xlabel(LABELS["time"])
+    axes[0].set_title(_case_title(ds), fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def _case_title(ds):
+    a = ds.attrs
+    return (f"m={a.get('m'):g} kg, k1={a.get('k1'):g} N/m, k2={a.get('k2'):g} N/m, "
+            f"l={a.get('l'):g} m, c={a.get('c'):g} N s/m, Ffmax={a.get('ffmax'):g} N, "
+            f"x(0)={a.get('x0'):g} m, dx/dt(0)={a.get('v0'):g} m/s")
+
+
+def phase_plane(ds: xr.Dataset, ax=None, x: str = "x", y: str = "v"):
+    """One trajectory plane (x-v, x-a or v-a) with the lettered events."""
+    _need_history(ds)
+    ax = _axes(ax)
+    ax.plot(ds[x].values, ds[y].values, color="C0", lw=1.1)
+    times = ds.time.values
+    for te, _, _, letter in _event_letters(ds):
+        if letter:
+            i = min(int(np.searchsorted(times, te)), len(times) - 1)
+            ax.plot(ds[x].values[i], ds[y].values[i], "o", ms=3, color="C3")
+            ax.annotate(letter, (ds[x].values[i], ds[y].values[i]), fontsize=7,
+                        textcoords="offset points", xytext=(3, 3), color="C3")
+    ax.set_xlabel(LABELS[x])
+    ax.set_ylabel(LABELS[y])
+    ax.grid(True, alpha=0.3)
+    return ax
+
+
+def x_a_with_energy(ds: xr.Dataset, ax=None):
+    """The x-a trajectory with the energy stored in each spring at the first turning
+    points shaded (the paper's green areas E_S1 and E_S2)."""
+    ax = phase_plane(ds, ax, "x", "a")
+    a = ds.attrs
+    m, k1, k2, l = a["m"], a["k1"], a["k2"], a["l"]
+    turns = ds.event_x.values[np.isin(ds.event_kind.values, ["start_turn", "turn", "stick"])]
+    first_max = next((x for x in turns if x > l), None)
+    first_min = next((x for x in turns if x < 0), None)
+    for edge, x_turn, name, k in ((l, first_max, "E_S1", k1), (0.0, first_min, "E_S2", k2)):
+        if x_turn is None or k == 0:
+            continue
+        xs = np.linspace(edge, x_turn, 50)
+        ax.fill_between(xs, 0, spring_force(xs, k1, k2, l) / m, color="C2", alpha=0.35)
+        energy = 0.5 * k * (x_turn - edge) ** 2
+        ax.annotate(f"{name} = {energy:.3g} J", (0.5 * (edge + x_turn),
+                                                 0.25 * spring_force(x_turn, k1, k2, l) / m),
+                    ha="center", fontsize=8, color="darkgreen")
+    return ax
+
+
+def trajectory_3d(ds: xr.Dataset, ax=None, *, surface: bool = False):
+    """The 3-D x-v-a trajectory with its x-v projection drawn under it (the paper's
+    Figs. 3b, 5b, 7b); optionally the force surface a = (Fs + Fd + Ff) / m."""
+    import matplotlib.pyplot as plt
+
+    _need_history(ds)
+    if ax is None:
+        ax = plt.figure(figsize=(6.4, 5.2)).add_subplot(projection="3d")
+    x, v, acc = ds.x.values, ds.v.values, ds.a.values
+    floor = float(np.min(acc)) - 0.15 * (float(np.ptp(acc)) or 1.0)
+    ax.plot(x, v, np.full_like(x, floor), color="C0", lw=0.9, alpha=0.8,
+            label="x-v projection")
+    ax.plot(x, v, acc, color="C3", lw=1.2, label="x-v-a trajectory")
+    if surface:
+        a = ds.attrs
+        xg, vg = np.meshgrid(np.linspace(x.min(), x.max(), 40), np.linspace(v.min(), v.max(), 40))
+        ag = (spring_force(xg, a["k1"], a["k2"], a["l"]) - a["c"] * vg
+              - a["ffmax"] * np.sign(vg)) / a["m"]
+        ax.plot_wireframe(xg, vg, ag, rstride=3, cstride=3, color="C2", lw=0.5, alpha=0.45)
+    ax.set_xlabel(LABELS["x"])
+    ax.set_ylabel(LABELS["v"])
+    ax.set_zlabel(LABELS["a"])
+    ax.legend(fontsize=7, loc="upper left")
+    return ax
+
+
+def trajectories(ds: xr.Dataset, fig=None, *, surface: bool = False):
+    """The paper's four trajectory views: (a) x-v, (b) 3-D x-v-a, (c) x-a with the
+    spring energies, (d) v-a.  Returns the Figure."""
+    import matplotlib.pyplot as plt
+
+    fig = fig or plt.figure(figsize=(11, 9))
+    phase_plane(ds, fig.add_subplot(2, 2, 1), "x", "v").set_title("(a) x-v", fontsize=9)
+    trajectory_3d(ds, fig.add_subplot(2, 2, 2, projection="3d"), surface=surface).set_title(
+        "(b) x-v-a", fontsize=9)
+    x_a_with_energy(ds, fig.add_subplot(2, 2, 3)).set_title("(c) x-a", fontsize=9)
+    phase_plane(ds, fig.add_subplot(2, 2, 4), "v", "a").set_title("(d) v-a", fontsize=9)
+    fig.suptitle(_case_title(ds), fontsize=9)
+    fig.tight_layout()
+    return fig
+
+
+def spectrum(ds: xr.Dataset, fig=None):
+    """FFT amplitude spectra of x and of a (Hann window): the higher harmonics that
+    clearance and friction put into the response.  Returns the Figure."""
+    import matplotlib.pyplot as plt
+
+    _need_history(ds)
+    fig = fig or plt.figure(figsize=(7.5, 5.5))
+    axes = fig.subplots(2, 1, sharex=True)
+    t = ds.time.values
+    dt = float(t[1] - t[0])
+    for ax, var in zip(axes, ("x", "a")):
+        y = ds[var].values - np.mean(ds[var].values)
+        w = np.hanning(len(y))
+        amp = 2.0 * np.abs(np.fft.rfft(y * w)) / np.sum(w)
+        f = np.fft.rfftfreq(len(y), dt)
+        ax.semilogy(f[1:], np.maximum(amp[1:], 1e-16), lw=0.9)
+        ax.set_ylabel(f"|{var}| [{'m' if var == 'x' else 'm/s²'}]")
+        ax.grid(True, which="both", alpha=0.3)
+        peak = f[1:][np.argmax(amp[1:])]
+        ax.set_xlim(0, max(12 * peak, 2.0))
+        ax.set_ylim(bottom=max(amp[1:].max() * 1e-7, 1e-16))
+    axes[0].set_title("amplitude spectrum (Hann window)", fontsize=9)
+    axes[-1].set_xlabel("frequency [Hz]")
+    fig.tight_layout()
+    return fig
+
+
+def animate(ds: xr.Dataset, path, *, frames: int = 120, fps: int = 20, trail: int = 40):
+    """The phase point circulating on the x-v and x-a planes, written as a GIF
+    (Pillow) or, for a .mp4 path where ffmpeg exists, an MP4.  Returns the path."""
+    import matplotlib.pyplot as plt
+    from matplotlib import animation
+
+    _need_history(ds)
+    n = ds.sizes["time"]
+    idx = np.linspace(0, n - 1, frames).astype(int)
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9, 4))
+    for ax, y in ((ax1, "v"), (ax2, "a")):
+        ax.plot(ds.x.values, ds[y].values, color="0.8", lw=0.8)
+        ax.set_xlabel(LABELS["x"])
+        ax.set_ylabel(LABELS[y])
+        ax.grid(True, alpha=0.3)
+    point_v, = ax1.plot([], [], "o", color="C3")
+    point_a, = ax2.plot([], [], "o", color="C3")
+    trail_v, = ax1.plot([], [], color="C3", lw=1.2)
+    trail_a, = ax2.plot([], [], color="C3", lw=1.2)
+    stamp = ax1.set_title("", fontsize=9)
+    x, v, acc, t = ds.x.values, ds.v.values, ds.a.values, ds.time.values
+    step = max(1, n // frames)
+
+    def draw(j):
+        i = idx[j]
+        lo = max(0, i - trail * step)
+        point_v.set_data([x[i]], [v[i]])
+        point_a.set_data([x[i]], [acc[i]])
+        trail_v.set_data(x[lo:i + 1], v[lo:i + 1])
+        trail_a.set_data(x[lo:i + 1], acc[lo:i + 1])
+        stamp.set_text(f"t = {t[i]:.2f} s")
+        return point_v, point_a, trail_v, trail_a, stamp
+
+    fig.tight_layout()
+    anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
+    path = str(path)
+    if path.lower().endswith(".mp4") and animation.writers.is_available("ffmpeg"):
+        writer = animation.FFMpegWriter(fps=fps)
+    else:
+        writer = animation.PillowWriter(fps=fps)
+    anim.save(path, writer=writer)
+    plt.close(fig)
+    return path
+
+
+def period_image(ds: xr.Dataset, ax=None, *, along: str | None = None):
+    """Colour map of the period over (amplitude, a swept parameter)."""
+    import matplotlib.colors as mcolors
+
+    ax = _axes(ax)
+    pm = ds[MAP_VAR] if MAP_VAR in ds else period_map(ds)
+    others = [d for d in pm.dims if d != MAP_DIM]
+    if not others:
+        raise ValueError("a colour map needs a swept parameter besides x0")
+    along = along or others[0]
+    pm = pm.isel({d: 0 for d in others if d != along}).transpose(along, MAP_DIM)
+    values = pm.values
+    finite = values[np.isfinite(values)]
+    norm = mcolors.LogNorm(vmin=finite.min(), vmax=finite.max()) if finite.size else None
+    from matplotlib.ticker import FuncFormatter
+
+    # one row per swept value, equally tall and labelled (the values need not be even)
+    rows = np.arange(len(pm[along]))
+    mesh = ax.pcolormesh(pm[MAP_DIM].values, rows, values, shading="nearest", norm=norm,
+                         cmap="viridis")
+    ax.set_yticks(rows, [f"{v:g}" for v in pm[along].values])
+    bar = ax.figure.colorbar(mesh, ax=ax, label="period [s]")
+    bar.ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: f"{y:g}"))
+    bar.ax.yaxis.set_minor_formatter(FuncFormatter(lambda y, _: f"{y:g}"))
+    ax.set_title("period over amplitude and " + along + " (white: not covered)", fontsize=9)
+    ax.set_xlabel("amplitude (x_max - x_min) / 2 [m]")
+    ax.set_ylabel(_label(along))
+    return ax

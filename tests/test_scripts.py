@@ -30,3 +30,17 @@ def test_paper_maps_script_writes_maps_and_pictures(tmp_path, monkeypatch):
             assert ds.attrs["kind"] == "sweep" and "map_period" in ds
         img = mpimg.imread(tmp_path / f"map_{name}.png")
         assert img.shape[0] > 200 and img[..., :3].std() > 0.05  # not blank
+
+
+def test_work_precision_quick_version_writes_its_report(tmp_path):
+    import matplotlib.image as mpimg
+
+    spec = runpy.run_path(str(SCRIPTS / "work_precision.py"))
+    spec["main"](["--quick", "--out", str(tmp_path), "--cap", "2", "--repeats", "1"])
+    report = (tmp_path / "work-precision.md").read_text()
+    assert "## C (ffmax = 0.9)" in report and "| exact | dt=0.01 |" in report
+    assert "hit the 2 s cap" in report  # np.sign friction without events: recorded
+    row = next(line for line in report.splitlines() if line.startswith("| exact |"))
+    assert float(row.split("|")[3]) < 1e-12  # the exact stepper's turning-point error
+    img = mpimg.imread(tmp_path / "work-precision.png")
+    assert img[..., :3].std() > 0.05
