@@ -219,25 +219,29 @@ def write_report(results, out_dir, cap, args):
 
 SUMMARY = [
     "## What the figures show", "",
-    "- The `exact` stepper sits at the bottom left of every panel: its errors are "
-    "rounding (1e-16 to 1e-13 s) at any dt, and a case costs tens of microseconds; "
-    "its time hardly depends on dt because it goes from event to event.",
-    "- `rk4` with located events keeps order 4 (its error falls 16-fold per halving of "
-    "dt) and reaches 1e-10 to 1e-12 s at dt = 1e-3, at a cost that grows as 1/dt; on "
-    "the stiff pair its stability bound forces a small dt.",
-    "- The naive RK4 that steps over the switching surfaces is first order where friction "
-    "switches and second or third order at the spring edges; it misses or adds turning "
-    "points in the threshold and graze cases.",
-    "- scipy with event restarts is accurate (DOP853 at tight tolerances reaches 1e-12 "
-    "s) but costs milliseconds to tens of milliseconds per case; without events, "
-    "`np.sign` friction makes the stiff solvers (LSODA, Radau) and the explicit ones slow "
-    "or wrong where friction acts, often hitting the cap.",
-    "- Where the project is not the best: for a single run where only a few turning "
-    "points are wanted at modest accuracy, scipy DOP853 with event restarts at rtol "
-    "1e-10 is within a small factor of `rk4` and needs no compilation (the first call of "
-    "a kernel here costs about a second of compilation or cache loading, not counted in "
-    "the table); the exact stepper's advantage is specific to piecewise-linear force "
-    "laws, while `rk4` and scipy take any force law.",
+    "- The `exact` stepper is at the bottom left of every panel: its errors are "
+    "rounding (0 to 1e-13 s; a zero is drawn at 1e-16) at every dt, and a case costs "
+    "8 to 20 microseconds, the same at every dt, because it goes from event to event.",
+    "- `rk4` with located events keeps order 4 (16 times smaller errors per halving of dt) "
+    "down to 1e-12 s at dt = 1e-3 on the paper's cases, for 0.2 to 2 ms per case; on "
+    "the stiff pair its stability bound (dt <= 2.8e-2 / sqrt(k1/m)) forces dt <= 2.5e-3 "
+    "and it needs 8 ms for 3e-9 s.",
+    "- The naive RK4 that steps over the switching surfaces falls to first order where "
+    "friction switches; it finds the wrong number of turning points in the graze and "
+    "threshold cases (those rows say so) and is drawn only where it finds them all.",
+    "- scipy with event restarts is accurate (DOP853 at rtol 1e-10 reaches 1e-10 s) at 1 to "
+    "30 ms per case; without events, `np.sign` friction makes every scipy solver slow "
+    "(C, graze, threshold: most runs hit the 10 s cap) or wrong (a different number of "
+    "turning points).",
+    "- Where the project is not the best: these times exclude the first call, which "
+    "compiles or loads the numba kernels (about 0.3 s from the cache, seconds without), "
+    "and through `sweep.simulate` each call also pays about 1 ms to build its Dataset: "
+    "for a single run at loose accuracy, scipy with event restarts at rtol 1e-4 (1 to "
+    "2 ms) costs about as much end to end.  On the threshold case `rk4`'s error stops "
+    "falling near 4e-11 s (the last half-cycle's amplitude is 2e-6 of the motion, so its "
+    "velocity zero is ill-conditioned), and scipy DOP853 at rtol = atol = 1e-13 differs "
+    "from the reference there by 6e-9 s for the same reason.  The exact stepper serves "
+    "piecewise-linear force laws only; `rk4` and scipy take any.",
 ]
 
 
@@ -253,14 +257,16 @@ def plot(results, path):
     fig, axes = plt.subplots(rows_n, cols, figsize=(5.2 * cols, 4.2 * rows_n + 1.2),
                              squeeze=False)
     methods = list(dict.fromkeys(r["method"] for rows, _ in results.values() for r in rows))
+    colours = matplotlib.colormaps["tab20"]
     for ax, (name, (rows, _)) in zip(axes.flat, results.items()):
         for i, method in enumerate(methods):
+            # runs that found a different number of turning points are not drawn
             pts = [(r["wall"], r["err"][0]) for r in rows
-                   if r["method"] == method and np.isfinite(r["err"][0])]
+                   if r["method"] == method and np.isfinite(r["err"][0]) and not r["note"]]
             if pts:
                 w, e = zip(*sorted(pts))
-                ax.loglog(w, np.maximum(e, 1e-16), marker="os^vD<>ph*"[i % 10], ms=4,
-                          lw=1.0, color=f"C{i % 10}", label=method)
+                ax.loglog(w, np.maximum(e, 1e-16), marker="os^vD<>ph*Xd"[i % 12], ms=4,
+                          lw=1.2 if i < 3 else 0.9, color=colours(i % 20), label=method)
         ax.set_title(name, fontsize=10)
         ax.set_xlabel("wall time per case [s]")
         ax.set_ylabel("error of turning-point times [s]")

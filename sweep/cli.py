@@ -114,7 +114,9 @@ def _build_parser() -> argparse.ArgumentParser:
     splot.add_argument("--along", metavar="PARAM",
                        help="for a sweep: the swept parameter that labels the lines")
     splot.add_argument("--surface", action="store_true",
-                       help="with --kind 3d: draw the force surface too")
+                       help="with --kind 3d or trajectories: draw the force surface too")
+    splot.add_argument("--frames", type=int, default=120, metavar="N",
+                       help="with --kind animation: number of frames (default 120)")
     splot.set_defaults(handler=_plot)
     return parser
 
@@ -174,7 +176,9 @@ def _plot(args: argparse.Namespace) -> None:
         raise ValueError(f"--kind {kind} does not apply to a file of kind {file_kind!r}; "
                          f"allowed: {', '.join(allowed) or 'none yet'}")
     if kind == "animation":
-        plot.animate(ds, args.output)
+        if args.frames < 2:
+            raise ValueError(f"--frames must be >= 2, got {args.frames}")
+        plot.animate(ds, args.output, frames=args.frames)
     else:
         if kind == "history":
             fig = plot.time_history(ds)

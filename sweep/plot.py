@@ -125,7 +125,7 @@ def _need_history(ds):
                          "simulation written with its samples")
 
 
-def time_history(ds: xr.Dataset, fig=None):
+def time_history(ds: xr.Dataset, fig=None, *, title: str | None = None):
     """x, v and a on a shared time axis, the events lettered (S, A, B, ...), the
     stretches in the gap (uniform motion when c = ffmax = 0) shaded.  Returns the Figure."""
     import matplotlib.pyplot as plt
@@ -151,9 +151,13 @@ def time_history(ds: xr.Dataset, fig=None):
             axes[0].plot(te, xe, "o", ms=3, color="C3")
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel(LABELS["time"])
-    axes[0].set_title(_case_title(ds), fontsize=9)
+    axes[0].set_title(_titled(title, ds), fontsize=9)
     fig.tight_layout()
     return fig
+
+
+def _titled(prefix, ds):
+    return _case_title(ds) if prefix is None else f"{prefix}: {_case_title(ds)}"
 
 
 def _case_title(ds):
@@ -228,7 +232,8 @@ def trajectory_3d(ds: xr.Dataset, ax=None, *, surface: bool = False):
     return ax
 
 
-def trajectories(ds: xr.Dataset, fig=None, *, surface: bool = False):
+def trajectories(ds: xr.Dataset, fig=None, *, surface: bool = False,
+                 title: str | None = None):
     """The paper's four trajectory views: (a) x-v, (b) 3-D x-v-a, (c) x-a with the
     spring energies, (d) v-a.  Returns the Figure."""
     import matplotlib.pyplot as plt
@@ -239,7 +244,7 @@ def trajectories(ds: xr.Dataset, fig=None, *, surface: bool = False):
         "(b) x-v-a", fontsize=9)
     x_a_with_energy(ds, fig.add_subplot(2, 2, 3)).set_title("(c) x-a", fontsize=9)
     phase_plane(ds, fig.add_subplot(2, 2, 4), "v", "a").set_title("(d) v-a", fontsize=9)
-    fig.suptitle(_case_title(ds), fontsize=9)
+    fig.suptitle(_titled(title, ds), fontsize=9)
     fig.tight_layout()
     return fig
 
