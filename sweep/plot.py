@@ -149,6 +149,7 @@ def time_history(ds: xr.Dataset, fig=None, *, title: str | None = None):
             axes[0].annotate(letter, (te, xe), textcoords="offset points", xytext=(0, 6),
                              ha="center", fontsize=8, color="C3")
             axes[0].plot(te, xe, "o", ms=3, color="C3")
+    axes[0].margins(y=0.15)  # room for the letters under the title
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel(LABELS["time"])
     axes[0].set_title(_titled(title, ds), fontsize=9)
@@ -200,9 +201,11 @@ def x_a_with_energy(ds: xr.Dataset, ax=None):
         xs = np.linspace(edge, x_turn, 50)
         ax.fill_between(xs, 0, spring_force(xs, k1, k2, l) / m, color="C2", alpha=0.35)
         energy = 0.5 * k * (x_turn - edge) ** 2
-        ax.annotate(f"{name} = {energy:.3g} J", (0.5 * (edge + x_turn),
-                                                 0.25 * spring_force(x_turn, k1, k2, l) / m),
-                    ha="center", fontsize=8, color="darkgreen")
+        # inside the triangle, near its right angle, on a white ground
+        ax.annotate(f"{name} = {energy:.3g} J", (edge + 0.6 * (x_turn - edge),
+                                                 0.2 * spring_force(x_turn, k1, k2, l) / m),
+                    ha="center", va="center", fontsize=8, color="darkgreen",
+                    bbox={"fc": "white", "ec": "none", "alpha": 0.8, "pad": 1.0})
     return ax
 
 

@@ -121,6 +121,25 @@ def _region(x, s, m, k1, k2, l, c, ffmax):
 
 
 @njit(cache=True)
+def _begin(x0, v0, k1, k2, l, ffmax):
+    """A new event log holding the start: (log, n_events, n_maxima, s, stuck)."""
+    kind, s, stuck = start(x0, v0, k1, k2, l, ffmax)
+    log = _push(new_log(64), 0, 0.0, kind, x0, v0, event_direction(kind, s, s))
+    return log, 1, (1 if (kind == START_TURN and s < 0.0) else 0), s, stuck
+
+
+@njit(cache=True)
+def _record(log, n_ev, n_max, kind, t, x, v, s, k1, k2, l, ffmax):
+    """Apply and log an event found by ``locate``: (log, n_events, n_maxima, v, s,
+    stuck) after it."""
+    kind, v, s_new, stuck = settle(kind, x, v, s, k1, k2, l, ffmax)
+    log = _push(log, n_ev, t, kind, x, v, s)
+    if is_turning_point(kind) and s > 0.0:
+        n_max += 1
+    return log, n_ev + 1, n_max, v, s_new, stuck
+
+
+@njit(cache=True)
 def run_exact(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, xs, vs, acc,
               max_events, max_maxima):
     """Closed-form run from (x0, v0) to t_end [s], event to event.
@@ -129,11 +148,7 @@ def run_exact(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, xs, vs, acc,
     when ``max_events`` events are logged or ``max_maxima`` maxima are passed.
     Returns (log, n_events, status, rest_time, rest_position, event_limit_hit).
     """
-    log = new_log(64)
-    kind, s, stuck = start(x0, v0, k1, k2, l, ffmax)
-    log = _push(log, 0, 0.0, kind, x0, v0, event_direction(kind, s, s))
-    n_ev = 1
-    n_max = 1 if (kind == START_TURN and s < 0.0) else 0
+    log, n_ev, n_max, s, stuck = _begin(x0, v0, k1, k2, l, ffmax)
     x, v = x0, v0
     t_hi, t_lo = 0.0, 0.0
     k = 0
@@ -159,12 +174,9 @@ def run_exact(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, xs, vs, acc,
             break
         k = _fill_segment(r, x, v, t_hi, t_lo, te_hi, k, n_regular, dt, t_end, xs, vs,
                           acc)
-        kind, v, s_new, stuck = settle(kind, x_e, v_e, s, k1, k2, l, ffmax)
-        log = _push(log, n_ev, te_hi, kind, x_e, v, s)
-        n_ev += 1
-        if is_turning_point(kind) and s > 0.0:
-            n_max += 1
-        x, s = x_e, s_new
+        log, n_ev, n_max, v, s, stuck = _record(log, n_ev, n_max, kind, te_hi, x_e, v_e,
+                                                s, k1, k2, l, ffmax)
+        x = x_e
         t_hi, t_lo = te_hi, te_lo
         if n_max > max_maxima:
             status = CYCLE_LIMIT
@@ -182,11 +194,7 @@ def run_rk4(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, n_out, xs, vs,
     restarts from it.
     """
     store = xs.shape[0] > 0
-    log = new_log(64)
-    kind, s, stuck = start(x0, v0, k1, k2, l, ffmax)
-    log = _push(log, 0, 0.0, kind, x0, v0, event_direction(kind, s, s))
-    n_ev = 1
-    n_max = 1 if (kind == START_TURN and s < 0.0) else 0
+    log, n_ev, n_max, s, stuck = _begin(x0, v0, k1, k2, l, ffmax)
     x, v = x0, v0
     t_hi, t_lo = 0.0, 0.0
     region, r = _region(x, s, m, k1, k2, l, c, ffmax)
@@ -218,12 +226,9 @@ def run_rk4(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, n_out, xs, vs,
             limit_hit = True
             break
         t_hi, t_lo = _two_sum(t_hi, t_lo, tau)
-        kind, v, s_new, stuck = settle(kind, x_e, v_e, s, k1, k2, l, ffmax)
-        log = _push(log, n_ev, t_hi, kind, x_e, v, s)
-        n_ev += 1
-        if is_turning_point(kind) and s > 0.0:
-            n_max += 1
-        x, s = x_e, s_new
+        log, n_ev, n_max, v, s, stuck = _record(log, n_ev, n_max, kind, t_hi, x_e, v_e,
+                                                s, k1, k2, l, ffmax)
+        x = x_e
         if n_max > max_maxima:
             status = CYCLE_LIMIT
             break
