@@ -179,8 +179,8 @@ def run_local(cases, settings, *, threads=None, chunk=None,
                 progress(min(start, n), n)
             if chunk is None:
                 rate = size / max(time.perf_counter() - t0, 1e-6)
-                size = int(min(max(rate * CHUNK_SECONDS, numba.get_num_threads()),
-                               4 * size, _MAX_CHUNK))
+                # never shrink: the first block's time includes compiling the kernel
+                size = int(min(max(rate * CHUNK_SECONDS, size), 4 * size, _MAX_CHUNK))
     return _concatenate(parts)
 
 

@@ -18,14 +18,21 @@ class ProgressBar:
         self.width = width
         self.start = time.perf_counter()
         self._last = -float("inf")
+        self._first = None  # (time, done) of the first report with work done
 
     def __call__(self, done: int, total: int) -> None:
         now = time.perf_counter()
         if 0 < done < total and now - self._last < self.interval:
             return
         self._last = now
-        elapsed = max(now - self.start, 1e-9)
-        rate = done / elapsed
+        if self._first is None and done > 0:
+            self._first = (now, done)
+        t1, d1 = self._first or (self.start, 0)
+        # the rate since the first block: that one includes compiling the kernel
+        if now > t1 and done > d1:
+            rate = (done - d1) / (now - t1)
+        else:
+            rate = done / max(now - self.start, 1e-9)
         left = (total - done) / rate if rate > 0 else float("inf")
         filled = int(self.width * done / max(total, 1))
         bar = "#" * filled + "-" * (self.width - filled)

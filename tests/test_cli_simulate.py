@@ -138,3 +138,13 @@ def test_last_sample_is_t_end_when_dt_does_not_divide_it():
     # and the sample there is the exact state at t_end
     full = simulate(Params(), 3.0, t_end=1.0, dt=0.1)
     assert ds.x.values[-1] == pytest.approx(full.x.values[-1], abs=1e-14)
+
+
+def test_written_files_get_the_usual_permissions(tmp_path):
+    import os
+    import stat
+
+    path = write_netcdf(simulate(Params(), 3.0, t_end=1.0), tmp_path / "run.nc")
+    umask = os.umask(0)
+    os.umask(umask)
+    assert stat.S_IMODE(os.stat(path).st_mode) == 0o666 & ~umask

@@ -156,3 +156,10 @@ def test_bad_sweeps_are_refused_by_name(axes, params, message):
 def test_rk4_sweep_refuses_a_dt_past_the_stiffest_case():
     with pytest.raises(ValueError, match="rk4 stability bound"):
         run({"k1": [4.0, 1e8]}, method="rk4", dt=1e-3)
+
+
+def test_progress_reports_reach_the_total():
+    seen = []
+    run({"x0": np.linspace(1.5, 5, 300)}, progress=lambda d, n: seen.append((d, n)))
+    assert seen[0] == (0, 300) and seen[-1] == (300, 300)
+    assert all(b[0] >= a[0] for a, b in zip(seen, seen[1:]))
