@@ -279,14 +279,18 @@ def spectrum(ds: xr.Dataset, fig=None):
     return fig
 
 
-def animate(ds: xr.Dataset, path, *, frames: int = 120, fps: int = 20, trail: int = 40):
-    """The phase point circulating on the x-v and x-a planes, written as a GIF
-    (Pillow) or, for a .mp4 path where ffmpeg exists, an MP4.  Returns the path."""
+def animate(ds: xr.Dataset, path, *, frames: int = 120, fps: int = 20, trail: float = 0.12):
+    """The phase point circulating on the x-v and x-a planes, with a trail of the last
+    ``trail`` fraction of the motion, written as a GIF (Pillow) or, for a .mp4 path
+    where ffmpeg exists, an MP4.  A run that sticks is animated until soon after it
+    rests.  Returns the path."""
     import matplotlib.pyplot as plt
     from matplotlib import animation
 
     _need_history(ds)
     n = ds.sizes["time"]
+    if ds.status.item() == "stuck":  # nothing moves after the rest: stop soon after it
+        n = min(n, int(np.searchsorted(ds.time.values, 1.1 * float(ds.rest_time))) + 1)
     idx = np.linspace(0, n - 1, frames).astype(int)
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9, 4))
     for ax, y in ((ax1, "v"), (ax2, "a")):
@@ -298,13 +302,13 @@ def animate(ds: xr.Dataset, path, *, frames: int = 120, fps: int = 20, trail: in
     point_a, = ax2.plot([], [], "o", color="C3")
     trail_v, = ax1.plot([], [], color="C3", lw=1.2)
     trail_a, = ax2.plot([], [], color="C3", lw=1.2)
-    stamp = ax1.set_title("", fontsize=9)
+    stamp = ax1.set_title("t = 0.00 s", fontsize=9)  # set before the layout: room kept
     x, v, acc, t = ds.x.values, ds.v.values, ds.a.values, ds.time.values
-    step = max(1, n // frames)
+    span = max(1, int(trail * n))
 
     def draw(j):
         i = idx[j]
-        lo = max(0, i - trail * step)
+        lo = max(0, i - span)
         point_v.set_data([x[i]], [v[i]])
         point_a.set_data([x[i]], [acc[i]])
         trail_v.set_data(x[lo:i + 1], v[lo:i + 1])
