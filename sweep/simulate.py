@@ -35,7 +35,8 @@ def run_kernel(params: Params, x0: float, v0: float, t_end: float, dt: float,
     else:
         out = run_exact(*common, xs, vs, acc, *limits)
     log, n_ev, status, rest_t, rest_x, limit_hit = out
-    events = tuple(a[:n_ev].copy() for a in log)
+    ev_t, ev_kind, ev_x, ev_v, ev_dir = (row[:n_ev].copy() for row in log)
+    events = (ev_t, ev_kind.astype(np.int8), ev_x, ev_v, ev_dir.astype(np.int8))
     samples = (xs, vs, acc) if store else None
     return samples, events, int(status), float(rest_t), float(rest_x), bool(limit_hit)
 

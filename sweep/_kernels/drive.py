@@ -37,32 +37,30 @@ def _two_sum(hi, lo, a):
     return new_hi, lo - (new_hi - s)
 
 
+#: Rows of the event log: time [s], kind code, x [m], v [m/s], direction.
+LOG_T, LOG_KIND, LOG_X, LOG_V, LOG_DIR = range(5)
+
+
 @njit(cache=True)
 def new_log(capacity):
-    """Empty event log: times, kinds, x, v and direction (``events.event_direction``)."""
-    capacity = max(capacity, 4)
-    return (np.empty(capacity), np.empty(capacity, np.int8), np.empty(capacity),
-            np.empty(capacity), np.empty(capacity, np.int8))
+    """Empty event log: one (5, capacity) array, rows ``LOG_*``.  One array rather than
+    five: every call that passes the log costs reference counting per array."""
+    return np.empty((5, max(capacity, 4)))
 
 
 @njit(cache=True)
 def _push(log, n, t, kind, x, v, direction):
     """Append one event, doubling the log when full; returns the log."""
-    ev_t, ev_kind, ev_x, ev_v, ev_dir = log
-    if n == ev_t.shape[0]:
+    if n == log.shape[1]:
         grown = new_log(2 * n)
-        grown[0][:n] = ev_t
-        grown[1][:n] = ev_kind
-        grown[2][:n] = ev_x
-        grown[3][:n] = ev_v
-        grown[4][:n] = ev_dir
-        ev_t, ev_kind, ev_x, ev_v, ev_dir = grown
-    ev_t[n] = t
-    ev_kind[n] = kind
-    ev_x[n] = x
-    ev_v[n] = v
-    ev_dir[n] = np.int8(direction)
-    return ev_t, ev_kind, ev_x, ev_v, ev_dir
+        grown[:, :n] = log
+        log = grown
+    log[LOG_T, n] = t
+    log[LOG_KIND, n] = kind
+    log[LOG_X, n] = x
+    log[LOG_V, n] = v
+    log[LOG_DIR, n] = direction
+    return log
 
 
 @njit(cache=True)

@@ -87,37 +87,44 @@ def propagate(method, r, x0, v0, t):
 
 
 @njit(cache=True)
-def find_root(method, r, x0, v0, velocity, target, lo, hi):
-    """Time in [lo, hi] where x (or v, when ``velocity``) equals ``target``.
+def find_root(method, r, x0, v0, velocity, target, hi, f_hi):
+    """Time in [0, hi] where x (or v, when ``velocity``) equals ``target``, and the
+    state there: (t, x, v).
 
-    The caller guarantees a sign change on the bracket.  Newton steps (the derivative
-    of x is v, that of v is a) are kept inside the bracket and fall back to bisection,
-    so the iteration converges whatever the conditioning (a graze is a double root).
+    The caller guarantees a sign change: f(0) = x0 (or v0) - target and f(hi) = f_hi
+    differ in sign (or f_hi is 0).  The iteration starts from the secant and takes
+    Newton steps (the derivative of x is v, that of v is a) kept inside the bracket,
+    falling back to bisection, so it converges whatever the conditioning (a graze is a
+    double root).
     """
-    x_lo, v_lo = propagate(method, r, x0, v0, lo)
-    f_lo = (v_lo if velocity else x_lo) - target
+    f_lo = (v0 if velocity else x0) - target
     if f_lo == 0.0:
-        return lo
-    t = 0.5 * (lo + hi)
+        return 0.0, x0, v0
+    lo = 0.0
+    t = hi * f_lo / (f_lo - f_hi) if f_lo != f_hi else 0.5 * hi
+    if not (0.0 < t < hi):
+        t = 0.5 * hi
+    x, v = x0, v0
     for _ in range(_MAX_ROOT_ITERATIONS):
         x, v = propagate(method, r, x0, v0, t)
         f = (v if velocity else x) - target
         if f == 0.0:
-            return t
+            return t, x, v
         if (f < 0.0) == (f_lo < 0.0):
             lo = t
         else:
             hi = t
         df = acceleration(r, x, v) if velocity else v
         if df != 0.0 and abs(f / df) <= 2.0 * _EPS * abs(t):
-            return t  # the Newton step is below the resolution of t
+            return t, x, v  # the Newton step is below the resolution of t
         t_new = t - f / df if df != 0.0 else lo - 1.0
         if not (lo < t_new < hi):
             t_new = 0.5 * (lo + hi)
         if hi - lo <= 4.0 * _EPS * hi:
-            return t_new
+            x, v = propagate(method, r, x0, v0, t_new)
+            return t_new, x, v
         t = t_new
-    return t
+    return t, x, v
 
 
 @njit(cache=True)
@@ -140,15 +147,17 @@ def crossing_kind(edge, s):
 
 @njit(cache=True)
 def _crossing_bracket_end(method, r, x0, v0, edge):
-    """A finite time by which a region without velocity zero has passed ``edge``."""
+    """A finite time by which a region without velocity zero has passed ``edge``, and x
+    there."""
     s = r.s
     t = time_scale(r)
+    x = x0
     for _ in range(2100):
         x, _ = propagate(method, r, x0, v0, t)
         if s * (x - edge) > 0.0:
-            return t
+            return t, x
         t *= 2.0
-    return math.inf
+    return math.inf, x
 
 
 @njit(cache=True)
@@ -162,38 +171,45 @@ def locate(method, r, region, l, x0, v0, horizon):
     monotonic, so a boundary touched and left inside one step is never missed.
     """
     s = r.s
+    x_h, v_h = math.nan, math.nan
     if method == EXACT:
         t_v = velocity_zero_time(r, x0, v0)
     else:
         t_v = math.inf
-        if s * v0 > 0.0:
-            _, v_h = propagate(method, r, x0, v0, horizon)
-            if s * v_h <= 0.0:
-                t_v = find_root(method, r, x0, v0, True, 0.0, 0.0, horizon)
+        if horizon < math.inf:
+            x_h, v_h = propagate(method, r, x0, v0, horizon)
+            if s * v0 > 0.0 and s * v_h <= 0.0:
+                t_v = find_root(method, r, x0, v0, True, 0.0, horizon, v_h)[0]
     t_hi = min(t_v, horizon)
+    x_hi = math.nan
+    if t_hi < math.inf:
+        if t_hi == horizon and method != EXACT:
+            x_hi = x_h
+        else:
+            x_hi, _ = propagate(method, r, x0, v0, t_hi)
     edge, has_edge = edge_ahead(region, s, l)
     if has_edge:
         if t_hi < math.inf:
-            x_hi, _ = propagate(method, r, x0, v0, t_hi)
             # reaching the edge exactly at the horizon is a crossing; at a velocity zero
             # it is a turn on the edge
             crosses = s * (x_hi - edge) > 0.0 or (x_hi == edge and t_hi < t_v)
         else:
             crosses = s * (limit_position(r, x0, v0) - edge) > 0.0
             if crosses:
-                t_hi = _crossing_bracket_end(method, r, x0, v0, edge)
+                t_hi, x_hi = _crossing_bracket_end(method, r, x0, v0, edge)
         if crosses:
             if r.regime == FREE and r.c == 0.0 and r.ffmax == 0.0:
                 tau = (edge - x0) / v0  # uniform motion: exact
+                v_e = v0
             else:
-                tau = find_root(method, r, x0, v0, False, edge, 0.0, t_hi)
-            _, v_e = propagate(method, r, x0, v0, tau)
+                tau, _, v_e = find_root(method, r, x0, v0, False, edge, t_hi,
+                                        x_hi - edge)
             return tau, crossing_kind(edge, s), edge, v_e
     if t_v < math.inf and t_v <= horizon:
-        x_v, _ = propagate(method, r, x0, v0, t_v)
-        return t_v, TURN, x_v, 0.0
+        return t_v, TURN, x_hi, 0.0
     if horizon < math.inf:
-        x_h, v_h = propagate(method, r, x0, v0, horizon)
+        if method == EXACT:
+            x_h, v_h = propagate(method, r, x0, v0, horizon)
         return horizon, NO_EVENT, x_h, v_h
     limit = limit_position(r, x0, v0)
     if math.isinf(limit):

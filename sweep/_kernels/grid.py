@@ -40,7 +40,7 @@ def run_cases(cases, t_end, dt, n_regular, n_out, method, max_cycles, per_cycle,
             out = run_exact(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, empty,
                             empty, empty, bound, max_cycles)
         log, n_ev, st, r_t, r_x, hit = out
-        ev_t, ev_kind, ev_x, ev_v, ev_dir = log
+        ev_t, ev_kind, ev_x, ev_v, ev_dir = log[0], log[1], log[2], log[3], log[4]
         n_cycles[i] = cycle_metrics(ev_t, ev_kind, ev_x, ev_dir, n_ev, per_cycle[0, i],
                                     per_cycle[1, i], per_cycle[2, i], per_cycle[3, i])
         spring_metrics(ev_kind, ev_x, ev_v, ev_dir, n_ev, l, per_cycle[4, i],

@@ -67,22 +67,29 @@ def make_region(k, xo, s, m, c, ffmax):
 
 @njit(cache=True)
 def _cs(r, t):
-    """C(t), S(t) and C(t) - 1 of the module docstring, all without cancellation."""
+    """C(t) and S(t) of the module docstring, without overflow or cancellation."""
     if r.regime == UNDER:
         e = math.exp(-r.g * t)
         bt = r.root * t
-        cos_bt = math.cos(bt)
-        half = math.sin(0.5 * bt)
-        c_m1 = math.expm1(-r.g * t) * cos_bt - 2.0 * half * half
-        return e * cos_bt, e * math.sin(bt) / r.root, c_m1
+        return e * math.cos(bt), e * math.sin(bt) / r.root
     if r.regime == CRITICAL:
         e = math.exp(-r.g * t)
-        return e, t * e, math.expm1(-r.g * t)
-    lam2 = r.g + r.root
+        return e, t * e
     e1 = math.exp(-r.lam1 * t)
-    e2 = math.exp(-lam2 * t)
-    c_m1 = 0.5 * (math.expm1(-r.lam1 * t) + math.expm1(-lam2 * t))
-    return 0.5 * (e1 + e2), -e1 * math.expm1(-2.0 * r.root * t) / (2.0 * r.root), c_m1
+    return (0.5 * (e1 + math.exp(-(r.g + r.root) * t)),
+            -e1 * math.expm1(-2.0 * r.root * t) / (2.0 * r.root))
+
+
+@njit(cache=True)
+def _c_minus_1(r, t):
+    """C(t) - 1 without cancellation (for the step map of small steps)."""
+    if r.regime == UNDER:
+        bt = r.root * t
+        half = math.sin(0.5 * bt)
+        return math.expm1(-r.g * t) * math.cos(bt) - 2.0 * half * half
+    if r.regime == CRITICAL:
+        return math.expm1(-r.g * t)
+    return 0.5 * (math.expm1(-r.lam1 * t) + math.expm1(-(r.g + r.root) * t))
 
 
 @njit(cache=True)
@@ -95,7 +102,7 @@ def closed_form(r, x0, v0, t):
             return x0 + r.vt * t - (v0 - r.vt) * tau_c * e, v0 + (v0 - r.vt) * e
         return x0 + (v0 + 0.5 * r.a0 * t) * t, v0 + r.a0 * t
     y0 = x0 - r.xq
-    cc, ss, _ = _cs(r, t)
+    cc, ss = _cs(r, t)
     y = cc * y0 + ss * (v0 + r.g * y0)
     v = cc * v0 - ss * (r.w2 * y0 + r.g * v0)
     return r.xq + y, v
@@ -117,7 +124,8 @@ def step_map(r, h):
             return (0.0, 0.0, -tau_c * e, 0.0, e,
                     r.vt * h + r.vt * tau_c * e, -r.vt * e)
         return 0.0, 0.0, h, 0.0, 0.0, 0.5 * r.a0 * h * h, r.a0 * h
-    _, ss, c_m1 = _cs(r, h)
+    _, ss = _cs(r, h)
+    c_m1 = _c_minus_1(r, h)
     return (r.xq, c_m1 + r.g * ss, ss, -r.w2 * ss, c_m1 - r.g * ss, 0.0, 0.0)
 
 
