@@ -221,11 +221,11 @@ SUMMARY = [
     "## What the figures show", "",
     "- The `exact` stepper is at the bottom left of every panel: its errors are "
     "rounding (0 to 1e-13 s; a zero is drawn at 1e-16) at every dt, and a case costs "
-    "8 to 20 microseconds, the same at every dt, because it goes from event to event.",
+    "7 to 20 microseconds, the same at every dt, because it goes from event to event.",
     "- `rk4` with located events keeps order 4 (16 times smaller errors per halving of dt) "
-    "down to 1e-12 s at dt = 1e-3 on the paper's cases, for 0.2 to 2 ms per case; on "
+    "down to 1e-12 s at dt = 1e-3 on the paper's cases, for 0.02 to 2 ms per case; on "
     "the stiff pair its stability bound (dt <= 2.8e-2 / sqrt(k1/m)) forces dt <= 2.5e-3 "
-    "and it needs 8 ms for 3e-9 s.",
+    "and it needs 5.5 ms for 3e-9 s.",
     "- The naive RK4 that steps over the switching surfaces falls to first order where "
     "friction switches; it finds the wrong number of turning points in the graze and "
     "threshold cases (those rows say so) and is drawn only where it finds them all.",
