@@ -70,7 +70,7 @@ def prepare(sig: Signals, m: float, window: int | None = None) -> Prepared:
     if sig.v is None:
         est = estimate_velocity(sig.x, sig.dt, window)
         v, window, noise_v, velocity = est.v, est.window, est.noise_v, est.describe()
-        x_smooth = est.x
+        x_smooth, noise_x = est.x, est.noise_x
         margin = window // 2
         turns = np.flatnonzero(np.diff(np.sign(v)) != 0)
         excluded = np.zeros(n + 1, int)
@@ -84,11 +84,11 @@ def prepare(sig: Signals, m: float, window: int | None = None) -> Prepared:
         noise_v = noise_level(v)
         window, velocity = 1, "v given"
         excluded = np.zeros(n, bool)
-        x_smooth = sig.x
+        x_smooth, noise_x = sig.x, noise_level(sig.x)
     stick = (v == 0.0) | (np.abs(v) <= 3.0 * noise_v)
     # x itself is used raw: smoothing it by the velocity filter biases it at the kinks
     return Prepared(sig.t, sig.x, v, m * sig.a, ~stick & ~excluded, stick, velocity,
-                    window, noise_level(sig.x), noise_v, m, x_smooth)
+                    window, noise_x, noise_v, m, x_smooth)
 
 
 def fit(t, x, a, v=None, m: float = 1.0, *, intervals: str = "bootstrap",

@@ -164,16 +164,16 @@ def run_local(cases, settings, *, threads=None, chunk=None,
     n = cases.shape[0]
     with _threads(threads):
         size = _FIRST_CHUNK * numba.get_num_threads() if chunk is None else chunk
+        # one buffer for every block: blocks never exceed it (adaptive ones stop at
+        # _MAX_CHUNK); only the part a block uses is ever touched
+        largest = size if chunk is not None else max(size, _MAX_CHUNK)
+        work = np.empty((N_PER_CYCLE, min(n, largest), settings[5]))
         start = 0
-        work = None
         if progress is not None:
             progress(0, n)
         while start < n:
             t0 = time.perf_counter()
-            block = cases[start:start + size]
-            if work is None or work.shape[1] < len(block):
-                work = np.empty((N_PER_CYCLE, len(block), settings[5]))
-            parts.append(compute_chunk(block, settings, work))
+            parts.append(compute_chunk(cases[start:start + size], settings, work))
             start += size
             if progress is not None:
                 progress(min(start, n), n)

@@ -208,7 +208,6 @@ def run_rk4(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, n_out, xs, vs,
                 _fill_stuck(x, k, xs, vs, acc)
             status, rest_t, rest_x = STUCK, t_hi + t_lo, x
             break
-        region, r = _region(x, s, m, k1, k2, l, c, ffmax)
         t_k = _sample_time(k, n_regular, dt, t_end)
         tau, kind, x_e, v_e = locate(RK4, r, region, l, x, v, (t_k - t_hi) - t_lo)
         if kind == NO_EVENT:
@@ -227,6 +226,8 @@ def run_rk4(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, n_out, xs, vs,
         log, n_ev, n_max, v, s, stuck = _record(log, n_ev, n_max, kind, t_hi, x_e, v_e,
                                                 s, k1, k2, l, ffmax)
         x = x_e
+        # the region changes only at events: recomputed here, not at every step
+        region, r = _region(x, s, m, k1, k2, l, c, ffmax)
         if n_max > max_maxima:
             status = CYCLE_LIMIT
             break
@@ -234,7 +235,6 @@ def run_rk4(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, n_out, xs, vs,
         status, rest_t, rest_x = STUCK, 0.0, x0
     if status == MOVING and not limit_hit:
         # What the model says of the last region: a coast that never ends?
-        region, r = _region(x, s, m, k1, k2, l, c, ffmax)
         _, final, limit, _ = locate(EXACT, r, region, l, x, v, math.inf)
         if final == CREEP:
             status, rest_x = CREEPING, limit
