@@ -225,7 +225,7 @@ SUMMARY = [
     "- `rk4` with located events keeps order 4 (16 times smaller errors per halving of dt) "
     "down to 1e-12 s at dt = 1e-3 on the paper's cases, for 0.02 to 2 ms per case; on "
     "the stiff pair its stability bound (dt <= 2.8e-2 / sqrt(k1/m)) forces dt <= 2.5e-3 "
-    "and it needs 5.5 ms for 3e-9 s.",
+    "and it needs 5 ms for 3e-9 s.",
     "- The naive RK4 that steps over the switching surfaces falls to first order where "
     "friction switches; it finds the wrong number of turning points in the graze and "
     "threshold cases (those rows say so) and is drawn only where it finds them all.",
