@@ -147,8 +147,15 @@ def _map(args: argparse.Namespace) -> None:
     if args.scheduler or args.local_cluster:
         kwargs["scheduler"] = args.scheduler or "local"
         kwargs.pop("threads", None)
-    if not args.quiet:
-        kwargs["progress"] = ProgressBar("sweep map")
+    bar = None if args.quiet else ProgressBar("sweep map")
+
+    def progress(done: int, total: int) -> None:
+        if bar is not None:
+            bar(done, total)
+        if _INTERRUPTED:  # the KeyboardInterrupt was swallowed (numba's compiler does)
+            raise KeyboardInterrupt
+
+    kwargs["progress"] = progress
     ds = with_period_map(run(**kwargs))
     write_netcdf(ds, args.output)
     print(f"wrote {args.output}: {dict(ds.sizes)}", file=sys.stderr)
@@ -197,7 +204,15 @@ def _plot(args: argparse.Namespace) -> None:
     print(f"wrote {args.output}", file=sys.stderr)
 
 
+_INTERRUPTED = False
+
+
 def _interrupt(signum, frame):
+    """SIGINT and SIGTERM: raise KeyboardInterrupt, and remember it, because an interrupt
+    that lands while numba compiles a kernel can be swallowed there; the sweep's
+    progress callback raises it again after the block."""
+    global _INTERRUPTED
+    _INTERRUPTED = True
     raise KeyboardInterrupt
 
 
@@ -208,7 +223,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return 2
-    signal.signal(signal.SIGTERM, _interrupt)  # SIGTERM ends a run like Ctrl-C: no file
+    for sig in (signal.SIGINT, signal.SIGTERM):  # both end a run, leaving no file
+        signal.signal(sig, _interrupt)
     try:
         args.handler(args)
     except ValueError as err:
