@@ -84,4 +84,4 @@ def sample_count(t_end: float, dt: float, n_regular: int) -> int:
 
 def event_bound(params: Params, t_end: float) -> int:
     """Most events a run may log before it is stopped and flagged (``events.event_bound``)."""
-    return int(_event_bound(params.m, params.k1, params.k2, t_end))
+    return int(_event_bound(params.m, params.k1, params.k2, t_end, params.omega))

@@ -20,7 +20,7 @@ from .metrics import CYCLE_ATTRS, PER_CYCLE
 from .model import PARAMETER_INFO, Params
 
 #: Units and long names of every sweepable input.
-INPUT_INFO = {name: PARAMETER_INFO[name] for name in CASE_COLUMNS[:6]} | {
+INPUT_INFO = {name: PARAMETER_INFO[name] for name in CASE_COLUMNS[:8]} | {
     "x0": ("m", "initial displacement"),
     "v0": ("m/s", "initial velocity"),
 }
@@ -59,8 +59,10 @@ def _check_axes(axes: Mapping[str, Any], fixed: dict[str, float], mode: str):
                 if name in ("x0", "v0"):
                     finite_float(name, value, INPUT_INFO[name][0])
                 else:
+                    # f0 and omega are checked together once the cases are known
+                    alone = {"f0": 0.0, "omega": 0.0} if name in ("f0", "omega") else {}
                     Params(**{k: v for k, v in fixed.items() if k not in ("x0", "v0")}
-                           | {name: value})
+                           | alone | {name: value})
             except ValueError as err:
                 raise ValueError(f"{name}[{i}] = {value:g}: {err}") from None
         checked[name] = arr
@@ -70,6 +72,15 @@ def _check_axes(axes: Mapping[str, Any], fixed: dict[str, float], mode: str):
             raise ValueError("cases must be lists of equal length, got lengths "
                              + ", ".join(f"{k}: {len(a)}" for k, a in checked.items()))
     return checked
+
+
+def check_forcing(cases: np.ndarray) -> None:
+    """Refuse a case table holding f0 > 0 with omega = 0 (a constant force)."""
+    f0, omega = cases[:, CASE_COLUMNS.index("f0")], cases[:, CASE_COLUMNS.index("omega")]
+    bad = np.flatnonzero((f0 > 0.0) & (omega == 0.0))
+    if bad.size:
+        raise ValueError(f"omega must be > 0 [rad/s] where f0 > 0: case {bad[0]} has f0 = "
+                         f"{f0[bad[0]]:g}, omega = 0")
 
 
 def _case_table(fixed: dict[str, float], axes: dict[str, np.ndarray], mode: str):
@@ -89,7 +100,7 @@ def _worst_case(cases: np.ndarray) -> Params:
     m, k1, k2, c = cases[:, 0], cases[:, 1], cases[:, 2], cases[:, 4]
     rate = np.maximum(c / m, np.sqrt(np.maximum(k1, k2) / m))
     row = cases[int(np.argmax(rate))]
-    return Params(**dict(zip(CASE_COLUMNS[:6], row[:6])))
+    return Params(**dict(zip(CASE_COLUMNS[:8], row[:8])))
 
 
 def compute_chunk(cases: np.ndarray, settings: tuple,
@@ -195,7 +206,8 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
     ----------
     axes : mapping of str to 1-D array
         Swept inputs, any of m [kg], k1, k2 [N/m], l [m], c [N s/m], ffmax [N],
-        x0 [m], v0 [m/s], in the order the Dataset's dimensions take.
+        f0 [N], omega [rad/s], x0 [m], v0 [m/s], in the order the Dataset's
+        dimensions take.
     params : Params or mapping, optional
         Fixed parameters (the paper's first case where not given).
     x0, v0 : float
@@ -246,6 +258,7 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
         raise ValueError(f"chunk must be a whole number >= 1, got {chunk!r}")
     checked = _check_axes(axes, fixed, mode)
     cases = _case_table(fixed, checked, mode)
+    check_forcing(cases)
     t_end, dt, n_regular = check_time_grid(_worst_case(cases), t_end, dt, method)
     code = METHODS[method][0]
     settings = (t_end, dt, n_regular, sample_count(t_end, dt, n_regular), code,

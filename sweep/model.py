@@ -3,13 +3,14 @@
 This module is the single source of truth for the physics.  The jitted functions below
 are used by every stepper, by the sweep kernel and by the identification.
 
-    m a = Fs(x) + Fd(v) + Ff(v)
+    m a = Fs(x) + Fd(v) + Ff(v) + f0 cos(omega t)
     Fs  = -k1 (x - l) for x > l;  -k2 x for x < 0;  0 in the gap 0 <= x <= l
     Fd  = -c v
     Ff  = -ffmax sgn(v) while sliding
 
-Stick rule (eq. 9, made exact): at v = 0 the mass sticks when |Fs| <= ffmax and
-otherwise slides off in the direction of Fs.  ``sgn(0)`` never decides the friction.
+Stick rule (eq. 9, made exact): at v = 0 the mass sticks when |Fs + f0 cos(omega t)| <=
+ffmax and otherwise slides off in the direction of that force; a stick ends when it
+exceeds ffmax (never without forcing).  ``sgn(0)`` never decides the friction.
 """
 
 from __future__ import annotations
@@ -51,9 +52,9 @@ class Params:
     ffmax : float
         Largest dry (Coulomb) friction force [N], >= 0.
     f0 : float
-        Amplitude of the harmonic forcing f0 cos(omega t) [N]; reserved, must be 0.
+        Amplitude of the harmonic forcing f0 cos(omega t) [N], >= 0 (0: free vibration).
     omega : float
-        Angular frequency of the forcing [rad/s]; reserved, must be 0.
+        Angular frequency of the forcing [rad/s], >= 0; > 0 when f0 > 0.
 
     The defaults are the paper's first case (m = 1, k1 = k2 = 4, l = 1, c = ffmax = 0).
     Instances are immutable and validated on creation; an invalid value raises
@@ -89,10 +90,10 @@ class Params:
                     f"{name} must be >= 0 [{PARAMETER_INFO[name][0]}], "
                     f"got {getattr(self, name)}"
                 )
-        if self.f0 != 0.0 or self.omega != 0.0:
+        if self.f0 > 0.0 and self.omega == 0.0:
             raise ValueError(
-                "f0 and omega (harmonic forcing) are reserved and must be 0 in this "
-                f"version, got f0={self.f0}, omega={self.omega}"
+                f"omega must be > 0 [rad/s] when f0 > 0 (f0 = {self.f0}): the forcing is "
+                "f0 cos(omega t); a constant force is not harmonic forcing"
             )
 
     def as_dict(self) -> dict[str, float]:

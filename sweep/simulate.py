@@ -28,7 +28,8 @@ def run_kernel(params: Params, x0: float, v0: float, t_end: float, dt: float,
     size = n_out if store else 0
     xs, vs, acc = np.empty(size), np.empty(size), np.empty(size)
     p = params
-    common = (p.m, p.k1, p.k2, p.l, p.c, p.ffmax, x0, v0, t_end, dt, n_regular)
+    common = (p.m, p.k1, p.k2, p.l, p.c, p.ffmax, p.f0, p.omega, x0, v0, t_end, dt,
+              n_regular)
     limits = (event_bound(params, t_end), max_maxima)
     if method_code == RK4:
         out = run_rk4(*common, n_out, xs, vs, acc, *limits)

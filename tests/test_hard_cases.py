@@ -243,7 +243,7 @@ def test_many_events_per_step_with_a_coarse_grid():
 @pytest.mark.parametrize("driver", [run_exact, run_rk4])
 def test_the_event_bound_stops_a_run_and_says_so(driver):
     empty = np.empty(0)
-    args = (1.0, 4.0, 4.0, 1.0, 0.0, 0.0, 3.0, 0.0, 1000.0, 1e-3, 1000001)
+    args = (1.0, 4.0, 4.0, 1.0, 0.0, 0.0, 0.0, 0.0, 3.0, 0.0, 1000.0, 1e-3, 1000001)
     if driver is run_rk4:
         args = args + (1000001,)
     log, n_ev, status, _, _, limit_hit = driver(*args, empty, empty, empty, 10, 2**62)

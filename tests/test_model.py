@@ -46,9 +46,15 @@ def test_non_numbers_are_refused():
         Params(c=True)
 
 
-def test_forcing_is_reserved():
-    with pytest.raises(ValueError, match=r"f0 and omega"):
-        Params(f0=1.0, omega=2.0)
+def test_forcing_needs_a_positive_frequency():
+    assert Params(f0=1.0, omega=2.0).omega == 2.0
+    assert Params(f0=0.0, omega=2.0).f0 == 0.0
+    with pytest.raises(ValueError, match=r"omega must be > 0 \[rad/s\] when f0 > 0"):
+        Params(f0=1.0, omega=0.0)
+    with pytest.raises(ValueError, match=r"f0 must be >= 0"):
+        Params(f0=-1.0, omega=2.0)
+    with pytest.raises(ValueError, match=r"omega must be >= 0"):
+        Params(f0=1.0, omega=-2.0)
 
 
 def test_spring_force_is_eqs_2_to_4():

@@ -1,8 +1,9 @@
 """The two drivers: ``run_exact`` (closed forms, event to event) and ``run_rk4``.
 
 Both take plain floats and preallocated output arrays, record the located events in a
-growing log, and share ``events.locate`` / ``events.settle`` for everything about events
-and sticking.  Output samples are at t_k = k dt for k < n_regular, plus t_end as a last
+growing log, and share ``events.locate`` / ``events.settle`` / ``events.release`` for
+everything about events, sticking and the release from a stick under forcing
+f0 cos(omega t) (f0 = 0: free vibration, where a stick is final).  Output samples are at t_k = k dt for k < n_regular, plus t_end as a last
 sample when dt does not divide t_end.  Time is accumulated with a compensated sum, so
 thousands of event times do not drift (NUMERICS.md).
 """
@@ -14,10 +15,10 @@ from numba import njit
 
 from ..model import active_spring, region_of
 from .events import (
-    CREEP, CREEPING, CYCLE_LIMIT, END, ESCAPE, ESCAPED, EXACT, MOVING, NO_EVENT, RK4, START_TURN,
-    STUCK, event_direction, is_turning_point, locate, settle, start,
+    CREEP, CREEPING, CYCLE_LIMIT, END, ESCAPE, ESCAPED, EXACT, MOVING, NO_EVENT, RELEASE, RK4,
+    START_TURN, STUCK, event_direction, is_turning_point, locate, release, settle, start,
 )
-from .regions import acceleration, closed_form, make_region, step_map
+from .regions import UNFORCED, acceleration, closed_form, make_region, step_map
 
 #: Samples advanced by the step map between two evaluations of the closed form.
 _REANCHOR = 256
@@ -69,11 +70,14 @@ def _sample_time(k, n_regular, dt, t_end):
 
 
 @njit(cache=True)
-def _fill_stuck(x, k, xs, vs, acc):
-    for j in range(k, xs.shape[0]):
-        xs[j] = x
-        vs[j] = 0.0
-        acc[j] = 0.0
+def _fill_stuck(x, k, t_stop, n_regular, dt, t_end, xs, vs, acc):
+    """Write the samples with t_k < t_stop of a stick at x; returns the next index."""
+    while k < xs.shape[0] and _sample_time(k, n_regular, dt, t_end) < t_stop:
+        xs[k] = x
+        vs[k] = 0.0
+        acc[k] = 0.0
+        k += 1
+    return k
 
 
 @njit(cache=True)
@@ -82,21 +86,26 @@ def _fill_segment(r, x0, v0, t0_hi, t0_lo, t_stop, k, n_regular, dt, t_end, xs, 
 
     Each run of samples starts from the closed form at its own time and continues by
     the exact step map for at most ``_REANCHOR`` samples, so the recursion's rounding
-    never accumulates past that.  Returns the next sample index.
+    never accumulates past that (with forcing every sample is the closed form).
+    Returns the next sample index.
     """
     n_out = xs.shape[0]
     if k >= n_out or not _sample_time(k, n_regular, dt, t_end) < t_stop:
         return k
+    forced = r.forced != UNFORCED
     shift, d11, d12, d21, d22, b1, b2 = step_map(r, dt)
     while k < n_out:
         t_k = _sample_time(k, n_regular, dt, t_end)
         if not t_k < t_stop:
             break
-        x, v = closed_form(r, x0, v0, (t_k - t0_hi) - t0_lo)
+        tau = (t_k - t0_hi) - t0_lo
+        x, v = closed_form(r, x0, v0, tau)
         xs[k] = x
         vs[k] = v
-        acc[k] = acceleration(r, x, v)
+        acc[k] = acceleration(r, x, v, tau)
         k += 1
+        if forced:
+            continue
         u = x - shift
         stop = min(n_regular, k + _REANCHOR)
         while k < stop and k * dt < t_stop:
@@ -106,31 +115,37 @@ def _fill_segment(r, x0, v0, t0_hi, t0_lo, t_stop, k, n_regular, dt, t_end, xs, 
             x = u + shift
             xs[k] = x
             vs[k] = v
-            acc[k] = acceleration(r, x, v)
+            acc[k] = acceleration(r, x, v, 0.0)
             k += 1
     return k
 
 
 @njit(cache=True)
-def _region(x, s, m, k1, k2, l, c, ffmax):
-    region = region_of(x, s, l)
-    k, xo = active_spring(region, k1, k2, l)
-    return region, make_region(k, xo, s, m, c, ffmax)
+def _phase(omega, t_hi, t_lo):
+    """omega t [rad] reduced to [0, 2 pi) before the low part is added."""
+    return (omega * t_hi) % (2.0 * math.pi) + omega * t_lo
 
 
 @njit(cache=True)
-def _begin(x0, v0, k1, k2, l, ffmax):
+def _region(x, s, m, k1, k2, l, c, ffmax, f0, omega, phase):
+    region = region_of(x, s, l)
+    k, xo = active_spring(region, k1, k2, l)
+    return region, make_region(k, xo, s, m, c, ffmax, f0, omega, phase)
+
+
+@njit(cache=True)
+def _begin(x0, v0, f0, k1, k2, l, ffmax):
     """A new event log holding the start: (log, n_events, n_maxima, s, stuck)."""
-    kind, s, stuck = start(x0, v0, k1, k2, l, ffmax)
+    kind, s, stuck = start(x0, v0, f0, k1, k2, l, ffmax)
     log = _push(new_log(64), 0, 0.0, kind, x0, v0, event_direction(kind, s, s))
     return log, 1, (1 if (kind == START_TURN and s < 0.0) else 0), s, stuck
 
 
 @njit(cache=True)
-def _record(log, n_ev, n_max, kind, t, x, v, s, k1, k2, l, ffmax):
-    """Apply and log an event found by ``locate``: (log, n_events, n_maxima, v, s,
-    stuck) after it."""
-    kind, v, s_new, stuck = settle(kind, x, v, s, k1, k2, l, ffmax)
+def _record(log, n_ev, n_max, kind, t, x, v, s, f_ext, k1, k2, l, ffmax):
+    """Apply and log an event found by ``locate`` (f_ext [N]: the forcing then):
+    (log, n_events, n_maxima, v, s, stuck) after it."""
+    kind, v, s_new, stuck = settle(kind, x, v, s, f_ext, k1, k2, l, ffmax)
     log = _push(log, n_ev, t, kind, x, v, s)
     if is_turning_point(kind) and s > 0.0:
         n_max += 1
@@ -138,42 +153,71 @@ def _record(log, n_ev, n_max, kind, t, x, v, s, k1, k2, l, ffmax):
 
 
 @njit(cache=True)
-def run_exact(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, xs, vs, acc,
+def _release_time(x, t_hi, t_lo, k1, k2, l, ffmax, f0, omega):
+    """End of a stick at x begun at t (compensated pair): (t_hi, t_lo, direction), with
+    t_hi = inf when it never ends (no forcing, or |Fs| + f0 <= ffmax)."""
+    if f0 == 0.0:
+        return math.inf, 0.0, 0.0
+    wait, direction = release(x, _phase(omega, t_hi, t_lo), k1, k2, l, ffmax, f0)
+    if wait == math.inf:
+        return math.inf, 0.0, 0.0
+    hi, lo = _two_sum(t_hi, t_lo, wait / omega)
+    return hi, lo, direction
+
+
+@njit(cache=True)
+def run_exact(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt, n_regular, xs, vs, acc,
               max_events, max_maxima):
-    """Closed-form run from (x0, v0) to t_end [s], event to event.
+    """Closed-form run from (x0, v0) to t_end [s], event to event, under the forcing
+    f0 cos(omega t) [N, rad/s] (f0 = 0: free vibration).
 
     Samples are written into xs, vs, acc (length 0: events only).  The run stops early
     when ``max_events`` events are logged or ``max_maxima`` maxima are passed.
     Returns (log, n_events, status, rest_time, rest_position, event_limit_hit).
     """
-    log, n_ev, n_max, s, stuck = _begin(x0, v0, k1, k2, l, ffmax)
+    forced = f0 > 0.0
+    log, n_ev, n_max, s, stuck = _begin(x0, v0, f0, k1, k2, l, ffmax)
     x, v = x0, v0
     t_hi, t_lo = 0.0, 0.0
     k = 0
     status, rest_t, rest_x, limit_hit = MOVING, math.nan, math.nan, False
     while True:
         if stuck:
-            _fill_stuck(x, k, xs, vs, acc)
-            status, rest_t, rest_x = STUCK, t_hi + t_lo, x
-            break
-        region, r = _region(x, s, m, k1, k2, l, c, ffmax)
-        tau, kind, x_e, v_e = locate(EXACT, r, region, l, x, v, math.inf)
+            tr_hi, tr_lo, s_rel = _release_time(x, t_hi, t_lo, k1, k2, l, ffmax, f0, omega)
+            k = _fill_stuck(x, k, tr_hi, n_regular, dt, t_end, xs, vs, acc)
+            if tr_hi == math.inf:
+                status, rest_t, rest_x = STUCK, t_hi + t_lo, x
+                break
+            if tr_hi > t_end or n_ev >= max_events:
+                limit_hit = n_ev >= max_events and tr_hi <= t_end
+                log = _push(log, n_ev, t_end, END, x, 0.0, 0.0)
+                n_ev += 1
+                break
+            t_hi, t_lo, s, stuck = tr_hi, tr_lo, s_rel, False
+            log = _push(log, n_ev, t_hi, RELEASE, x, 0.0, s)
+            n_ev += 1
+        horizon = (t_end - t_hi) - t_lo if forced else math.inf
+        region, r = _region(x, s, m, k1, k2, l, c, ffmax, f0, omega,
+                            _phase(omega, t_hi, t_lo))
+        tau, kind, x_e, v_e = locate(EXACT, r, region, l, x, v, horizon)
         te_hi, te_lo = _two_sum(t_hi, t_lo, tau)
-        if tau == math.inf or te_hi > t_end or n_ev >= max_events:
+        if (kind == NO_EVENT or tau == math.inf or te_hi > t_end
+                or n_ev >= max_events):
             _fill_segment(r, x, v, t_hi, t_lo, math.inf, k, n_regular, dt, t_end, xs,
                           vs, acc)
             if tau == math.inf:
                 status = CREEPING if kind == CREEP else ESCAPED
                 rest_x = x_e if kind == CREEP else math.nan
-            limit_hit = n_ev >= max_events and te_hi <= t_end
+            limit_hit = n_ev >= max_events and te_hi <= t_end and kind != NO_EVENT
             x_end, v_end = closed_form(r, x, v, (t_end - t_hi) - t_lo)
             log = _push(log, n_ev, t_end, END, x_end, v_end, s)
             n_ev += 1
             break
         k = _fill_segment(r, x, v, t_hi, t_lo, te_hi, k, n_regular, dt, t_end, xs, vs,
                           acc)
+        f_ext = f0 * math.cos(_phase(omega, te_hi, te_lo)) if forced else 0.0
         log, n_ev, n_max, v, s, stuck = _record(log, n_ev, n_max, kind, te_hi, x_e, v_e,
-                                                s, k1, k2, l, ffmax)
+                                                s, f_ext, k1, k2, l, ffmax)
         x = x_e
         t_hi, t_lo = te_hi, te_lo
         if n_max > max_maxima:
@@ -183,31 +227,50 @@ def run_exact(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, xs, vs, acc,
 
 
 @njit(cache=True)
-def run_rk4(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, n_out, xs, vs, acc,
-            max_events, max_maxima):
+def run_rk4(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt, n_regular, n_out, xs, vs,
+            acc, max_events, max_maxima):
     """Classical RK4 with located events on the output grid; as ``run_exact``.
 
     Every step ends on the next output time (n_out of them) or on an event, whichever
     is first; an event is located on the RK4 polynomial of its step and the step
     restarts from it.
     """
+    forced = f0 > 0.0
     store = xs.shape[0] > 0
-    log, n_ev, n_max, s, stuck = _begin(x0, v0, k1, k2, l, ffmax)
+    log, n_ev, n_max, s, stuck = _begin(x0, v0, f0, k1, k2, l, ffmax)
     x, v = x0, v0
     t_hi, t_lo = 0.0, 0.0
-    region, r = _region(x, s, m, k1, k2, l, c, ffmax)
+    region, r = _region(x, s, m, k1, k2, l, c, ffmax, f0, omega, 0.0)
     if store:
         xs[0] = x0
         vs[0] = v0
-        acc[0] = 0.0 if stuck else acceleration(r, x0, v0)
+        acc[0] = 0.0 if stuck else acceleration(r, x0, v0, 0.0)
     k = 1
     status, rest_t, rest_x, limit_hit = MOVING, math.nan, math.nan, False
     while k < n_out:
         if stuck:
+            tr_hi, tr_lo, s_rel = _release_time(x, t_hi, t_lo, k1, k2, l, ffmax, f0, omega)
             if store:
-                _fill_stuck(x, k, xs, vs, acc)
-            status, rest_t, rest_x = STUCK, t_hi + t_lo, x
-            break
+                k = _fill_stuck(x, k, tr_hi, n_regular, dt, t_end, xs, vs, acc)
+            if tr_hi == math.inf:
+                status, rest_t, rest_x = STUCK, t_hi + t_lo, x
+                break
+            if tr_hi > t_end or n_ev >= max_events:
+                limit_hit = n_ev >= max_events and tr_hi <= t_end
+                x, v, t_hi, t_lo = x, 0.0, t_end, 0.0
+                break
+            t_hi, t_lo, s, stuck = tr_hi, tr_lo, s_rel, False
+            log = _push(log, n_ev, t_hi, RELEASE, x, 0.0, s)
+            n_ev += 1
+            while k < n_out and _sample_time(k, n_regular, dt, t_end) < t_hi:
+                k += 1  # samples during the stick (events only: nothing to write)
+            region, r = _region(x, s, m, k1, k2, l, c, ffmax, f0, omega,
+                                _phase(omega, t_hi, t_lo))
+            if k >= n_out:
+                break
+        elif forced:
+            region, r = _region(x, s, m, k1, k2, l, c, ffmax, f0, omega,
+                                _phase(omega, t_hi, t_lo))
         t_k = _sample_time(k, n_regular, dt, t_end)
         tau, kind, x_e, v_e = locate(RK4, r, region, l, x, v, (t_k - t_hi) - t_lo)
         if kind == NO_EVENT:
@@ -216,30 +279,33 @@ def run_rk4(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, n_out, xs, vs,
             if store:
                 xs[k] = x
                 vs[k] = v
-                acc[k] = acceleration(r, x, v)
+                acc[k] = acceleration(r, x, v, tau)
             k += 1
             continue
         if n_ev >= max_events:
             limit_hit = True
             break
         t_hi, t_lo = _two_sum(t_hi, t_lo, tau)
+        f_ext = f0 * math.cos(_phase(omega, t_hi, t_lo)) if forced else 0.0
         log, n_ev, n_max, v, s, stuck = _record(log, n_ev, n_max, kind, t_hi, x_e, v_e,
-                                                s, k1, k2, l, ffmax)
+                                                s, f_ext, k1, k2, l, ffmax)
         x = x_e
         # the region changes only at events: recomputed here, not at every step
-        region, r = _region(x, s, m, k1, k2, l, c, ffmax)
+        region, r = _region(x, s, m, k1, k2, l, c, ffmax, f0, omega,
+                            _phase(omega, t_hi, t_lo))
         if n_max > max_maxima:
             status = CYCLE_LIMIT
             break
-    if stuck and status != STUCK:  # stuck from the start of a run with t_end = 0
+    if stuck and status != STUCK and not forced:  # stuck from the start, t_end = 0
         status, rest_t, rest_x = STUCK, 0.0, x0
     if status == MOVING and not limit_hit:
-        # What the model says of the last region: a coast that never ends?
-        _, final, limit, _ = locate(EXACT, r, region, l, x, v, math.inf)
-        if final == CREEP:
-            status, rest_x = CREEPING, limit
-        elif final == ESCAPE:
-            status = ESCAPED
+        if not forced:
+            # What the model says of the last region: a coast that never ends?
+            _, final, limit, _ = locate(EXACT, r, region, l, x, v, math.inf)
+            if final == CREEP:
+                status, rest_x = CREEPING, limit
+            elif final == ESCAPE:
+                status = ESCAPED
         log = _push(log, n_ev, t_end, END, x, v, s)
         n_ev += 1
     return log, n_ev, status, rest_t, rest_x, limit_hit

@@ -13,8 +13,9 @@ import math
 from numba import njit
 
 from ..model import SPRING1, SPRING2, slide_direction, spring_force, sticks
-from .regions import FREE, acceleration, closed_form, limit_position, time_scale
-from .regions import velocity_zero_time
+from .regions import (
+    FREE, UNFORCED, acceleration, closed_form, limit_position, time_scale, velocity_zero_time,
+)
 
 # Steppers.
 EXACT = 0
@@ -31,10 +32,11 @@ CROSS_L_DOWN = 6
 CROSS_0_UP = 7
 CROSS_0_DOWN = 8
 END = 9
+RELEASE = 10  # a stick ends: |Fs + f0 cos(omega t)| passes ffmax
 # Outcomes of ``locate`` that are not recorded as events.
-NO_EVENT = 10  # the horizon came first
-CREEP = 11  # no event ever: the motion tends to a finite limit
-ESCAPE = 12  # no event ever: |x| grows without bound
+NO_EVENT = 11  # the horizon came first
+CREEP = 12  # no event ever: the motion tends to a finite limit
+ESCAPE = 13  # no event ever: |x| grows without bound
 
 # Status of a run (GUIDE 3), in the order of the names in ``sweep._events.STATUSES``.
 ESCAPED = 0
@@ -48,32 +50,34 @@ _EPS = 2.220446049250313e-16
 
 
 @njit(cache=True)
-def event_bound(m, k1, k2, t_end):
+def event_bound(m, k1, k2, t_end, omega=0.0):
     """Most events a run from 0 to t_end [s] may log before it is stopped and flagged.
 
-    A half-cycle lasts at least a quarter of the shortest natural period and holds at
-    most three events (two edge crossings and a turn), so chatter cannot run away.
+    A half-cycle lasts at least a quarter of the shortest natural period (or of the
+    forcing period, omega [rad/s]) and holds at most four events (two edge crossings, a
+    turn or a stick, a release), so chatter cannot run away.
     """
     k_max = max(k1, k2)
-    if k_max == 0.0:
-        return 64
-    half_cycles = t_end / (0.5 * math.pi * math.sqrt(m / k_max))
+    half_cycles = t_end * omega / (0.5 * math.pi)
+    if k_max > 0.0:
+        half_cycles += t_end / (0.5 * math.pi * math.sqrt(m / k_max))
     return int(min(4.0 * half_cycles + 64.0, 4.0e18))
 
 
 @njit(cache=True)
 def rk4_step(r, x, v, h):
-    """One classical RK4 step of length h [s] of the region's equation of motion."""
-    a1 = acceleration(r, x, v)
+    """One classical RK4 step of length h [s] of the region's equation of motion, from
+    the region's entry (its time 0)."""
+    a1 = acceleration(r, x, v, 0.0)
     x2 = x + 0.5 * h * v
     v2 = v + 0.5 * h * a1
-    a2 = acceleration(r, x2, v2)
+    a2 = acceleration(r, x2, v2, 0.5 * h)
     x3 = x + 0.5 * h * v2
     v3 = v + 0.5 * h * a2
-    a3 = acceleration(r, x3, v3)
+    a3 = acceleration(r, x3, v3, 0.5 * h)
     x4 = x + h * v3
     v4 = v + h * a3
-    a4 = acceleration(r, x4, v4)
+    a4 = acceleration(r, x4, v4, h)
     return (x + h * (v + 2.0 * v2 + 2.0 * v3 + v4) / 6.0,
             v + h * (a1 + 2.0 * a2 + 2.0 * a3 + a4) / 6.0)
 
@@ -87,23 +91,26 @@ def propagate(method, r, x0, v0, t):
 
 
 @njit(cache=True)
-def find_root(method, r, x0, v0, velocity, target, hi, f_hi):
-    """Time in [0, hi] where x (or v, when ``velocity``) equals ``target``, and the
+def find_root(method, r, x0, v0, velocity, target, hi, f_hi, lo=0.0, f_lo=math.nan):
+    """Time in [lo, hi] where x (or v, when ``velocity``) equals ``target``, and the
     state there: (t, x, v).
 
-    The caller guarantees a sign change: f(0) = x0 (or v0) - target and f(hi) = f_hi
-    differ in sign (or f_hi is 0).  The iteration starts from the secant and takes
-    Newton steps (the derivative of x is v, that of v is a) kept inside the bracket,
-    falling back to bisection, so it converges whatever the conditioning (a graze is a
-    double root).
+    The caller guarantees a sign change: f(lo) = f_lo (by default lo = 0 and f_lo =
+    x0 or v0 - target) and f(hi) = f_hi differ in sign (or f_hi is 0).  The iteration
+    starts from the secant and takes Newton steps (the derivative of x is v, that of v
+    is a) kept inside the bracket, falling back to bisection, so it converges whatever
+    the conditioning (a graze is a double root).
     """
-    f_lo = (v0 if velocity else x0) - target
+    if math.isnan(f_lo):
+        f_lo = (v0 if velocity else x0) - target
     if f_lo == 0.0:
-        return 0.0, x0, v0
-    lo = 0.0
-    t = hi * f_lo / (f_lo - f_hi) if f_lo != f_hi else 0.5 * hi
-    if not (0.0 < t < hi):
-        t = 0.5 * hi
+        if lo == 0.0:
+            return 0.0, x0, v0
+        x, v = propagate(method, r, x0, v0, lo)
+        return lo, x, v
+    t = lo + (hi - lo) * f_lo / (f_lo - f_hi) if f_lo != f_hi else 0.5 * (lo + hi)
+    if not (lo < t < hi):
+        t = 0.5 * (lo + hi)
     x, v = x0, v0
     for _ in range(_MAX_ROOT_ITERATIONS):
         x, v = propagate(method, r, x0, v0, t)
@@ -114,7 +121,7 @@ def find_root(method, r, x0, v0, velocity, target, hi, f_hi):
             lo = t
         else:
             hi = t
-        df = acceleration(r, x, v) if velocity else v
+        df = acceleration(r, x, v, t) if velocity else v
         if df != 0.0 and abs(f / df) <= 2.0 * _EPS * abs(t):
             return t, x, v  # the Newton step is below the resolution of t
         t_new = t - f / df if df != 0.0 else lo - 1.0
@@ -125,6 +132,73 @@ def find_root(method, r, x0, v0, velocity, target, hi, f_hi):
             return t_new, x, v
         t = t_new
     return t, x, v
+
+
+@njit(cache=True)
+def _acceleration_zero(method, r, x0, v0, lo, hi, a_lo):
+    """A time in [lo, hi] where a changes sign (a(lo) = a_lo, a(hi) of the other sign),
+    by bisection: the extremum of v there."""
+    for _ in range(_MAX_ROOT_ITERATIONS):
+        mid = 0.5 * (lo + hi)
+        if not (lo < mid < hi):
+            break
+        x, v = propagate(method, r, x0, v0, mid)
+        a = acceleration(r, x, v, mid)
+        if (a < 0.0) == (a_lo < 0.0):
+            lo, a_lo = mid, a
+        else:
+            hi = mid
+        if hi - lo <= 1e-3 * hi:
+            break
+    return 0.5 * (lo + hi)
+
+
+@njit(cache=True)
+def search_step(r):
+    """Length [s] of the sub-intervals on which a forced velocity zero is bracketed: a
+    quarter of the fastest of the forcing, the spring and the damping time scales."""
+    rate = max(r.omega, math.sqrt(r.w2), 2.0 * r.g)
+    return 0.25 * math.pi / rate
+
+
+@njit(cache=True)
+def forced_velocity_zero(method, r, x0, v0, horizon):
+    """Time [s] of the first velocity zero in (0, horizon] of a forced region, or inf.
+
+    On each sub-interval (``search_step``) a sign change of s v brackets the zero; with
+    none, a minimum of s v inside (a changes sign from - to +) is located and, when s v
+    is <= 0 there, brackets it.  Entered at v0 = 0 (a turn or a release) the zero at t =
+    0 is skipped: s v grows from it.
+    """
+    s = r.s
+    step = search_step(r)
+    t_a, f_a = 0.0, s * v0
+    a_a = s * acceleration(r, x0, v0, 0.0)
+    while t_a < horizon:
+        t_b = min(t_a + step, horizon)
+        x_b, v_b = propagate(method, r, x0, v0, t_b)
+        f_b = s * v_b
+        if f_b <= 0.0 and f_a == 0.0:
+            # just after entry at a velocity zero: shrink to where s v > 0 first
+            t_c = t_b
+            for _ in range(1100):
+                t_c *= 0.5
+                x_c, v_c = propagate(method, r, x0, v0, t_c)
+                if s * v_c > 0.0:
+                    return find_root(method, r, x0, v0, True, 0.0, t_b, v_b, t_c, v_c)[0]
+            return t_b
+        if f_b <= 0.0:
+            return find_root(method, r, x0, v0, True, 0.0, t_b, v_b, t_a, s * f_a)[0]
+        a_b = s * acceleration(r, x_b, v_b, t_b)
+        if a_a < 0.0 < a_b:
+            t_m = _acceleration_zero(method, r, x0, v0, t_a, t_b, a_a)
+            x_m, v_m = propagate(method, r, x0, v0, t_m)
+            if s * v_m <= 0.0:
+                if f_a == 0.0:
+                    return t_m
+                return find_root(method, r, x0, v0, True, 0.0, t_m, v_m, t_a, s * f_a)[0]
+        t_a, f_a, a_a = t_b, f_b, a_b
+    return math.inf
 
 
 @njit(cache=True)
@@ -172,18 +246,22 @@ def locate(method, r, region, l, x0, v0, horizon):
     """
     s = r.s
     x_h, v_h = math.nan, math.nan
-    if method == EXACT:
+    have_h = False
+    if r.forced != UNFORCED:
+        t_v = forced_velocity_zero(method, r, x0, v0, horizon)
+    elif method == EXACT:
         t_v = velocity_zero_time(r, x0, v0)
     else:
         t_v = math.inf
         if horizon < math.inf:
             x_h, v_h = propagate(method, r, x0, v0, horizon)
+            have_h = True
             if s * v0 > 0.0 and s * v_h <= 0.0:
                 t_v = find_root(method, r, x0, v0, True, 0.0, horizon, v_h)[0]
     t_hi = min(t_v, horizon)
     x_hi = math.nan
     if t_hi < math.inf:
-        if t_hi == horizon and method != EXACT:
+        if t_hi == horizon and have_h:
             x_hi = x_h
         else:
             x_hi, _ = propagate(method, r, x0, v0, t_hi)
@@ -198,7 +276,8 @@ def locate(method, r, region, l, x0, v0, horizon):
             if crosses:
                 t_hi, x_hi = _crossing_bracket_end(method, r, x0, v0, edge)
         if crosses:
-            if r.regime == FREE and r.c == 0.0 and r.ffmax == 0.0:
+            if (r.regime == FREE and r.c == 0.0 and r.ffmax == 0.0
+                    and r.forced == UNFORCED):
                 tau = (edge - x0) / v0  # uniform motion: exact
                 v_e = v0
             else:
@@ -208,7 +287,7 @@ def locate(method, r, region, l, x0, v0, horizon):
     if t_v < math.inf and t_v <= horizon:
         return t_v, TURN, x_hi, 0.0
     if horizon < math.inf:
-        if method == EXACT:
+        if not have_h:
             x_h, v_h = propagate(method, r, x0, v0, horizon)
         return horizon, NO_EVENT, x_h, v_h
     limit = limit_position(r, x0, v0)
@@ -218,32 +297,69 @@ def locate(method, r, region, l, x0, v0, horizon):
 
 
 @njit(cache=True)
-def at_velocity_zero(x, k1, k2, l, ffmax):
-    """The stick rule at a velocity zero at x: (stuck, direction the mass slides off)."""
-    force = spring_force(x, k1, k2, l)
+def at_velocity_zero(x, f_ext, k1, k2, l, ffmax):
+    """The stick rule at a velocity zero at x under the external force f_ext [N]:
+    (stuck, direction the mass slides off)."""
+    force = spring_force(x, k1, k2, l) + f_ext
     if sticks(force, ffmax):
         return True, 0.0
     return False, slide_direction(force)
 
 
 @njit(cache=True)
-def start(x0, v0, k1, k2, l, ffmax):
-    """Event kind, sliding direction and stuck flag at t = 0."""
+def start(x0, v0, f_ext, k1, k2, l, ffmax):
+    """Event kind, sliding direction and stuck flag at t = 0 (f_ext [N]: the forcing)."""
     if v0 != 0.0:
         return START, (1.0 if v0 > 0.0 else -1.0), False
-    stuck, s = at_velocity_zero(x0, k1, k2, l, ffmax)
+    stuck, s = at_velocity_zero(x0, f_ext, k1, k2, l, ffmax)
     if stuck:
         return START_STICK, 0.0, True
     return START_TURN, s, False
 
 
 @njit(cache=True)
-def settle(kind, x, v, s, k1, k2, l, ffmax):
+def settle(kind, x, v, s, f_ext, k1, k2, l, ffmax):
     """Apply an event found by ``locate``: (recorded kind, v, new direction, stuck)."""
     if kind == TURN:
-        stuck, s_new = at_velocity_zero(x, k1, k2, l, ffmax)
+        stuck, s_new = at_velocity_zero(x, f_ext, k1, k2, l, ffmax)
         return (STICK if stuck else TURN), 0.0, s_new, stuck
     return kind, v, s, False
+
+
+#: Phase [rad] within which a release just ahead counts as immediate (the stick was
+#: decided at the threshold to within rounding).
+_PHASE_RESOLUTION = 1e-12
+
+
+@njit(cache=True)
+def release(x, phase, k1, k2, l, ffmax, f0):
+    """When a stick at x, begun at forcing phase ``phase`` [rad], ends: (phase advance
+    [rad] to the release, direction), or (inf, 0) when it never does.
+
+    The stick lasts while |Fs(x) + f0 cos(theta)| <= ffmax; it ends at the first theta
+    >= phase where f0 cos(theta) enters (ffmax - Fs, f0] (upward) or [-f0, -ffmax - Fs)
+    (downward), found in closed form by arccos.
+    """
+    fs = spring_force(x, k1, k2, l)
+    two_pi = 2.0 * math.pi
+    theta = phase % two_pi
+    best, direction = math.inf, 0.0
+    cu = (ffmax - fs) / f0 if f0 > 0.0 else math.inf
+    if cu < 1.0:  # cos(theta) > cu on (-alpha, alpha): entered at -alpha
+        alpha = math.acos(max(cu, -1.0))
+        wait = (-alpha - theta) % two_pi
+        if two_pi - wait < _PHASE_RESOLUTION:
+            wait = 0.0
+        best, direction = wait, 1.0
+    cd = (-ffmax - fs) / f0 if f0 > 0.0 else -math.inf
+    if cd > -1.0:  # cos(theta) < cd on (alpha, 2 pi - alpha): entered at alpha
+        alpha = math.acos(min(cd, 1.0))
+        wait = (alpha - theta) % two_pi
+        if two_pi - wait < _PHASE_RESOLUTION:
+            wait = 0.0
+        if wait < best:
+            best, direction = wait, -1.0
+    return best, direction
 
 
 @njit(cache=True)

@@ -14,7 +14,7 @@ from .events import RK4, event_bound
 from .metrics import cycle_metrics, spring_metrics
 
 #: Columns of the case table, in order.
-CASE_COLUMNS = ("m", "k1", "k2", "l", "c", "ffmax", "x0", "v0")
+CASE_COLUMNS = ("m", "k1", "k2", "l", "c", "ffmax", "f0", "omega", "x0", "v0")
 #: Number of per-cycle outputs (``sweep.metrics.PER_CYCLE``).
 N_PER_CYCLE = 8
 
@@ -29,16 +29,16 @@ def run_cases(cases, t_end, dt, n_regular, n_out, method, max_cycles, per_cycle,
     """
     empty = np.empty(0)
     for i in prange(cases.shape[0]):
-        m, k1, k2, l, c, ffmax, x0, v0 = (cases[i, 0], cases[i, 1], cases[i, 2],
-                                          cases[i, 3], cases[i, 4], cases[i, 5],
-                                          cases[i, 6], cases[i, 7])
-        bound = event_bound(m, k1, k2, t_end)
+        m, k1, k2, l, c, ffmax = (cases[i, 0], cases[i, 1], cases[i, 2], cases[i, 3],
+                                  cases[i, 4], cases[i, 5])
+        f0, omega, x0, v0 = cases[i, 6], cases[i, 7], cases[i, 8], cases[i, 9]
+        bound = event_bound(m, k1, k2, t_end, omega)
         if method == RK4:
-            out = run_rk4(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, n_out,
-                          empty, empty, empty, bound, max_cycles)
+            out = run_rk4(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt, n_regular,
+                          n_out, empty, empty, empty, bound, max_cycles)
         else:
-            out = run_exact(m, k1, k2, l, c, ffmax, x0, v0, t_end, dt, n_regular, empty,
-                            empty, empty, bound, max_cycles)
+            out = run_exact(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt,
+                            n_regular, empty, empty, empty, bound, max_cycles)
         log, n_ev, st, r_t, r_x, hit = out
         ev_t, ev_kind, ev_x, ev_v, ev_dir = log[0], log[1], log[2], log[3], log[4]
         n_cycles[i] = cycle_metrics(ev_t, ev_kind, ev_x, ev_dir, n_ev, per_cycle[0, i],

@@ -4,7 +4,8 @@ In a region the active spring (k, xo) and the sliding direction s are fixed, so
 
     m x'' + c x' + k x = k xo - s ffmax
 
-is linear with constant coefficients.  With k > 0 and y = x - xq, xq = xo - s ffmax / k
+is linear with constant coefficients (plus f0 cos(omega t) with forcing: see
+``closed_form``).  With k > 0 and y = x - xq, xq = xo - s ffmax / k
 (the friction-shifted centre), g = c / 2m, w2 = k / m:
 
     y(t) = C(t) y0 + S(t) (v0 + g y0)
@@ -16,6 +17,7 @@ written with e^{-(g -+ mu) t} so that nothing overflows or cancels.  With k = 0 
 or a side without spring) the motion is an exponential (c > 0) or a parabola (c = 0).
 """
 
+import cmath
 import math
 from collections import namedtuple
 
@@ -28,10 +30,15 @@ UNDER = 1
 CRITICAL = 2
 OVER = 3
 
+# How a region's forced motion is written (``closed_form``).
+UNFORCED = 0
+DUHAMEL = 1  # under-damped: Duhamel's integral as divided differences, exact at resonance
+PARTICULAR = 2  # free, or damped past g^2 = 3 w2 / 4: particular solution plus free motion
+
 Region = namedtuple(
     "Region",
     ["regime", "s", "m", "c", "ffmax", "k", "xo", "xq", "g", "w2", "root", "lam1", "vt",
-     "a0"],
+     "a0", "forced", "f0m", "omega", "phase", "pc", "lam"],
 )
 Region.__doc__ = """Constants of the motion in one region.
 
@@ -43,26 +50,52 @@ g, w2, root : c/2m [1/s], k/m [1/s^2], and b or mu [1/s] (the damped frequency o
 lam1 : the slow decay rate g - mu = w2 / (g + mu) when over-damped [1/s].
 vt, a0 : terminal velocity -s ffmax / c [m/s] (c > 0) and acceleration -s ffmax / m
     [m/s^2] (c = 0) in a free region.
+forced : UNFORCED, DUHAMEL or PARTICULAR.
+f0m, omega, phase : f0 / m [m/s^2], omega [rad/s] and the forcing's phase omega t0 at
+    entry [rad]: the region's time t runs from its entry, the force is f0 cos(phase +
+    omega t).
+pc : complex amplitude: f0m e^{i phase} (DUHAMEL, and free with c = 0), of the
+    particular y (spring) or v (free, c > 0) otherwise.
+lam : the eigenvalue -g + i b (DUHAMEL).
 """
 
 
 @njit(cache=True)
-def make_region(k, xo, s, m, c, ffmax):
-    """Region constants for spring (k [N/m], origin xo [m]) and sliding direction s."""
+def make_region(k, xo, s, m, c, ffmax, f0=0.0, omega=0.0, phase=0.0):
+    """Region constants for spring (k [N/m], origin xo [m]) and sliding direction s,
+    with the forcing f0 [N] cos(phase + omega t) [rad/s, rad] from the region's entry."""
     g = 0.5 * c / m
     vt = -s * ffmax / c if c > 0.0 else 0.0
     a0 = -s * ffmax / m
+    w2, xq, root, lam1 = 0.0, 0.0, 0.0, 0.0
     if k == 0.0:
-        return Region(FREE, s, m, c, ffmax, 0.0, 0.0, 0.0, g, 0.0, 0.0, 0.0, vt, a0)
-    w2 = k / m
-    xq = xo - s * ffmax / k
-    b2 = w2 - g * g
-    if b2 > 0.0:
-        return Region(UNDER, s, m, c, ffmax, k, xo, xq, g, w2, math.sqrt(b2), 0.0, vt, a0)
-    if b2 == 0.0:
-        return Region(CRITICAL, s, m, c, ffmax, k, xo, xq, g, w2, 0.0, g, vt, a0)
-    mu = math.sqrt(-b2)
-    return Region(OVER, s, m, c, ffmax, k, xo, xq, g, w2, mu, w2 / (g + mu), vt, a0)
+        regime, xo = FREE, 0.0
+    else:
+        w2 = k / m
+        xq = xo - s * ffmax / k
+        b2 = w2 - g * g
+        if b2 > 0.0:
+            regime, root = UNDER, math.sqrt(b2)
+        elif b2 == 0.0:
+            regime, lam1 = CRITICAL, g
+        else:
+            regime, root = OVER, math.sqrt(-b2)
+            lam1 = w2 / (g + root)
+    forced, pc, lam = UNFORCED, 0j, 0j
+    if f0 != 0.0:
+        force = (f0 / m) * cmath.exp(1j * phase)
+        iw = 1j * omega
+        if regime == UNDER and g * g <= 0.75 * w2:
+            # The particular solution alone is singular at resonance (c = 0, omega = b).
+            forced, pc, lam = DUHAMEL, force, complex(-g, root)
+        elif regime == FREE:
+            forced = PARTICULAR
+            pc = force / (2.0 * g + iw) if c > 0.0 else force
+        else:
+            # |w2 - omega^2 + 2 i g omega| >= w2 here: no resonance, no cancellation.
+            forced, pc = PARTICULAR, force / (w2 - omega * omega + 2.0 * g * iw)
+    return Region(regime, s, m, c, ffmax, k, xo, xq, g, w2, root, lam1, vt, a0, forced,
+                  f0 / m, omega, phase, pc, lam)
 
 
 @njit(cache=True)
@@ -93,8 +126,81 @@ def _c_minus_1(r, t):
 
 
 @njit(cache=True)
+def _phi1(z):
+    """(e^z - 1) / z for complex z, without cancellation near 0."""
+    if abs(z) >= 0.5:
+        return (cmath.exp(z) - 1.0) / z
+    term = 1.0 + 0j
+    total = term
+    for n in range(2, 18):
+        term = term * z / n
+        total += term
+    return total
+
+
+@njit(cache=True)
+def _phi2(z):
+    """(e^z - 1 - z) / z^2 for complex z, without cancellation near 0."""
+    if abs(z) >= 1.0:
+        return (cmath.exp(z) - 1.0 - z) / (z * z)
+    term = 0.5 + 0j
+    total = term
+    for n in range(3, 24):
+        term = term * z / n
+        total += term
+    return total
+
+
+@njit(cache=True)
+def _divided_exp(a, b, t):
+    """(e^{a t} - e^{b t}) / (a - b), continuous as a -> b (Re b <= 0 < overflow)."""
+    z = (a - b) * t
+    if abs(z) < 1.0:
+        return cmath.exp(b * t) * t * _phi1(z)
+    return (cmath.exp(a * t) - cmath.exp(b * t)) / (a - b)
+
+
+@njit(cache=True)
+def _forced_closed_form(r, x0, v0, t):
+    """closed_form with the forcing f0 cos(phase + omega t) (``r.forced`` != UNFORCED).
+
+    DUHAMEL adds (f0/m) Re(e^{i phase} J) to the free motion, J = int_0^t S(t - u)
+    e^{i omega u} du = (E(lam) - E(conj lam)) / (2 i b) with E(z) = (e^{i omega t} -
+    e^{z t}) / (i omega - z): each E a divided difference, finite at i omega = lam.
+    """
+    iwt = 1j * r.omega * t
+    if r.regime == FREE:
+        if r.c > 0.0:
+            tau_c = r.m / r.c
+            e = math.expm1(-t / tau_c)
+            v0f = v0 - r.pc.real  # the free part: v minus the particular solution
+            x = x0 + r.vt * t - (v0f - r.vt) * tau_c * e + (r.pc * t * _phi1(iwt)).real
+            return x, v0f + (v0f - r.vt) * e + (r.pc * cmath.exp(iwt)).real
+        x = x0 + (v0 + 0.5 * r.a0 * t) * t + (r.pc * t * t * _phi2(iwt)).real
+        return x, v0 + r.a0 * t + (r.pc * t * _phi1(iwt)).real
+    y0 = x0 - r.xq
+    cc, ss = _cs(r, t)
+    if r.forced == PARTICULAR:
+        p = r.pc * cmath.exp(iwt)
+        y0 -= r.pc.real
+        v0 -= (1j * r.omega * r.pc).real
+        y = cc * y0 + ss * (v0 + r.g * y0) + p.real
+        return r.xq + y, cc * v0 - ss * (r.w2 * y0 + r.g * v0) + (1j * r.omega * p).real
+    iw = 1j * r.omega
+    lam_c = r.lam.conjugate()
+    e1 = _divided_exp(iw, r.lam, t)
+    e2 = _divided_exp(iw, lam_c, t)
+    scale = r.pc / (2j * r.root)
+    y = cc * y0 + ss * (v0 + r.g * y0) + (scale * (e1 - e2)).real
+    v = cc * v0 - ss * (r.w2 * y0 + r.g * v0) + (scale * (r.lam * e1 - lam_c * e2)).real
+    return r.xq + y, v
+
+
+@njit(cache=True)
 def closed_form(r, x0, v0, t):
     """State (x [m], v [m/s]) a time t [s] after entering the region at (x0, v0)."""
+    if r.forced != UNFORCED:
+        return _forced_closed_form(r, x0, v0, t)
     if r.regime == FREE:
         if r.c > 0.0:
             tau_c = r.m / r.c
@@ -130,14 +236,24 @@ def step_map(r, h):
 
 
 @njit(cache=True)
-def acceleration(r, x, v):
-    """a [m/s^2] in the region, from the model's force law with the region's spring."""
-    return region_force(x, v, r.s, r.k, r.xo, r.c, r.ffmax) / r.m
+def forcing(r, t):
+    """The forcing over the mass, f0 cos(phase + omega t) / m [m/s^2], t [s] after entry."""
+    if r.forced == UNFORCED:
+        return 0.0
+    return r.f0m * math.cos(r.phase + r.omega * t)
+
+
+@njit(cache=True)
+def acceleration(r, x, v, t):
+    """a [m/s^2] in the region t [s] after entry, from the model's force law with the
+    region's spring (and the forcing)."""
+    return region_force(x, v, r.s, r.k, r.xo, r.c, r.ffmax) / r.m + forcing(r, t)
 
 
 @njit(cache=True)
 def velocity_zero_time(r, x0, v0):
-    """Time [s] of the first velocity zero after entry, or inf when there is none.
+    """Time [s] of the first velocity zero after entry, or inf when there is none
+    (unforced regions; ``events.forced_velocity_zero`` brackets it with forcing).
 
     v0 = 0 means the region was entered at a turning point (the motion leaves in
     direction s): the next zero is then sought, never the one at t = 0.
