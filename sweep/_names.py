@@ -4,7 +4,7 @@
 #: ``shared/reference/cases.json``).
 EVENT_KINDS = (
     "start", "start_turn", "start_stick", "turn", "stick",
-    "cross_l_up", "cross_l_down", "cross_0_up", "cross_0_down", "end",
+    "cross_l_up", "cross_l_down", "cross_0_up", "cross_0_down", "end", "release",
 )
 
 #: Run statuses (GUIDE section 3), indexed by the kernels' status codes.
