@@ -1,7 +1,8 @@
 """Simulation of an oscillator with clearance, viscous damping and dry friction.
 
 Public API: :class:`Params`, :func:`simulate` (one run), :func:`run` (a sweep),
-:func:`period_map` (amplitude-period map of a sweep), :data:`METHODS` (the steppers).
+:func:`period_map` (amplitude-period map of a sweep), :func:`frequency_response`
+(forced steady states, omega swept up and down), :data:`METHODS` (the steppers).
 """
 
 from ._version import __version__
@@ -9,6 +10,8 @@ from .common import METHODS
 from .grid import run
 from .maps import period_map
 from .model import Params
+from .response import frequency_response
 from .simulate import simulate
 
-__all__ = ["METHODS", "Params", "__version__", "period_map", "run", "simulate"]
+__all__ = ["METHODS", "Params", "__version__", "frequency_response", "period_map", "run",
+           "simulate"]

@@ -1,0 +1,213 @@
+"""Forced response: resonance curves by continuation, up and down in omega (issue 7).
+
+For each combination of the other swept inputs (a chain) the forcing frequency is
+stepped up through the omega axis and then back down; each step starts from the steady
+state of the previous one, so the branches of a nonlinear resonance are followed and its
+jumps and hysteresis appear where they exist.  Chains are independent and run in
+parallel; within a chain the steps are sequential by nature.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import xarray as xr
+
+from ._kernels.grid import CASE_COLUMNS
+from ._kernels.steady import N_STEADY, steady_states
+from .common import finite_float
+from .grid import INPUT_INFO, _check_axes, _case_table, _input_attrs, check_forcing
+from .io import global_attrs
+from .model import Params
+
+#: Outputs per omega and direction: name -> (units, long name), in kernel order.
+STEADY_OUTPUTS: dict[str, tuple[str, str]] = {
+    "amplitude": ("m", "steady-state amplitude (max - min) / 2 of x over one response "
+                       "period"),
+    "x_max": ("m", "largest x over one response period"),
+    "x_min": ("m", "smallest x over one response period"),
+    "penetration_1": ("m", "largest penetration into spring 1 (x - l)"),
+    "penetration_2": ("m", "largest penetration into spring 2 (-x)"),
+    "period_ratio": ("1", "response period / forcing period (NaN: no steady state "
+                          "found)"),
+    "stick_fraction": ("1", "fraction of the response period spent stuck"),
+    "turns_per_period": ("1", "velocity zeros (turns and sticks) per forcing period"),
+    "periods_run": ("1", "forcing periods run at this step (transient included)"),
+}
+DIRECTIONS = ("up", "down")
+#: Defaults of the ``[run]`` keys of a response.
+RESPONSE_DEFAULTS = {"transient": 20, "tolerance": 1e-8, "max_periods": 2000,
+                     "max_order": 8, "poincare": 32}
+
+Progress = Callable[[int, int], None]
+
+
+def _whole(name: str, value, least: int) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < least:
+        raise ValueError(f"{name} must be a whole number >= {least}, got {value!r}")
+    return int(value)
+
+
+def frequency_response(axes: Mapping[str, Sequence[float]],
+                       params: Params | Mapping[str, float] | None = None, *,
+                       x0: float = 0.0, v0: float = 0.0,
+                       transient: int = RESPONSE_DEFAULTS["transient"],
+                       tolerance: float = RESPONSE_DEFAULTS["tolerance"],
+                       max_periods: int = RESPONSE_DEFAULTS["max_periods"],
+                       max_order: int = RESPONSE_DEFAULTS["max_order"],
+                       poincare: int = RESPONSE_DEFAULTS["poincare"],
+                       threads: int | None = None,
+                       progress: Progress | None = None) -> xr.Dataset:
+    """Steady-state response to f0 cos(omega t), omega swept up and then down.
+
+    Parameters
+    ----------
+    axes : mapping of str to 1-D array
+        ``omega`` [rad/s] first (increasing, > 0): the axis swept up and down by
+        continuation.  Any other inputs (f0 [N], l [m], c [N s/m], ffmax [N], k1, k2
+        [N/m], m [kg], x0 [m], v0 [m/s]) follow, in the order the Dataset's dimensions
+        take; every combination of them is one chain, and chains run in parallel.
+    params : Params or mapping, optional
+        Fixed parameters, f0 [N] among them (the paper's first case where not given).
+    x0, v0 : float
+        State [m], [m/s] from which each chain starts at its lowest omega.
+    transient : int
+        Forcing periods discarded at each omega before the steady state is sought.
+    tolerance : float
+        A steady state of order p is accepted when the stroboscopic state (at t = n 2
+        pi / omega) repeats the one p periods earlier to ``tolerance`` times the
+        amplitude (times omega for v).
+    max_periods : int
+        Periods run at most at one omega; past it the step reports no steady state
+        (``period_ratio`` NaN) and the metrics of the last ``max_order`` periods.
+    max_order : int
+        Largest response period sought, in forcing periods (subharmonics up to it).
+    poincare : int
+        Stroboscopic samples of x kept per step (the bifurcation diagram's points).
+    threads : int, optional
+        Threads of the parallel kernel (all cores by default); results do not depend
+        on it.
+    progress : callable(done, total), optional
+        Called after each continuation step, with steps counted over both directions.
+
+    Returns
+    -------
+    xarray.Dataset
+        On (omega, other axes..., ``direction``): ``amplitude``, ``x_max``, ``x_min``,
+        ``penetration_1``, ``penetration_2`` [m], ``period_ratio``, ``stick_fraction``,
+        ``turns_per_period``, ``periods_run`` [1]; ``poincare_x`` [m] with an extra
+        dimension ``strobe`` (oldest first).  Global attribute ``kind = "response"``.
+    """
+    if not isinstance(axes, Mapping) or not axes or next(iter(axes)) != "omega":
+        raise ValueError("the first swept axis of a frequency response must be omega, got "
+                         + (", ".join(axes) if isinstance(axes, Mapping) and axes
+                            else "none"))
+    omega = _omega_axis(axes["omega"])
+    if params is None:
+        params = Params()
+    if isinstance(params, Mapping):
+        params = Params(**({"omega": omega[0]} | dict(params)))
+    if not isinstance(params, Params):
+        raise ValueError(f"params must be a Params or a mapping, got {type(params).__name__}")
+    transient = _whole("transient", transient, 0)
+    max_periods = _whole("max_periods", max_periods, 1)
+    max_order = _whole("max_order", max_order, 1)
+    poincare = _whole("poincare", poincare, 0)
+    tolerance = finite_float("tolerance", tolerance, "1")
+    if tolerance < 0.0:
+        raise ValueError(f"tolerance must be >= 0, got {tolerance}")
+    fixed = params.as_dict() | {"x0": finite_float("x0", x0, "m"),
+                                "v0": finite_float("v0", v0, "m/s"), "omega": omega[-1]}
+    others = {k: v for k, v in axes.items() if k != "omega"}
+    if "omega" in list(others):
+        raise ValueError("omega may be swept only once")
+    if others:
+        checked = _check_axes(others, fixed, "grid")
+        cases = _case_table(fixed, checked, "grid")
+    else:
+        checked = {}
+        cases = np.array([[fixed[name] for name in CASE_COLUMNS]], dtype=float)
+    check_forcing(cases)
+    results = _continuation(cases, omega, (transient, max_periods, tolerance, max_order),
+                            poincare, threads, progress)
+    settings = dict(transient=transient, tolerance=tolerance, max_periods=max_periods,
+                    max_order=max_order)
+    return _dataset(results, omega, checked, fixed, settings)
+
+
+def _omega_axis(values) -> np.ndarray:
+    try:
+        omega = np.asarray(values, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"axis omega is not numeric: {values!r}") from None
+    if omega.ndim != 1 or omega.size == 0:
+        raise ValueError(f"axis omega must be a non-empty 1-D list, got shape {omega.shape}")
+    bad = np.flatnonzero(~np.isfinite(omega) | (omega <= 0.0))
+    if bad.size:
+        raise ValueError(f"omega[{bad[0]}] = {omega[bad[0]]:g}: omega must be > 0 [rad/s] "
+                         "in a frequency response")
+    if omega.size > 1 and np.any(np.diff(omega) <= 0.0):
+        raise ValueError("omega must increase along its axis (it is swept up, then down)")
+    return omega
+
+
+def _continuation(cases, omega, settings, poincare, threads, progress):
+    import numba
+
+    n_chains, n_omega = cases.shape[0], omega.size
+    out = np.full((n_omega, 2, n_chains, N_STEADY), np.nan)
+    strobe = np.full((n_omega, 2, n_chains, poincare), np.nan)
+    x_state = cases[:, CASE_COLUMNS.index("x0")].copy()
+    v_state = cases[:, CASE_COLUMNS.index("v0")].copy()
+    previous = numba.get_num_threads()
+    if threads is not None:
+        numba.set_num_threads(_whole("threads", threads, 1))
+    try:
+        done, total = 0, 2 * n_omega
+        for d in range(2):
+            order = range(n_omega) if d == 0 else range(n_omega - 1, -1, -1)
+            for j in order:
+                steady_states(cases, omega[j], x_state, v_state, *settings, out[j, d],
+                              strobe[j, d])
+                done += 1
+                if progress is not None:
+                    progress(done, total)
+    finally:
+        numba.set_num_threads(previous)
+    return out, strobe
+
+
+def _dataset(results, omega, others, fixed, settings) -> xr.Dataset:
+    out, strobe = results
+    other_shape = [len(v) for v in others.values()]
+    dims = ["omega", *others, "direction"]
+
+    def arrange(a):  # (omega, direction, chain, ...) -> (omega, others..., direction, ...)
+        a = np.moveaxis(a, 1, 2)
+        return a.reshape(omega.size, *other_shape, 2, *a.shape[3:])
+
+    values = arrange(out)
+    points = arrange(strobe)
+    data = {name: (dims, values[..., j], {"units": u, "long_name": n})
+            for j, (name, (u, n)) in enumerate(STEADY_OUTPUTS.items())}
+    data["poincare_x"] = ((*dims, "strobe"), points, {
+        "units": "m", "long_name": "stroboscopic x at t = n 2 pi / omega (Poincare "
+                                   "section), oldest first"})
+    coords: dict[str, Any] = {"omega": ("omega", omega, _input_attrs("omega"))}
+    coords |= {name: (name, v, _input_attrs(name)) for name, v in others.items()}
+    coords["direction"] = ("direction", np.array(DIRECTIONS, dtype=object), {
+        "units": "1", "long_name": "direction of the continuation in omega"})
+    coords["strobe"] = ("strobe", np.arange(points.shape[-1]), {
+        "units": "1", "long_name": "stroboscopic sample index"})
+    ds = xr.Dataset(data, coords=coords)
+    ds.attrs.update(global_attrs("response"))
+    ds.attrs.update({k: v for k, v in fixed.items() if k not in others and k != "omega"})
+    ds.attrs.update(settings)
+    ds.attrs.update(
+        swept=" ".join(["omega", *others]), method="exact",
+        continuation="omega up, then down; each step starts from the previous steady state",
+        units_of_parameters="; ".join(f"{n} [{u}]" for n, (u, _) in INPUT_INFO.items()),
+    )
+    return ds
