@@ -7,6 +7,8 @@ import signal
 import sys
 from collections.abc import Sequence
 
+import numpy as np
+
 from . import config
 from ._version import __version__
 from .common import METHODS
@@ -15,6 +17,7 @@ from .maps import with_period_map
 from .io import DISTRIBUTION, write_netcdf
 from .model import PARAMETER_INFO, Params
 from .progress import ProgressBar
+from .response import frequency_response
 from .simulate import simulate
 
 #: Defaults of a run: the paper's first case (Kostek, Figs. 2 and 3).
@@ -31,8 +34,6 @@ class _Parser(argparse.ArgumentParser):
 def _add_model_flags(parser: argparse.ArgumentParser, *, with_defaults: bool = True) -> None:
     defaults = Params()
     for name, (unit, long_name) in PARAMETER_INFO.items():
-        if name in ("f0", "omega"):
-            continue  # reserved for forcing
         default = getattr(defaults, name)
         parser.add_argument(
             f"--{name}", type=float, default=default if with_defaults else None,
@@ -52,9 +53,9 @@ def _build_parser() -> argparse.ArgumentParser:
                                      parser_class=_Parser)
     sim = commands.add_parser(
         "simulate", help="one run to a netCDF file",
-        description="Simulate one free-vibration run and write x, v, a, the located "
-                    "events and the cycle metrics to netCDF.  Every flag defaults to the "
-                    "paper's first case.")
+        description="Simulate one run (free vibration, or forced with --f0 and --omega) "
+                    "and write x, v, a, the located events and the cycle metrics to "
+                    "netCDF.  Every flag defaults to the paper's first case.")
     _add_model_flags(sim)
     sim.add_argument("--x0", type=float, default=RUN_DEFAULTS["x0"], metavar="VALUE",
                      help="initial displacement [m] (default 3)")
@@ -100,19 +101,57 @@ def _build_parser() -> argparse.ArgumentParser:
                       help="netCDF file to write")
     smap.set_defaults(handler=_map)
 
+    sresp = commands.add_parser(
+        "response", help="a forced frequency response (resonance curves) to netCDF",
+        description="Sweep the forcing frequency omega up and then down by continuation "
+                    "(each step from the previous steady state) for every combination of "
+                    "the other axes, and write the steady-state amplitude, penetrations, "
+                    "period ratio, stick fraction and Poincare samples to netCDF.  The "
+                    "TOML file is shaped like that of `sweep map`, with f0 in [params] and "
+                    "omega the first axis of [sweep]; with no file, a built-in example "
+                    "(three clearances).")
+    sresp.add_argument("config", nargs="?", metavar="CONFIG.toml",
+                       help="response definition ([params], [sweep] with omega first, [run])")
+    _add_model_flags(sresp, with_defaults=False)
+    sresp.add_argument("--x0", type=float, metavar="VALUE",
+                       help="overrides [params] x0 [m] (start of each chain, default 0)")
+    sresp.add_argument("--v0", type=float, metavar="VALUE", help="overrides [params] v0 [m/s]")
+    sresp.add_argument("--transient", type=int, metavar="N",
+                       help="overrides [run] transient: forcing periods discarded per step")
+    sresp.add_argument("--tolerance", type=float, metavar="TOL",
+                       help="overrides [run] tolerance of the steady-state test")
+    sresp.add_argument("--max-periods", type=int, metavar="N",
+                       help="overrides [run] max_periods per step")
+    sresp.add_argument("--max-order", type=int, metavar="N",
+                       help="overrides [run] max_order: longest response period sought")
+    sresp.add_argument("--poincare", type=int, metavar="N",
+                       help="overrides [run] poincare: stroboscopic samples kept per step")
+    sresp.add_argument("--threads", type=int, metavar="N",
+                       help="threads of the parallel kernel (default: all cores)")
+    sresp.add_argument("--quiet", action="store_true", help="no progress bar")
+    sresp.add_argument("-o", "--output", required=True, metavar="FILE.nc",
+                       help="netCDF file to write")
+    sresp.set_defaults(handler=_response)
+
     splot = commands.add_parser(
         "plot", help="pictures of a run or a sweep file",
         description="Draw a file written by `sweep simulate` (time history, trajectories, "
-                    "3-D trajectory, spectrum, animation) or by `sweep map` (period "
-                    "against amplitude, or a colour map).  The file's kind is read from "
-                    "its global attributes.")
+                    "3-D trajectory, spectrum, animation), by `sweep map` (period "
+                    "against amplitude, or a colour map) or by `sweep response` "
+                    "(resonance curves, bifurcation diagram).  The file's kind is read "
+                    "from its global attributes.")
     splot.add_argument("file", metavar="FILE.nc", help="a file written by sweep")
     splot.add_argument("-o", "--output", required=True, metavar="FIG.png",
                        help="image to write (.png, .pdf, .svg; .gif or .mp4 for an animation)")
-    splot.add_argument("--kind", choices=SIMULATION_PLOTS + SWEEP_PLOTS,
-                       help="what to draw (default: history for a run, map for a sweep)")
+    splot.add_argument("--kind", choices=SIMULATION_PLOTS + SWEEP_PLOTS + RESPONSE_PLOTS,
+                       help="what to draw (default: history for a run, map for a sweep, "
+                            "resonance for a response)")
     splot.add_argument("--along", metavar="PARAM",
-                       help="for a sweep: the swept parameter that labels the lines")
+                       help="for a sweep or a response: the swept parameter that labels "
+                            "the lines")
+    splot.add_argument("--against", metavar="PARAM", default="omega",
+                       help="with --kind bifurcation: the swept parameter on the x axis "
+                            "(omega or f0; default omega)")
     splot.add_argument("--surface", action="store_true",
                        help="with --kind 3d or trajectories: draw the force surface too")
     splot.add_argument("--frames", type=int, default=120, metavar="N",
@@ -122,8 +161,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _simulate(args: argparse.Namespace) -> None:
-    params = Params(**{name: getattr(args, name) for name in PARAMETER_INFO
-                       if name not in ("f0", "omega")})
+    params = Params(**{name: getattr(args, name) for name in PARAMETER_INFO})
     ds = simulate(params, args.x0, args.v0, t_end=args.t_end, dt=args.dt,
                   method=args.method, output="events" if args.events_only else "full")
     write_netcdf(ds, args.output)
@@ -132,22 +170,16 @@ def _simulate(args: argparse.Namespace) -> None:
           f"status {ds.status.item()}", file=sys.stderr)
 
 
-def _map(args: argparse.Namespace) -> None:
-    definition = config.load(args.config)
-    kwargs = definition.run_kwargs()
+def _definition_kwargs(args: argparse.Namespace, kind: str, overrides: dict) -> dict:
+    """The API's keyword arguments: the TOML file's, then the command line's overrides."""
+    kwargs = config.load(args.config, kind).run_kwargs()
     params = dict(kwargs.pop("params"))
     for name in PARAMETER_INFO:
         if getattr(args, name, None) is not None:
             params[name] = getattr(args, name)
     kwargs["params"] = params
-    overrides = {"x0": args.x0, "v0": args.v0, "t_end": args.t_end, "dt": args.dt,
-                 "method": args.method, "max_cycles": args.max_cycles,
-                 "threads": args.threads}
     kwargs |= {k: v for k, v in overrides.items() if v is not None}
-    if args.scheduler or args.local_cluster:
-        kwargs["scheduler"] = args.scheduler or "local"
-        kwargs.pop("threads", None)
-    bar = None if args.quiet else ProgressBar("sweep map")
+    bar = None if args.quiet else ProgressBar(f"sweep {kind}")
 
     def progress(done: int, total: int) -> None:
         if bar is not None:
@@ -156,13 +188,36 @@ def _map(args: argparse.Namespace) -> None:
             raise KeyboardInterrupt
 
     kwargs["progress"] = progress
+    return kwargs
+
+
+def _map(args: argparse.Namespace) -> None:
+    kwargs = _definition_kwargs(args, "map", {
+        "x0": args.x0, "v0": args.v0, "t_end": args.t_end, "dt": args.dt,
+        "method": args.method, "max_cycles": args.max_cycles, "threads": args.threads})
+    if args.scheduler or args.local_cluster:
+        kwargs["scheduler"] = args.scheduler or "local"
+        kwargs.pop("threads", None)
     ds = with_period_map(run(**kwargs))
     write_netcdf(ds, args.output)
     print(f"wrote {args.output}: {dict(ds.sizes)}", file=sys.stderr)
 
 
+def _response(args: argparse.Namespace) -> None:
+    kwargs = _definition_kwargs(args, "response", {
+        "x0": args.x0, "v0": args.v0, "transient": args.transient,
+        "tolerance": args.tolerance, "max_periods": args.max_periods,
+        "max_order": args.max_order, "poincare": args.poincare, "threads": args.threads})
+    ds = frequency_response(**kwargs)
+    write_netcdf(ds, args.output)
+    found = int(np.isfinite(ds.period_ratio.values).sum())
+    print(f"wrote {args.output}: {dict(ds.sizes)}, steady state found at {found} of "
+          f"{ds.period_ratio.size} steps", file=sys.stderr)
+
+
 SIMULATION_PLOTS = ("history", "trajectories", "3d", "spectrum", "animation")
 SWEEP_PLOTS = ("map", "map-image")
+RESPONSE_PLOTS = ("resonance", "bifurcation")
 
 
 def _plot(args: argparse.Namespace) -> None:
@@ -177,7 +232,8 @@ def _plot(args: argparse.Namespace) -> None:
     with read_netcdf(args.file) as ds:
         ds.load()
     file_kind = ds.attrs["kind"]
-    allowed = {"simulation": SIMULATION_PLOTS, "sweep": SWEEP_PLOTS}.get(file_kind, ())
+    allowed = {"simulation": SIMULATION_PLOTS, "sweep": SWEEP_PLOTS,
+               "response": RESPONSE_PLOTS}.get(file_kind, ())
     kind = args.kind or (allowed[0] if allowed else None)
     if kind not in allowed:
         raise ValueError(f"--kind {kind} does not apply to a file of kind {file_kind!r}; "
@@ -197,6 +253,10 @@ def _plot(args: argparse.Namespace) -> None:
             fig = plot.spectrum(ds)
         elif kind == "map":
             fig = plot.period_amplitude(ds, along=args.along).figure
+        elif kind == "resonance":
+            fig = plot.resonance_curves(ds, along=args.along).figure
+        elif kind == "bifurcation":
+            fig = plot.bifurcation(ds, against=args.against).figure
         else:
             fig = plot.period_image(ds, along=args.along).figure
         fig.savefig(args.output, dpi=120)

@@ -12,6 +12,10 @@
     max_cycles = 100
 
 A ``[cases]`` table of equal-length lists replaces ``[sweep]`` for a list of cases.
+
+A frequency response (``sweep response``, kind ``"response"``) has the same shape, with
+f0 in ``[params]``, omega the first axis of ``[sweep]`` (the one swept up and down) and
+the ``[run]`` keys of ``RESPONSE_RUN_KEYS``.
 """
 
 from __future__ import annotations
@@ -27,6 +31,9 @@ from .grid import DEFAULT_MAX_CYCLES, INPUT_INFO
 
 TABLES = ("params", "sweep", "cases", "run")
 RUN_KEYS = {"t_end": float, "dt": float, "method": str, "max_cycles": int, "threads": int}
+RESPONSE_RUN_KEYS = {"transient": int, "tolerance": float, "max_periods": int,
+                     "max_order": int, "poincare": int, "threads": int}
+KINDS = ("map", "response")
 
 
 @dataclass
@@ -37,12 +44,15 @@ class SweepDefinition:
     axes: dict[str, np.ndarray] = field(default_factory=dict)
     mode: str = "grid"
     run: dict[str, Any] = field(default_factory=dict)
+    kind: str = "map"
 
     def run_kwargs(self) -> dict[str, Any]:
-        """Keyword arguments for ``sweep.run`` (fixed x0 and v0 moved out of params)."""
+        """Keyword arguments for ``sweep.run`` or, for kind ``"response"``,
+        ``sweep.frequency_response`` (fixed x0 and v0 moved out of params)."""
         params = {k: v for k, v in self.params.items() if k not in ("x0", "v0")}
         state = {k: v for k, v in self.params.items() if k in ("x0", "v0")}
-        return dict(axes=self.axes, params=params, mode=self.mode, **state, **self.run)
+        mode = {"mode": self.mode} if self.kind == "map" else {}
+        return dict(axes=self.axes, params=params, **mode, **state, **self.run)
 
 
 #: The built-in sweep of ``sweep map`` with no file: the paper's parameters, x0 and l.
@@ -62,20 +72,43 @@ max_cycles = 100
 """
 
 
-def load(path: str | Path | None) -> SweepDefinition:
-    """Read a sweep file (the built-in default when ``path`` is None)."""
+#: The built-in frequency response of ``sweep response`` with no file: the paper's
+#: springs with light damping and friction, for three clearances.
+DEFAULT_RESPONSE_TOML = """
+[params]
+f0 = 1.0
+c = 0.2
+ffmax = 0.1
+
+[sweep]
+omega = {start = 0.5, stop = 4.0, num = 120}
+l = [0.0, 0.5, 1.0]
+
+[run]
+transient = 20
+tolerance = 1e-8
+max_periods = 2000
+"""
+
+
+def load(path: str | Path | None, kind: str = "map") -> SweepDefinition:
+    """Read a sweep file (the built-in default of ``kind`` when ``path`` is None)."""
+    if kind not in KINDS:
+        raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
     if path is None:
-        return parse(DEFAULT_TOML, "the built-in default")
+        default = DEFAULT_TOML if kind == "map" else DEFAULT_RESPONSE_TOML
+        return parse(default, "the built-in default", kind)
     path = Path(path)
     try:
         text = path.read_text()
     except OSError as err:
         raise ValueError(f"cannot read sweep file {str(path)!r}: {err.strerror}") from None
-    return parse(text, str(path))
+    return parse(text, str(path), kind)
 
 
-def parse(text: str, where: str = "<string>") -> SweepDefinition:
-    """Parse and check a sweep definition; ValueError names what is wrong."""
+def parse(text: str, where: str = "<string>", kind: str = "map") -> SweepDefinition:
+    """Parse and check a sweep definition of ``kind`` ("map" or "response"); ValueError
+    names what is wrong."""
     try:
         doc = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
@@ -90,7 +123,15 @@ def parse(text: str, where: str = "<string>") -> SweepDefinition:
     if ("sweep" in doc) == ("cases" in doc):
         raise ValueError(f"{where}: give exactly one of [sweep] (a grid) or [cases] "
                          "(a list of cases)")
-    definition = SweepDefinition(mode="zip" if "cases" in doc else "grid")
+    definition = SweepDefinition(mode="zip" if "cases" in doc else "grid", kind=kind)
+    run_keys = RUN_KEYS if kind == "map" else RESPONSE_RUN_KEYS
+    if kind == "response":
+        if "cases" in doc:
+            raise ValueError(f"{where}: a frequency response takes [sweep], not [cases]")
+        first = next(iter(doc["sweep"]), None)
+        if first != "omega":
+            raise ValueError(f"{where}: the first axis of [sweep] must be omega (swept up "
+                             f"and down), got {first or 'none'}")
     for name, value in doc.get("params", {}).items():
         _check_name(name, where, "params")
         definition.params[name] = _number(value, f"[params] {name}", where)
@@ -99,11 +140,12 @@ def parse(text: str, where: str = "<string>") -> SweepDefinition:
         _check_name(name, where, table)
         definition.axes[name] = _axis(value, f"[{table}] {name}", where)
     for key, value in doc.get("run", {}).items():
-        if key not in RUN_KEYS:
+        if key not in run_keys:
             raise ValueError(f"{where}: unknown key [run] {key}; allowed: "
-                             + ", ".join(RUN_KEYS))
-        definition.run[key] = _typed(value, RUN_KEYS[key], f"[run] {key}", where)
-    definition.run.setdefault("max_cycles", DEFAULT_MAX_CYCLES)
+                             + ", ".join(run_keys))
+        definition.run[key] = _typed(value, run_keys[key], f"[run] {key}", where)
+    if kind == "map":
+        definition.run.setdefault("max_cycles", DEFAULT_MAX_CYCLES)
     return definition
 
 

@@ -5,7 +5,8 @@ Simulations: ``time_history`` (x, v, a with the located events lettered as in th
 paper and the gap crossings shaded), ``trajectories`` (the paper's Figs. 3, 5, 7: x-v,
 3-D x-v-a over its x-v projection, x-a with the spring energies shaded, v-a),
 ``spectrum``, ``animate``.  Sweeps: ``period_amplitude`` (lines) and ``period_image``
-(colour map).
+(colour map).  Frequency responses: ``resonance_curves`` (amplitude against omega, up
+and down) and ``bifurcation`` (the stroboscopic samples against omega or f0).
 """
 
 from __future__ import annotations
@@ -355,4 +356,81 @@ def period_image(ds: xr.Dataset, ax=None, *, along: str | None = None):
     ax.set_title("period over amplitude and " + along + " (white: not covered)", fontsize=9)
     ax.set_xlabel("amplitude (x_max - x_min) / 2 [m]")
     ax.set_ylabel(_label(along))
+    return ax
+
+
+def _response_lines(ds: xr.Dataset, along: str | None, keep: tuple[str, ...]):
+    """The swept dimension that labels the lines (others than ``keep`` at their first
+    value) and its values."""
+    others = [d for d in ds.amplitude.dims if d not in ("omega", "direction", *keep)]
+    if along is None:
+        along = others[0] if others else None
+    if along is not None and along not in others:
+        raise ValueError(f"along must be one of the swept dimensions {others}, got {along!r}")
+    rest = {d: 0 for d in others if d != along}
+    return ds.isel(rest), along, (ds[along].values if along is not None else [None])
+
+
+def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None):
+    """Steady-state amplitude against omega, one colour per value of ``along``: the up
+    sweep solid with dots, the down sweep dashed with open circles, so the jumps and
+    the hysteresis between them show.  Steps without a steady state are crossed."""
+    ax = _axes(ax)
+    sub, along, values = _response_lines(ds, along, ())
+    omega = sub.omega.values
+    for value, colour in zip(values, _colours(len(values))):
+        line = sub.sel({along: value}) if along is not None else sub
+        label = f"{along} = {value:g} {INPUT_INFO[along][0]}" if along is not None else None
+        up, down = line.amplitude.sel(direction="up"), line.amplitude.sel(direction="down")
+        ax.plot(omega, up.values, "-", color=colour, lw=1.6, marker=".", ms=4, label=label)
+        ax.plot(omega, down.values, "--", color=colour, lw=1.2, marker="o", ms=3.5,
+                mfc="none")
+        for direction in ("up", "down"):
+            ratio = line.period_ratio.sel(direction=direction).values
+            lost = ~np.isfinite(ratio)
+            ax.plot(omega[lost], line.amplitude.sel(direction=direction).values[lost], "x",
+                    color=colour, ms=5)
+    ax.set_xlabel(_label("omega"))
+    ax.set_ylabel("amplitude (x_max - x_min) / 2 [m]")
+    f0 = ds.attrs.get("f0")
+    ax.set_title("Resonance curves" + (f", f0 = {f0:g} N" if f0 is not None else ""))
+    ax.grid(True, alpha=0.3)
+    from matplotlib.lines import Line2D
+
+    styles = [Line2D([], [], color="k", ls="-", marker=".", label="omega up"),
+              Line2D([], [], color="k", ls="--", marker="o", mfc="none", label="omega down"),
+              Line2D([], [], color="k", ls="", marker="x", label="no steady state")]
+    handles = ax.get_legend_handles_labels()[0]
+    ax.legend(handles=handles + styles, fontsize=8)
+    return ax
+
+
+def bifurcation(ds: xr.Dataset, ax=None, *, against: str = "omega",
+                direction: str | None = None):
+    """The stroboscopic samples of x (x at t = n 2 pi / omega after the transient)
+    against ``against`` (omega or another swept input): one point per period-1 orbit,
+    p points for a subharmonic of order p, a cloud where no steady state was found.
+    Both directions are drawn unless ``direction`` picks one."""
+    ax = _axes(ax)
+    if against not in ds.poincare_x.dims or against in ("direction", "strobe"):
+        swept = [d for d in ds.poincare_x.dims if d not in ("direction", "strobe")]
+        raise ValueError(f"against must be one of the swept dimensions {swept}, got "
+                         f"{against!r}")
+    rest = {d: 0 for d in ds.poincare_x.dims
+            if d not in (against, "direction", "strobe")}
+    sub = ds.poincare_x.isel(rest)
+    directions = ("up", "down") if direction is None else (direction,)
+    for name, colour in zip(directions, ("tab:blue", "tab:red")):
+        points = sub.sel(direction=name).transpose(against, "strobe").values
+        xs = np.repeat(sub[against].values, points.shape[1])
+        ax.plot(xs, points.ravel(), ".", ms=1.5, color=colour, alpha=0.7, mew=0)
+        ax.plot([], [], "o", ms=3, color=colour, label=f"{against} {name}"
+                if against == "omega" else name)
+    ax.set_xlabel(_label(against))
+    ax.set_ylabel("x at t = n 2π/ω [m]")
+    fixed = ", ".join(f"{d} = {float(ds[d][i]):g}" for d, i in rest.items())
+    ax.set_title("Bifurcation diagram (stroboscopic samples)" + (f"; {fixed}" if fixed else ""),
+                 fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, markerscale=2)
     return ax

@@ -48,6 +48,30 @@ def one_period(m, k1, k2, l, c, ffmax, f0, omega, x, v, period, bound):
     return log[LOG_X, n_ev - 1], log[LOG_V, n_ev - 1], x_max, x_min, stuck_time, turns
 
 
+#: A candidate orbit of order p that repeats with a divisor d of p to within this many
+#: tolerances is a transient spiralling slowly into the orbit of order d (it nearly
+#: repeats after p periods), not a subharmonic of order p: the run goes on.
+_SPREAD = 1e3
+
+
+@njit(cache=True)
+def _reduces(xs, vs, n, p, size, radius, omega):
+    """Whether the last p + 1 stroboscopic states repeat with a proper divisor d of p to
+    within ``radius`` (x [m]; v [m/s] scaled by omega)."""
+    for d in range(1, p):
+        if p % d:
+            continue
+        close = True
+        for q in range(p - d + 1):
+            i, k = (n - q) % size, (n - q - d) % size
+            if abs(xs[i] - xs[k]) > radius or abs(vs[i] - vs[k]) > omega * radius:
+                close = False
+                break
+        if close:
+            return True
+    return False
+
+
 @njit(cache=True)
 def steady_state(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, transient, max_periods, tol,
                  max_order, out, strobe):
@@ -55,7 +79,8 @@ def steady_state(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, transient, max_perio
 
     After ``transient`` periods, the stroboscopic state after period n is compared with
     the one after period n - p, p = 1 .. max_order: it repeats when |dx| <= tol A and
-    |dv| <= tol omega A, A the half range of x over those p periods.  ``out`` (length
+    |dv| <= tol omega A, A the half range of x over those p periods, and the orbit does
+    not repeat with a divisor of p to within ``_SPREAD`` tol A.  ``out`` (length
     ``N_STEADY``) receives the metrics over the p periods (over the last max_order
     periods, and PERIOD_RATIO NaN, when none is found within ``max_periods``);
     ``strobe`` len(strobe) stroboscopic x (the Poincare section) after the transient,
@@ -95,7 +120,8 @@ def steady_state(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, transient, max_perio
             scale = 0.5 * (high - low)
             back = (n - p) % size
             if (abs(x - xs[back]) <= tol * scale
-                    and abs(v - vs[back]) <= tol * omega * scale):
+                    and abs(v - vs[back]) <= tol * omega * scale
+                    and not _reduces(xs, vs, n, p, size, _SPREAD * tol * scale, omega)):
                 order = p
                 break
     window = order if order > 0 else min(max_order, n)
