@@ -135,22 +135,25 @@ def find_root(method, r, x0, v0, velocity, target, hi, f_hi, lo=0.0, f_lo=math.n
 
 
 @njit(cache=True)
-def _acceleration_zero(method, r, x0, v0, lo, hi, a_lo):
-    """A time in [lo, hi] where a changes sign (a(lo) = a_lo, a(hi) of the other sign),
-    by bisection: the extremum of v there."""
+def _velocity_minimum(method, r, x0, v0, lo, hi):
+    """Where s v is least in [lo, hi], given s a < 0 at lo and > 0 at hi, or the first
+    point found with s v <= 0: (t, s v there).  Bisection on the sign of a, to full
+    precision: a graze of depth e is seen only within sqrt(e) of the minimum."""
+    s = r.s
+    t, f = lo, math.inf
     for _ in range(_MAX_ROOT_ITERATIONS):
-        mid = 0.5 * (lo + hi)
-        if not (lo < mid < hi):
+        t = 0.5 * (lo + hi)
+        if not (lo < t < hi):
             break
-        x, v = propagate(method, r, x0, v0, mid)
-        a = acceleration(r, x, v, mid)
-        if (a < 0.0) == (a_lo < 0.0):
-            lo, a_lo = mid, a
+        x, v = propagate(method, r, x0, v0, t)
+        f = s * v
+        if f <= 0.0:
+            return t, f
+        if s * acceleration(r, x, v, t) < 0.0:
+            lo = t
         else:
-            hi = mid
-        if hi - lo <= 1e-3 * hi:
-            break
-    return 0.5 * (lo + hi)
+            hi = t
+    return t, f
 
 
 @njit(cache=True)
@@ -174,6 +177,10 @@ def forced_velocity_zero(method, r, x0, v0, horizon):
     step = search_step(r)
     t_a, f_a = 0.0, s * v0
     a_a = s * acceleration(r, x0, v0, 0.0)
+    if f_a == 0.0:
+        # s was chosen by the force at this velocity zero: s a >= 0, up to rounding at a
+        # release on the threshold (where a = 0)
+        a_a = max(a_a, 0.0)
     while t_a < horizon:
         t_b = min(t_a + step, horizon)
         x_b, v_b = propagate(method, r, x0, v0, t_b)
@@ -191,12 +198,12 @@ def forced_velocity_zero(method, r, x0, v0, horizon):
             return find_root(method, r, x0, v0, True, 0.0, t_b, v_b, t_a, s * f_a)[0]
         a_b = s * acceleration(r, x_b, v_b, t_b)
         if a_a < 0.0 < a_b:
-            t_m = _acceleration_zero(method, r, x0, v0, t_a, t_b, a_a)
-            x_m, v_m = propagate(method, r, x0, v0, t_m)
-            if s * v_m <= 0.0:
+            t_m, f_m = _velocity_minimum(method, r, x0, v0, t_a, t_b)
+            if f_m <= 0.0:
                 if f_a == 0.0:
                     return t_m
-                return find_root(method, r, x0, v0, True, 0.0, t_m, v_m, t_a, s * f_a)[0]
+                return find_root(method, r, x0, v0, True, 0.0, t_m, s * f_m, t_a,
+                                 s * f_a)[0]
         t_a, f_a, a_a = t_b, f_b, a_b
     return math.inf
 

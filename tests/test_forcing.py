@@ -1,0 +1,137 @@
+"""Harmonic forcing f0 cos(omega t): closed forms, event location, stick release, rk4.
+
+References: scipy DOP853 at rtol 1e-13 on one region; the resonant closed form
+t sin(omega t) / (2 omega) of the undamped oscillator; an independent event-restarting
+scipy solution with its own stick rule and Brent-located releases (scripts/baselines).
+"""
+
+import math
+
+import numpy as np
+import pytest
+from baselines import _release, scipy_forced
+from scipy.integrate import solve_ivp
+
+from sweep import Params, simulate
+from sweep._kernels.events import EXACT, forced_velocity_zero
+from sweep._kernels.regions import (
+    CRITICAL, DUHAMEL, FREE, OVER, PARTICULAR, UNDER, closed_form, make_region,
+)
+
+X0, V0 = 0.4, -0.3
+
+
+def _scipy_region(k, xo, s, m, c, ffmax, f0, omega, phase, t):
+    def rhs(tt, z):
+        return [z[1], (-k * (z[0] - xo) - c * z[1] - s * ffmax
+                       + f0 * math.cos(phase + omega * tt)) / m]
+
+    sol = solve_ivp(rhs, (0, t), [X0, V0], method="DOP853", rtol=1e-13, atol=1e-14)
+    return sol.y[:, -1]
+
+
+@pytest.mark.parametrize("args, regime, forced", [
+    ((4.0, 1.0, 1.0, 1.0, 0.3, 0.2, 1.5, 1.3, 0.7), UNDER, DUHAMEL),
+    ((4.0, 1.0, 1.0, 1.0, 0.0, 0.2, 1.5, 2.0, 0.7), UNDER, DUHAMEL),  # at resonance
+    ((4.0, 1.0, 1.0, 1.0, 3.9, 0.2, 1.5, 1.3, 2.0), UNDER, PARTICULAR),  # near critical
+    ((4.0, 1.0, -1.0, 1.0, 4.0, 0.2, 1.5, 1.3, 0.7), CRITICAL, PARTICULAR),
+    ((4.0, 1.0, 1.0, 1.0, 5.0, 0.2, 1.5, 1.3, 2.0), OVER, PARTICULAR),
+    ((0.0, 0.0, 1.0, 1.0, 0.5, 0.2, 1.5, 1.3, 0.3), FREE, PARTICULAR),
+    ((0.0, 0.0, -1.0, 1.0, 0.0, 0.2, 1.5, 1.3, 0.3), FREE, PARTICULAR),
+    ((4.0, 0.0, 1.0, 2.0, 0.1, 0.3, 2.0, 1.4142135, 0.1), UNDER, DUHAMEL),
+])
+def test_forced_closed_form_matches_a_tight_scipy_solution(args, regime, forced):
+    r = make_region(*args)
+    assert (r.regime, r.forced) == (regime, forced)
+    for t in (0.01, 0.7, 3.0, 11.0):
+        x, v = closed_form(r, X0, V0, t)
+        x_ref, v_ref = _scipy_region(*args, t)
+        assert x == pytest.approx(x_ref, abs=1e-11)
+        assert v == pytest.approx(v_ref, abs=1e-11)
+
+
+def test_undamped_resonance_is_exact_and_the_limit_of_nearby_frequencies():
+    w, force, phase, y0, v0 = 2.0, 1.0, 0.3, 0.5, -0.2
+    r = make_region(4.0, 1.0, 1.0, 1.0, 0.0, 0.0, force, w, phase)
+    for t in (0.5, 5.0, 50.0):
+        # y'' + w^2 y = F cos(w t + phase): y_p = F t sin(w t + phase) / (2 w)
+        y = (y0 * math.cos(w * t) + (v0 - force * math.sin(phase) / (2 * w)) / w
+             * math.sin(w * t) + force * t * math.sin(w * t + phase) / (2 * w))
+        x, _ = closed_form(r, 1.0 + y0, v0, t)
+        assert x - 1.0 == pytest.approx(y, abs=1e-12 * max(1.0, t))
+    x_res, v_res = closed_form(r, 1.5, -0.2, 10.0)
+    errors = []
+    for detune in (1e-3, 1e-5, 1e-7):
+        near = make_region(4.0, 1.0, 1.0, 1.0, 0.0, 0.0, force, w * (1 + detune), phase)
+        x, v = closed_form(near, 1.5, -0.2, 10.0)
+        errors.append(max(abs(x - x_res), abs(v - v_res)))
+    # continuous through resonance: the difference shrinks in proportion to the detuning
+    assert errors[2] / 1e-7 == pytest.approx(errors[1] / 1e-5, rel=0.02)
+    assert errors[1] / 1e-5 == pytest.approx(errors[0] / 1e-3, rel=0.05)
+
+
+def test_a_velocity_zero_grazed_between_sub_interval_ends_is_found():
+    # free region, c = ffmax = 0: v = v0 + (f0 / m w) (sin(phase + w t) - sin(phase)),
+    # whose minimum v0 - (f0 / m w)(1 + sin phase) is set just below or above zero
+    m, f0, w, phase = 1.0, 1.0, 1.0, 0.3
+    r = make_region(0.0, 0.0, 1.0, m, 0.0, 0.0, f0, w, phase)
+    reach = (f0 / (m * w)) * (1 + math.sin(phase))
+    eps = 1e-9
+    t_v = forced_velocity_zero(EXACT, r, 0.0, reach * (1 - eps), 2 * math.pi / w)
+    # first zero: sin(theta) = sin(phase) - v0 m w / f0 = -(1 - eps (1 + sin phase))
+    theta = math.pi + math.asin(1 - eps * (1 + math.sin(phase)))
+    assert t_v == pytest.approx((theta - phase) / w, abs=1e-8)
+    assert forced_velocity_zero(EXACT, r, 0.0, reach * (1 + eps), 2 * math.pi / w) \
+        == math.inf
+
+
+CASES = {
+    "gap, viscous, forced": (dict(m=1, k1=4, k2=4, l=0.5, c=0.1, ffmax=0.3, f0=1.0,
+                                  omega=1.7), 0.0),
+    "gap, dry friction, sticks": (dict(m=1, k1=4, k2=4, l=0.5, c=0.0, ffmax=0.7, f0=1.0,
+                                       omega=0.5), 0.2),
+    "bilinear, no gap": (dict(m=1, k1=40, k2=4, l=0.0, c=0.05, ffmax=0.0, f0=1.0,
+                              omega=2.5), 0.2),
+}
+
+
+@pytest.mark.parametrize("name", CASES)
+def test_forced_runs_match_an_independent_scipy_solution_whatever_dt(name):
+    p, x0 = CASES[name]
+    events, (x_end, v_end) = scipy_forced(*p.values(), x0, 0.0, 40.0)
+    for method, dt in (("exact", 0.5), ("exact", 1e-3), ("rk4", 1e-3)):
+        ds = simulate(Params(**p), x0, 0.0, 40.0, dt, method=method, output="events")
+        t_ours = ds.event_time.values[1:-1]
+        assert len(t_ours) == len(events), (method, dt)
+        tol = 1e-9 if method == "exact" else 1e-7
+        np.testing.assert_allclose(t_ours, [e[0] for e in events], atol=tol, rtol=0)
+        assert ds.event_x.values[-1] == pytest.approx(x_end, abs=tol)
+        assert ds.event_v.values[-1] == pytest.approx(v_end, abs=tol)
+
+
+def test_stick_releases_are_brent_roots_of_the_force_balance():
+    p, x0 = CASES["gap, dry friction, sticks"]
+    ds = simulate(Params(**p), x0, 0.0, 60.0, 1e-2, output="events")
+    kinds, times, xs = ds.event_kind.values, ds.event_time.values, ds.event_x.values
+    releases = np.flatnonzero(kinds == "release")
+    assert releases.size >= 5
+    for i in releases:
+        assert kinds[i - 1] in ("stick", "start_stick") and xs[i] == xs[i - 1]
+        t_ref, _ = _release(xs[i], times[i - 1], p["k1"], p["k2"], p["l"], p["ffmax"],
+                            p["f0"], p["omega"], 1e3)
+        assert times[i] == pytest.approx(t_ref, abs=1e-12)
+
+
+def test_a_stick_that_forcing_cannot_break_is_final():
+    ds = simulate(Params(k1=4, k2=4, l=1.0, ffmax=1.0, f0=0.5, omega=3.0), 0.5, 0.0, 20.0,
+                  0.1)
+    assert ds.status.item() == "stuck" and ds.rest_time.item() == 0.0
+    np.testing.assert_array_equal(ds.x.values, 0.5)
+
+
+def test_the_recorded_acceleration_includes_the_forcing():
+    p = Params(k1=4, k2=4, l=0.0, c=0.2, f0=1.5, omega=1.3)
+    ds = simulate(p, 0.3, 0.0, 10.0, 1e-3)
+    t, x, v = ds.time.values, ds.x.values, ds.v.values
+    expected = (-4 * x - 0.2 * v + 1.5 * np.cos(1.3 * t)) / 1.0
+    np.testing.assert_allclose(ds.a.values, expected, atol=1e-12)
