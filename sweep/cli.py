@@ -31,9 +31,12 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
-def _add_model_flags(parser: argparse.ArgumentParser, *, with_defaults: bool = True) -> None:
+def _add_model_flags(parser: argparse.ArgumentParser, *, with_defaults: bool = True,
+                     skip: tuple[str, ...] = ()) -> None:
     defaults = Params()
     for name, (unit, long_name) in PARAMETER_INFO.items():
+        if name in skip:
+            continue
         default = getattr(defaults, name)
         parser.add_argument(
             f"--{name}", type=float, default=default if with_defaults else None,
@@ -112,7 +115,7 @@ def _build_parser() -> argparse.ArgumentParser:
                     "(three clearances).")
     sresp.add_argument("config", nargs="?", metavar="CONFIG.toml",
                        help="response definition ([params], [sweep] with omega first, [run])")
-    _add_model_flags(sresp, with_defaults=False)
+    _add_model_flags(sresp, with_defaults=False, skip=("omega",))  # omega is the axis
     sresp.add_argument("--x0", type=float, metavar="VALUE",
                        help="overrides [params] x0 [m] (start of each chain, default 0)")
     sresp.add_argument("--v0", type=float, metavar="VALUE", help="overrides [params] v0 [m/s]")

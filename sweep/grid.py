@@ -60,7 +60,8 @@ def _check_axes(axes: Mapping[str, Any], fixed: dict[str, float], mode: str):
                     finite_float(name, value, INPUT_INFO[name][0])
                 else:
                     # f0 and omega are checked together once the cases are known
-                    alone = {"f0": 0.0, "omega": 0.0} if name in ("f0", "omega") else {}
+                    alone = ({"omega": 1.0} if name == "f0" else
+                             {"f0": 0.0} if name == "omega" else {})
                     Params(**{k: v for k, v in fixed.items() if k not in ("x0", "v0")}
                            | alone | {name: value})
             except ValueError as err:

@@ -97,8 +97,9 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
     xarray.Dataset
         On (omega, other axes..., ``direction``): ``amplitude``, ``x_max``, ``x_min``,
         ``penetration_1``, ``penetration_2`` [m], ``period_ratio``, ``stick_fraction``,
-        ``turns_per_period``, ``periods_run`` [1]; ``poincare_x`` [m] with an extra
-        dimension ``strobe`` (oldest first).  Global attribute ``kind = "response"``.
+        ``turns_per_period``, ``periods_run`` [1]; ``poincare_x`` [m] and
+        ``poincare_v`` [m/s] with an extra dimension ``strobe`` (oldest first; the p
+        points of an orbit of order p, repeated).  Global attribute ``kind = "response"``.
     """
     if not isinstance(axes, Mapping) or not axes or next(iter(axes)) != "omega":
         raise ValueError("the first swept axis of a frequency response must be omega, got "
@@ -158,7 +159,7 @@ def _continuation(cases, omega, settings, poincare, threads, progress):
 
     n_chains, n_omega = cases.shape[0], omega.size
     out = np.full((n_omega, 2, n_chains, N_STEADY), np.nan)
-    strobe = np.full((n_omega, 2, n_chains, poincare), np.nan)
+    strobe = np.full((n_omega, 2, n_chains, 2, poincare), np.nan)
     x_state = cases[:, CASE_COLUMNS.index("x0")].copy()
     v_state = cases[:, CASE_COLUMNS.index("v0")].copy()
     previous = numba.get_num_threads()
@@ -192,9 +193,11 @@ def _dataset(results, omega, others, fixed, settings) -> xr.Dataset:
     points = arrange(strobe)
     data = {name: (dims, values[..., j], {"units": u, "long_name": n})
             for j, (name, (u, n)) in enumerate(STEADY_OUTPUTS.items())}
-    data["poincare_x"] = ((*dims, "strobe"), points, {
+    data["poincare_x"] = ((*dims, "strobe"), points[..., 0, :], {
         "units": "m", "long_name": "stroboscopic x at t = n 2 pi / omega (Poincare "
                                    "section), oldest first"})
+    data["poincare_v"] = ((*dims, "strobe"), points[..., 1, :], {
+        "units": "m/s", "long_name": "stroboscopic v at t = n 2 pi / omega"})
     coords: dict[str, Any] = {"omega": ("omega", omega, _input_attrs("omega"))}
     coords |= {name: (name, v, _input_attrs(name)) for name, v in others.items()}
     coords["direction"] = ("direction", np.array(DIRECTIONS, dtype=object), {

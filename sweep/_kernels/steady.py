@@ -83,8 +83,8 @@ def steady_state(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, transient, max_perio
     not repeat with a divisor of p to within ``_SPREAD`` tol A.  ``out`` (length
     ``N_STEADY``) receives the metrics over the p periods (over the last max_order
     periods, and PERIOD_RATIO NaN, when none is found within ``max_periods``);
-    ``strobe`` len(strobe) stroboscopic x (the Poincare section) after the transient,
-    oldest first: the p points of the orbit repeated when one is found.
+    ``strobe`` (shape (2, n)) n stroboscopic states x, v (the Poincare section) after
+    the transient, oldest first: the p points of the orbit repeated when one is found.
     Returns (x, v, found): the final state, from which a continuation goes on.
     """
     period = 2.0 * math.pi / omega
@@ -96,8 +96,8 @@ def steady_state(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, transient, max_perio
     lows = np.empty(size)
     stuck = np.empty(size)
     turns = np.empty(size)
-    n_strobe = strobe.shape[0]
-    section = np.full(max(n_strobe, 1), math.nan)
+    n_strobe = strobe.shape[1]
+    section = np.full((2, max(n_strobe, 1)), math.nan)
     x, v = x0, v0
     xs[0], vs[0] = x, v
     order = 0
@@ -109,7 +109,8 @@ def steady_state(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, transient, max_perio
         j = n % size
         xs[j], vs[j], highs[j], lows[j], stuck[j], turns[j] = x, v, high, low, st, nt
         if n_strobe > 0 and n >= transient:
-            section[n % n_strobe] = x
+            section[0, n % n_strobe] = x
+            section[1, n % n_strobe] = v
         if n < transient:
             continue
         high, low = -math.inf, math.inf
@@ -143,9 +144,11 @@ def steady_state(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, transient, max_perio
     out[PERIODS_RUN] = n
     for i in range(n_strobe):
         if order > 0:  # the p points of the orbit, repeated
-            strobe[i] = xs[(n - order + 1 + i % order) % size]
+            j = (n - order + 1 + i % order) % size
+            strobe[0, i], strobe[1, i] = xs[j], vs[j]
         else:
-            strobe[i] = section[(n + 1 + i) % n_strobe]
+            strobe[0, i] = section[0, (n + 1 + i) % n_strobe]
+            strobe[1, i] = section[1, (n + 1 + i) % n_strobe]
     return x, v, order > 0
 
 

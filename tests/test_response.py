@@ -1,0 +1,193 @@
+"""Frequency-response sweeps (issue 7) against closed forms and independent solutions.
+
+References: the linear frequency-response function; Den Hartog's 1931 closed form for
+Coulomb friction without stops (shared/NUMERICS.md); scipy solutions with their own
+force law and stick rule (scripts/baselines.scipy_forced) for subharmonic orbits.
+"""
+
+import math
+
+import numpy as np
+import pytest
+import xarray as xr
+from baselines import scipy_forced
+
+from sweep import frequency_response
+from sweep.cli import main
+from sweep.io import read_netcdf
+
+
+def test_linear_amplitude_is_the_frequency_response_function():
+    m, k, c, f0 = 1.0, 4.0, 0.4, 1.0
+    omega = np.array([0.5, 1.5, 1.9, 2.0, 2.1, 3.0, 5.0])
+    ds = frequency_response({"omega": omega}, dict(m=m, k1=k, k2=k, l=0.0, c=c, ffmax=0.0,
+                                                   f0=f0), x0=0.3, transient=10,
+                            tolerance=1e-13, max_periods=5000)
+    expected = f0 / np.sqrt((k - m * omega**2) ** 2 + (c * omega) ** 2)
+    for direction in ("up", "down"):
+        got = ds.amplitude.sel(direction=direction).values
+        np.testing.assert_allclose(got, expected, rtol=1e-9, atol=0)
+        np.testing.assert_array_equal(ds.period_ratio.sel(direction=direction), 1.0)
+        np.testing.assert_array_equal(ds.stick_fraction.sel(direction=direction), 0.0)
+
+
+def test_coulomb_friction_without_stops_is_den_hartogs_closed_form():
+    m, k, f0, ffmax = 1.0, 4.0, 1.0, 0.3
+    omega = np.array([1.3, 2.6, 3.5])  # r = 0.65, 1.3, 1.75: away from 1 and 1/(2n+1)
+    ds = frequency_response({"omega": omega}, dict(m=m, k1=k, k2=k, l=0.0, c=0.0,
+                                                   ffmax=ffmax, f0=f0), x0=0.3,
+                            transient=10, tolerance=1e-12, max_periods=20000)
+    up = ds.sel(direction="up")
+    # Den Hartog's solution holds only for motion without stops: confirm it first
+    np.testing.assert_array_equal(up.stick_fraction, 0.0)
+    np.testing.assert_array_equal(up.turns_per_period, 2.0)
+    np.testing.assert_array_equal(up.period_ratio, 1.0)
+    r = omega / math.sqrt(k / m)
+    v = 1 / (1 - r**2)
+    u = np.sin(np.pi / r) / (r * (1 + np.cos(np.pi / r)))
+    expected = f0 / k * np.sqrt(v**2 - (ffmax / f0) ** 2 * u**2)
+    np.testing.assert_allclose(up.amplitude.values, expected, rtol=1e-6, atol=0)
+
+
+@pytest.fixture(scope="module")
+def clearance_sweep():
+    omega = np.linspace(1.0, 3.0, 41)
+    return frequency_response({"omega": omega, "l": [0.0, 0.5]},
+                              dict(k1=4, k2=4, c=0.2, ffmax=0.1, f0=1.0), transient=10,
+                              tolerance=1e-10)
+
+
+def test_up_and_down_sweeps_agree_away_from_the_hysteresis_band(clearance_sweep):
+    amp = clearance_sweep.amplitude.sel(l=0.5)
+    gap = np.abs(amp.sel(direction="up") - amp.sel(direction="down"))
+    omega = clearance_sweep.omega.values
+    # the clearance softens the resonance: the up sweep stays on the upper branch up to
+    # about 1.9 rad/s, the down sweep drops off it near 1.9 and back near 1.4
+    band = gap.values > 1e-6
+    assert band.any() and gap.max() > 1.0
+    assert np.all(gap.values[(omega < 1.8) | (omega > 2.0)] < 1e-8)
+    jump = omega[band]
+    assert 1.8 <= jump.min() and jump.max() <= 2.0
+    # without clearance (a linear spring with light friction) no jump
+    lin = clearance_sweep.amplitude.sel(l=0.0)
+    assert np.all(np.abs(lin.sel(direction="up") - lin.sel(direction="down")) < 1e-8)
+
+
+def test_penetrations_are_the_excursions_past_the_gap(clearance_sweep):
+    ds = clearance_sweep.sel(l=0.5)
+    np.testing.assert_allclose(ds.penetration_1, np.maximum(ds.x_max - 0.5, 0.0))
+    np.testing.assert_allclose(ds.penetration_2, np.maximum(-ds.x_min, 0.0))
+    np.testing.assert_allclose(ds.amplitude, (ds.x_max - ds.x_min) / 2)
+
+
+def test_a_subharmonic_orbit_is_kept_and_confirmed_by_scipy():
+    # one stop (a bilinear spring, k1 / k2 = 25, light damping): period doubling
+    p = dict(m=1.0, k1=25.0, k2=1.0, l=0.0, c=0.05, ffmax=0.0, f0=1.0)
+    ds = frequency_response({"omega": [2.0, 2.7, 2.8]}, p, transient=50, max_periods=3000,
+                            poincare=8)
+    up = ds.sel(direction="up")
+    assert list(up.period_ratio.values) == [1.0, 4.0, 2.0]
+    x2 = up.poincare_x.sel(omega=2.8).values
+    v2 = up.poincare_v.sel(omega=2.8).values
+    assert abs(x2[0] - x2[1]) > 0.5 and x2[0] == x2[2]
+    # the Poincare points lie on a period-2 orbit of an independent solution
+    period = 2 * math.pi / 2.8
+    args = [p[n] for n in ("m", "k1", "k2", "l", "c", "ffmax", "f0")] + [2.8]
+    _, one = scipy_forced(*args, x2[0], v2[0], period)
+    _, two = scipy_forced(*args, x2[0], v2[0], 2 * period)
+    assert one == pytest.approx((x2[1], v2[1]), abs=1e-6)
+    assert two == pytest.approx((x2[0], v2[0]), abs=1e-6)
+    assert len(set(np.round(up.poincare_x.sel(omega=2.0).values, 12))) == 1
+    assert len(set(np.round(up.poincare_x.sel(omega=2.7).values, 9))) == 4
+
+
+def test_results_do_not_depend_on_threads(clearance_sweep):
+    omega = clearance_sweep.omega.values[::4]
+    kwargs = dict(params=dict(k1=4, k2=4, c=0.2, ffmax=0.1, f0=1.0), transient=10,
+                  tolerance=1e-10)
+    one = frequency_response({"omega": omega, "l": [0.0, 0.5]}, threads=1, **kwargs)
+    two = frequency_response({"omega": omega, "l": [0.0, 0.5]}, threads=2, **kwargs)
+    xr.testing.assert_identical(one, two)
+
+
+@pytest.mark.parametrize("axes, params, match", [
+    ({"l": [0.5], "omega": [1.0]}, {"f0": 1.0}, "first swept axis .* must be omega"),
+    ({"omega": [1.0, 0.0]}, {"f0": 1.0}, r"omega\[1\] = 0: omega must be > 0"),
+    ({"omega": [2.0, 1.0]}, {"f0": 1.0}, "omega must increase"),
+    ({"omega": [1.0]}, {"f0": -1.0}, "f0 must be >= 0"),
+    ({"omega": [1.0], "f0": [1.0, -2.0]}, {}, r"f0\[1\] = -2"),
+])
+def test_bad_response_input_is_refused(axes, params, match):
+    with pytest.raises(ValueError, match=match):
+        frequency_response(axes, params)
+
+
+RESPONSE_TOML = """
+[params]
+f0 = 1.0
+c = 0.2
+ffmax = 0.1
+[sweep]
+omega = {start = 1.0, stop = 3.0, num = 9}
+l = [0.0, 0.5]
+[run]
+transient = 10
+tolerance = 1e-8
+"""
+
+
+def test_sweep_response_writes_a_response_file_and_its_pictures(tmp_path, capsys):
+    config = tmp_path / "frf.toml"
+    config.write_text(RESPONSE_TOML)
+    out = tmp_path / "frf.nc"
+    assert main(["response", str(config), "-o", str(out), "--quiet"]) == 0
+    with read_netcdf(out) as ds:
+        assert ds.attrs["kind"] == "response"
+        assert dict(ds.sizes) == {"omega": 9, "l": 2, "direction": 2, "strobe": 32}
+        for name in ("amplitude", "penetration_1", "period_ratio", "stick_fraction"):
+            assert ds[name].attrs["units"] and ds[name].attrs["long_name"]
+        np.testing.assert_array_equal(ds.direction.values, ["up", "down"])
+    for kind in ("resonance", "bifurcation"):
+        png = tmp_path / f"{kind}.png"
+        assert main(["plot", str(out), "--kind", kind, "-o", str(png)]) == 0
+        assert png.stat().st_size > 10_000
+    assert main(["plot", str(out), "--kind", "history", "-o", str(tmp_path / "h.png")]) == 2
+    assert "does not apply to a file of kind 'response'" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["simulate", "--f0", "-1", "--omega", "2"], "f0 must be >= 0"),
+    (["simulate", "--f0", "1", "--omega", "0"], "omega must be > 0 [rad/s] when f0 > 0"),
+    (["simulate", "--f0", "1", "--omega", "-3"], "omega must be >= 0"),
+    (["response", "--f0", "-1"], "f0 must be >= 0 [N], got -1.0"),
+    (["response", "--omega", "2"], "unrecognized arguments: --omega"),
+])
+def test_bad_forcing_on_the_command_line_is_one_line_and_exit_2(argv, message, tmp_path,
+                                                                 capsys):
+    out = tmp_path / "x.nc"
+    try:
+        status = main([*argv, "-o", str(out)])
+    except SystemExit as exit_:  # argparse's own errors
+        status = exit_.code
+    assert status == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
+    assert not out.exists()
+
+
+def test_a_response_file_must_sweep_omega_first(tmp_path, capsys):
+    config = tmp_path / "bad.toml"
+    config.write_text("[params]\nf0 = 1.0\n[sweep]\nl = [0.5]\nomega = [1.0]\n")
+    assert main(["response", str(config), "-o", str(tmp_path / "o.nc")]) == 2
+    assert "first axis of [sweep] must be omega" in capsys.readouterr().err
+
+
+def test_simulate_takes_the_forcing_flags(tmp_path):
+    out = tmp_path / "forced.nc"
+    assert main(["simulate", "--f0", "1.5", "--omega", "1.3", "--l", "0", "--c", "0.2",
+                 "--t-end", "5", "-o", str(out)]) == 0
+    with read_netcdf(out) as ds:
+        assert ds.attrs["f0"] == 1.5 and ds.attrs["omega"] == 1.3
+        t, x, v = ds.time.values, ds.x.values, ds.v.values
+        np.testing.assert_allclose(ds.a.values, -4 * x - 0.2 * v + 1.5 * np.cos(1.3 * t),
+                                   atol=1e-12)
