@@ -1,7 +1,16 @@
 """Sweep throughput: cases per second for both steppers on 1 and 2 threads, peak memory,
-and scipy ``solve_ivp`` with event restarts on a sample, as a ratio measured in one run.
+and scipy ``solve_ivp`` with event restarts on a sample, as a ratio measured in one run;
+then the forced frequency response (``--response-only`` runs only that part).
 
     python scripts/bench_sweep.py [--cases 10000] [--scipy-sample 300] [--figure PATH]
+                                  [--response-only] [--response-figure PATH]
+
+Frequency response: 200 frequencies swept up and down for 10 clearances l in [0, 1] m
+(k1 = k2 = 4 N/m, c = 0.2 N s/m, ffmax = 0.1 N, f0 = 1 N, omega in [0.5, 4] rad/s), each
+to its steady state (20 periods of transient, tolerance 1e-8, at most 2000 periods):
+4000 steady states, timed on 1 and 2 threads, with the accuracy of the same settings
+on the linear case (l = 0, ffmax = 0) against the closed-form FRF, and scipy's time for
+the same number of forcing periods on a sample of frequencies.
 
 The cases are damped ones like the paper's case B: x0 in [1.5, 5] m times c in
 [0.1, 0.5] N s/m (a square grid), k1 = k2 = 4 N/m, l = 1 m, t_end = 30 s, dt = 1e-3 s.
@@ -21,9 +30,9 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines import scipy_events
+from baselines import scipy_events, scipy_forced
 from bench_simulate import machine
-from sweep import run
+from sweep import frequency_response, run
 
 ROOT = Path(__file__).resolve().parents[1]
 T_END, DT = 30.0, 1e-3
@@ -84,8 +93,82 @@ def main(argv=None):
     parser.add_argument("--cases", type=int, default=10_000)
     parser.add_argument("--scipy-sample", type=int, default=300)
     parser.add_argument("--figure", default=str(ROOT / "docs" / "bench-sweep.png"))
+    parser.add_argument("--response-only", action="store_true",
+                        help="only the frequency-response benchmark")
+    parser.add_argument("--response-figure",
+                        default=str(ROOT / "docs" / "bench-response.png"))
     args = parser.parse_args(argv)
     print(f"# bench_sweep: {machine()}")
+    if not args.response_only:
+        free_vibration(args)
+    response(args)
+
+
+FRF_PARAMS = dict(m=1.0, k1=4.0, k2=4.0, c=0.2, ffmax=0.1, f0=1.0)
+FRF_RUN = dict(transient=20, tolerance=1e-8, max_periods=2000)
+
+
+def response(args):
+    """The frequency-response benchmark of issue 7 (see the module docstring)."""
+    omega = np.linspace(0.5, 4.0, 200)
+    axes = {"omega": omega, "l": np.linspace(0.0, 1.0, 10)}
+    frequency_response({"omega": [1.0, 2.0], "l": [0.5]}, FRF_PARAMS, **FRF_RUN)  # compile
+    rows = []
+    for threads in (1, 2):
+        t0 = time.perf_counter()
+        ds = frequency_response(axes, FRF_PARAMS, threads=threads, **FRF_RUN)
+        wall = time.perf_counter() - t0
+        rows.append((threads, wall, ds))
+    n_steady = ds.amplitude.size
+    found = int(np.isfinite(ds.period_ratio.values).sum())
+    periods = ds.periods_run.values
+    linear = frequency_response({"omega": omega}, FRF_PARAMS | {"l": 0.0, "ffmax": 0.0},
+                                **FRF_RUN)
+    k, m, c, f0 = FRF_PARAMS["k1"], FRF_PARAMS["m"], FRF_PARAMS["c"], FRF_PARAMS["f0"]
+    exact = f0 / np.sqrt((k - m * omega**2) ** 2 + (c * omega) ** 2)
+    lin_err = float(np.max(np.abs(linear.amplitude.values / exact[:, None] - 1)))
+    # scipy for the same number of periods, from rest, at a sample of frequencies (l = 0.5)
+    sample = omega[::40]
+    n_per = int(np.median(periods))
+    t0 = time.perf_counter()
+    for w in sample:
+        p = FRF_PARAMS | {"l": 0.5}
+        scipy_forced(*(p[n] for n in ("m", "k1", "k2", "l", "c", "ffmax", "f0")), w, 0.0,
+                     0.0, n_per * 2 * np.pi / w, rtol=1e-10, atol=1e-12)
+    scipy_each = (time.perf_counter() - t0) / len(sample)
+    print(f"\n# frequency response: {len(omega)} frequencies up and down x 10 clearances = "
+          f"{n_steady} steady states; {found} found within {FRF_RUN['max_periods']} "
+          f"periods, tolerance {FRF_RUN['tolerance']:g}; periods per step: median "
+          f"{n_per}, mean {periods.mean():.0f}, max {periods.max():.0f}")
+    print("\n| solver | threads | time for all | time per steady state | steady states/s |")
+    print("|---|---|---|---|---|")
+    for threads, wall, _ in rows:
+        print(f"| exact, event to event | {threads} | {wall:.2f} s | "
+              f"{wall / n_steady * 1e3:.2f} ms | {n_steady / wall:,.0f} |")
+    print(f"| scipy DOP853 + event restarts, rtol 1e-10, {n_per} periods, l = 0.5 m "
+          f"(sample of {len(sample)}) | 1 | {scipy_each * n_steady:.0f} s (extrapolated) | "
+          f"{scipy_each * 1e3:.0f} ms | {1 / scipy_each:.2f} |")
+    print(f"\naccuracy at these settings: linear case (l = 0, ffmax = 0), 200 frequencies up "
+          f"and down: largest relative amplitude error against the closed-form FRF "
+          f"{lin_err:.1e}")
+    if args.response_figure:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from sweep.plot import resonance_curves
+
+        fig, ax = plt.subplots(figsize=(7.5, 5))
+        resonance_curves(rows[-1][2].isel(l=[0, 3, 6, 9]), ax)
+        fig.tight_layout()
+        fig.savefig(args.response_figure, dpi=120)
+        plt.close(fig)
+        print(f"figure: {args.response_figure}")
+
+
+def free_vibration(args):
+    """The free-vibration sweep benchmark of issue 3."""
     print(f"# {args.cases} case-B-like cases (x0 x c grid), t_end = {T_END} s, dt = {DT} s")
     rows = []
     for method in ("exact", "rk4"):

@@ -16,7 +16,7 @@ import numpy as np
 import xarray as xr
 
 from ._kernels.grid import CASE_COLUMNS
-from ._kernels.steady import N_STEADY, steady_states
+from ._kernels.steady import N_STEADY, continue_chains
 from .common import finite_float
 from .grid import INPUT_INFO, _check_axes, _case_table, _input_attrs, check_forcing
 from .io import global_attrs
@@ -42,6 +42,8 @@ RESPONSE_DEFAULTS = {"transient": 20, "tolerance": 1e-8, "max_periods": 2000,
                      "max_order": 8, "poincare": 32}
 
 Progress = Callable[[int, int], None]
+#: Continuation steps per call of the kernel (the unit of progress and interruption).
+STEPS_PER_BLOCK = 10
 
 
 def _whole(name: str, value, least: int) -> int:
@@ -90,7 +92,8 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
         Threads of the parallel kernel (all cores by default); results do not depend
         on it.
     progress : callable(done, total), optional
-        Called after each continuation step, with steps counted over both directions.
+        Called after each block of continuation steps (``STEPS_PER_BLOCK``), with the
+        steps counted over both directions.
 
     Returns
     -------
@@ -168,11 +171,15 @@ def _continuation(cases, omega, settings, poincare, threads, progress):
     try:
         done, total = 0, 2 * n_omega
         for d in range(2):
-            order = range(n_omega) if d == 0 else range(n_omega - 1, -1, -1)
-            for j in order:
-                steady_states(cases, omega[j], x_state, v_state, *settings, out[j, d],
-                              strobe[j, d])
-                done += 1
+            steps = np.arange(n_omega) if d == 0 else np.arange(n_omega - 1, -1, -1)
+            for block in np.array_split(steps, max(1, round(n_omega / STEPS_PER_BLOCK))):
+                block_out = np.full((block.size, n_chains, N_STEADY), np.nan)
+                block_strobe = np.full((block.size, n_chains, 2, poincare), np.nan)
+                continue_chains(cases, omega[block], x_state, v_state, *settings,
+                                block_out, block_strobe)
+                out[block, d] = block_out
+                strobe[block, d] = block_strobe
+                done += block.size
                 if progress is not None:
                     progress(done, total)
     finally:

@@ -191,3 +191,18 @@ def test_simulate_takes_the_forcing_flags(tmp_path):
         t, x, v = ds.time.values, ds.x.values, ds.v.values
         np.testing.assert_allclose(ds.a.values, -4 * x - 0.2 * v + 1.5 * np.cos(1.3 * t),
                                    atol=1e-12)
+
+
+def test_forcing_can_be_swept_in_an_ordinary_sweep():
+    from sweep import Params, run, simulate
+
+    ds = run({"omega": [1.0, 2.5], "f0": [0.5, 1.0]}, dict(c=0.3, ffmax=0.1), x0=3.0,
+             t_end=20.0)
+    assert ds.amplitude.dims[:2] == ("omega", "f0")
+    one = simulate(Params(c=0.3, ffmax=0.1, f0=1.0, omega=2.5), 3.0, 0.0, 20.0,
+                   output="events")
+    n = int(one.n_cycles)
+    np.testing.assert_array_equal(ds.period.sel(omega=2.5, f0=1.0).values[:n],
+                                  one.period.values[:n])
+    with pytest.raises(ValueError, match="omega must be > 0 .* where f0 > 0"):
+        run({"omega": [0.0, 1.0]}, dict(f0=1.0, omega=1.0))
