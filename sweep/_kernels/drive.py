@@ -122,7 +122,10 @@ def _fill_segment(r, x0, v0, t0_hi, t0_lo, t_stop, k, n_regular, dt, t_end, xs, 
 
 @njit(cache=True)
 def _phase(omega, t_hi, t_lo):
-    """omega t [rad] reduced to [0, 2 pi) before the low part is added."""
+    """omega t [rad] reduced to [0, 2 pi) before the low part is added (omega = 0: 0, so
+    that free vibration pays nothing for it)."""
+    if omega == 0.0:
+        return 0.0
     return (omega * t_hi) % (2.0 * math.pi) + omega * t_lo
 
 
@@ -176,6 +179,7 @@ def run_exact(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt, n_regular, x
     Returns (log, n_events, status, rest_time, rest_position, event_limit_hit).
     """
     forced = f0 > 0.0
+    w = omega if forced else 0.0
     log, n_ev, n_max, s, stuck = _begin(x0, v0, f0, k1, k2, l, ffmax)
     x, v = x0, v0
     t_hi, t_lo = 0.0, 0.0
@@ -198,7 +202,7 @@ def run_exact(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt, n_regular, x
             n_ev += 1
         horizon = (t_end - t_hi) - t_lo if forced else math.inf
         region, r = _region(x, s, m, k1, k2, l, c, ffmax, f0, omega,
-                            _phase(omega, t_hi, t_lo))
+                            _phase(w, t_hi, t_lo))
         tau, kind, x_e, v_e = locate(EXACT, r, region, l, x, v, horizon)
         te_hi, te_lo = _two_sum(t_hi, t_lo, tau)
         if (kind == NO_EVENT or tau == math.inf or te_hi > t_end
@@ -236,6 +240,7 @@ def run_rk4(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt, n_regular, n_o
     restarts from it.
     """
     forced = f0 > 0.0
+    w = omega if forced else 0.0
     store = xs.shape[0] > 0
     log, n_ev, n_max, s, stuck = _begin(x0, v0, f0, k1, k2, l, ffmax)
     x, v = x0, v0
@@ -265,12 +270,12 @@ def run_rk4(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt, n_regular, n_o
             while k < n_out and _sample_time(k, n_regular, dt, t_end) < t_hi:
                 k += 1  # samples during the stick (events only: nothing to write)
             region, r = _region(x, s, m, k1, k2, l, c, ffmax, f0, omega,
-                                _phase(omega, t_hi, t_lo))
+                                _phase(w, t_hi, t_lo))
             if k >= n_out:
                 break
         elif forced:
             region, r = _region(x, s, m, k1, k2, l, c, ffmax, f0, omega,
-                                _phase(omega, t_hi, t_lo))
+                                _phase(w, t_hi, t_lo))
         t_k = _sample_time(k, n_regular, dt, t_end)
         tau, kind, x_e, v_e = locate(RK4, r, region, l, x, v, (t_k - t_hi) - t_lo)
         if kind == NO_EVENT:
@@ -292,7 +297,7 @@ def run_rk4(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt, n_regular, n_o
         x = x_e
         # the region changes only at events: recomputed here, not at every step
         region, r = _region(x, s, m, k1, k2, l, c, ffmax, f0, omega,
-                            _phase(omega, t_hi, t_lo))
+                            _phase(w, t_hi, t_lo))
         if n_max > max_maxima:
             status = CYCLE_LIMIT
             break
