@@ -45,12 +45,14 @@ def run_kernel(params: Params, x0: float, v0: float, t_end: float, dt: float,
 def simulate(params: Params, x0: float, v0: float = 0.0, t_end: float = 30.0,
              dt: float = 1e-3, method: str = "exact", output: str = "full",
              max_bytes: int = MAX_HISTORY_BYTES) -> xr.Dataset:
-    """Simulate free vibration from (x0, v0) on the fixed grid t_k = k dt.
+    """Simulate from (x0, v0) on the fixed grid t_k = k dt: free vibration, or forced
+    by f0 cos(omega t) when params.f0 > 0.
 
     Parameters
     ----------
     params : Params
-        The oscillator (m [kg], k1, k2 [N/m], l [m], c [N s/m], ffmax [N]).
+        The oscillator (m [kg], k1, k2 [N/m], l [m], c [N s/m], ffmax [N]) and its
+        forcing (f0 [N], omega [rad/s]).
     x0 : float
         Initial displacement [m].
     v0 : float
@@ -62,7 +64,8 @@ def simulate(params: Params, x0: float, v0: float = 0.0, t_end: float = 30.0,
         depend on it; ``rk4`` steps by it and refuses a dt past its stability bound.
     method : {"exact", "rk4"}
         Stepper: closed form per region (default) or classical Runge-Kutta 4, both
-        with located events (x = 0, x = l, v = 0) and the stick rule.
+        with located events (x = 0, x = l, v = 0, the release from a stick under
+        forcing) and the stick rule.
     output : {"full", "events"}
         ``full`` stores x, v, a at every sample; ``events`` only the located events
         and the cycle metrics (any t_end, memory independent of t_end / dt).

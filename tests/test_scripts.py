@@ -44,3 +44,17 @@ def test_work_precision_quick_version_writes_its_report(tmp_path):
     assert float(row.split("|")[3]) < 1e-12  # the exact stepper's turning-point error
     img = mpimg.imread(tmp_path / "work-precision.png")
     assert img[..., :3].std() > 0.05
+
+
+def test_forced_figures_script_draws_resonance_curves_and_a_bifurcation_diagram(tmp_path):
+    import matplotlib.image as mpimg
+
+    spec = runpy.run_path(str(SCRIPTS / "forced_figures.py"))
+    spec["main"](str(tmp_path))
+    with xr.open_dataset(tmp_path / "response_one_stop.nc") as ds:
+        ratio = ds.period_ratio.values
+        # the one-stop oscillator's diagram holds subharmonics and unsettled windows
+        assert {1.0, 2.0, 4.0} <= set(ratio[np.isfinite(ratio)]) and np.isnan(ratio).any()
+    for name in ("resonance", "one_stop"):
+        img = mpimg.imread(tmp_path / f"response_{name}.png")
+        assert img.shape[0] > 200 and img[..., :3].std() > 0.05
