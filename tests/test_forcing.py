@@ -135,3 +135,50 @@ def test_the_recorded_acceleration_includes_the_forcing():
     t, x, v = ds.time.values, ds.x.values, ds.v.values
     expected = (-4 * x - 0.2 * v + 1.5 * np.cos(1.3 * t)) / 1.0
     np.testing.assert_allclose(ds.a.values, expected, atol=1e-12)
+
+
+def test_a_long_forced_run_keeps_the_phase():
+    # linear, damped: after 5000 s only the steady state X cos(omega t - delta) is left
+    m, k, c, f0, w = 1.0, 4.0, 0.4, 1.0, 1.7
+    ds = simulate(Params(m=m, k1=k, k2=k, l=0.0, c=c, f0=f0, omega=w), 0.3, 0.0, 5000.0,
+                  0.5, output="events")
+    z = f0 / complex(k - m * w * w, c * w)  # x = Re(z e^{i w t})
+    t_end = 5000.0
+    x_ref = (z * np.exp(1j * w * t_end)).real
+    v_ref = (1j * w * z * np.exp(1j * w * t_end)).real
+    assert ds.event_x.values[-1] == pytest.approx(x_ref, abs=1e-10)
+    assert ds.event_v.values[-1] == pytest.approx(v_ref, abs=1e-10)
+    assert ds.sizes["event"] > 5000  # crossings of x = 0 and turns, all located
+
+
+HARD_FORCED = {
+    "k = 0 on one side (drifts off)": (dict(k1=0.0, k2=4.0, l=0.5, c=0.0, ffmax=0.1),
+                                      1.0, 0.3),
+    "stiff stop k1/k2 = 1e4": (dict(k1=1e4, k2=1.0, l=0.2, c=0.01, ffmax=0.05), 1.0, 0.0),
+    "critical damping in contact": (dict(k1=4.0, k2=4.0, l=1.0, c=4.0, ffmax=0.2), 3.0, 0.0),
+    "start on an edge": (dict(k1=4.0, k2=4.0, l=1.0, c=0.1, ffmax=0.2), 1.0, 0.0),
+    "at rest in the gap": (dict(k1=4.0, k2=4.0, l=1.0, c=0.0, ffmax=0.8), 0.5, 0.0),
+    "stuck at the start in a spring, released later": (
+        dict(k1=4.0, k2=4.0, l=1.0, c=0.0, ffmax=0.8), 1.1, 0.0),
+    "tiny damping near resonance": (dict(k1=4.0, k2=4.0, l=0.0, c=1e-9, ffmax=0.0),
+                                    0.1, 0.0),
+}
+
+
+@pytest.mark.parametrize("name", HARD_FORCED)
+def test_hard_forced_cases_agree_between_steppers_and_with_scipy(name):
+    p, x0, v0 = HARD_FORCED[name]
+    params = Params(m=1.0, f0=1.0, omega=1.9, **p)
+    exact = simulate(params, x0, v0, 20.0, 1e-3)
+    rk4 = simulate(params, x0, v0, 20.0, 1e-4 if p["k1"] > 100 else 1e-3, method="rk4",
+                   output="events")
+    assert np.isfinite(exact.x.values).all() and np.isfinite(exact.a.values).all()
+    if name.startswith("stuck at the start"):
+        assert list(exact.event_kind.values[:2]) == ["start_stick", "release"]
+    assert exact.sizes["event"] == rk4.sizes["event"]
+    np.testing.assert_allclose(exact.event_time.values, rk4.event_time.values, atol=1e-6)
+    events, (x_end, v_end) = scipy_forced(1.0, p["k1"], p["k2"], p["l"], p["c"],
+                                          p["ffmax"], 1.0, 1.9, x0, v0, 20.0)
+    np.testing.assert_allclose(exact.event_time.values[1:-1], [e[0] for e in events],
+                               atol=1e-8)
+    assert exact.x.values[-1] == pytest.approx(x_end, abs=1e-8)
