@@ -40,6 +40,53 @@ def spring_force(x, k1, k2, l):
     return 0.0
 
 
+def _region_of(x, s, k1, k2, l):
+    """(k, origin, edge ahead or None) of the region at x moving in direction s."""
+    if x > l or (x == l and s > 0):
+        return k1, l, (l if s < 0 else None)
+    if x < 0 or (x == 0 and s < 0):
+        return k2, 0.0, (0.0 if s > 0 else None)
+    return 0.0, 0.0, (l if s > 0 else 0.0)
+
+
+def _event_functions(s, edge):
+    """Terminal solve_ivp events: v = 0 reached moving in direction s, and the edge
+    ahead (None: none) crossed."""
+    def v_zero(_, z):
+        return z[1]
+
+    v_zero.terminal = True
+    v_zero.direction = -s
+    events = [v_zero]
+    if edge is not None:
+        def at_edge(_, z):
+            return z[0] - edge
+
+        at_edge.terminal = True
+        at_edge.direction = s
+        events.append(at_edge)
+    return events
+
+
+def _release(x, t, k1, k2, l, ffmax, f0, omega, t_end):
+    """First t' > t with |Fs(x) + f0 cos(omega t')| > ffmax (scan + brentq), or None."""
+    from scipy.optimize import brentq
+
+    def excess(tt):
+        return abs(spring_force(x, k1, k2, l) + f0 * math.cos(omega * tt)) - ffmax
+
+    h = 2 * math.pi / omega / 256
+    a = t
+    while a < t_end:
+        b = min(a + h, t_end)
+        if excess(b) > 0:
+            root = brentq(excess, a, b, xtol=1e-15, rtol=1e-15) if excess(a) < 0 else a
+            force = spring_force(x, k1, k2, l) + f0 * math.cos(omega * b)
+            return root, math.copysign(1.0, force)
+        a = b
+    return None
+
+
 def scipy_events(m, k1, k2, l, c, ffmax, x0, v0, t_end, rtol=1e-13, atol=1e-13,
                  method="DOP853", cap=None):
     """Turning points [(t, x)] and the final (kind, t, x) by solve_ivp with restarts."""
@@ -55,29 +102,12 @@ def scipy_events(m, k1, k2, l, c, ffmax, x0, v0, t_end, rtol=1e-13, atol=1e-13,
     else:
         s = math.copysign(1.0, v)
     while t < t_end:
-        if x > l or (x == l and s > 0):
-            k, xo, edge = k1, l, (l if s < 0 else None)
-        elif x < 0 or (x == 0 and s < 0):
-            k, xo, edge = k2, 0.0, (0.0 if s > 0 else None)
-        else:
-            k, xo, edge = 0.0, 0.0, (l if s > 0 else 0.0)
+        k, xo, edge = _region_of(x, s, k1, k2, l)
 
         def rhs(_, z, k=k, xo=xo, s=s):
             return [z[1], (-k * (z[0] - xo) - c * z[1] - s * ffmax) / m]
 
-        def v_zero(_, z):
-            return z[1]
-
-        v_zero.terminal = True
-        v_zero.direction = -s
-        events = [v_zero]
-        if edge is not None:
-            def at_edge(_, z, edge=edge):
-                return z[0] - edge
-
-            at_edge.terminal = True
-            at_edge.direction = s
-            events.append(at_edge)
+        events = _event_functions(s, edge)
         remaining = None if deadline is None else deadline - time.perf_counter()
         if remaining is not None and remaining <= 0:
             raise TimeCap
@@ -98,34 +128,6 @@ def scipy_events(m, k1, k2, l, c, ffmax, x0, v0, t_end, rtol=1e-13, atol=1e-13,
             return turning, ("stick", t, x)
         s = math.copysign(1.0, force)
     return turning, ("end", t_end, x)
-
-
-def _region_of(x, s, k1, k2, l):
-    """(k, origin, edge ahead or None) of the region at x moving in direction s."""
-    if x > l or (x == l and s > 0):
-        return k1, l, (l if s < 0 else None)
-    if x < 0 or (x == 0 and s < 0):
-        return k2, 0.0, (0.0 if s > 0 else None)
-    return 0.0, 0.0, (l if s > 0 else 0.0)
-
-
-def _release(x, t, k1, k2, l, ffmax, f0, omega, t_end):
-    """First t' > t with |Fs(x) + f0 cos(omega t')| > ffmax (scan + brentq), or None."""
-    from scipy.optimize import brentq
-
-    def excess(tt):
-        return abs(spring_force(x, k1, k2, l) + f0 * math.cos(omega * tt)) - ffmax
-
-    h = 2 * math.pi / omega / 256
-    a = t
-    while a < t_end:
-        b = min(a + h, t_end)
-        if excess(b) > 0:
-            root = brentq(excess, a, b, xtol=1e-15, rtol=1e-15) if excess(a) < 0 else a
-            force = spring_force(x, k1, k2, l) + f0 * math.cos(omega * b)
-            return root, math.copysign(1.0, force)
-        a = b
-    return None
 
 
 def scipy_forced(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, rtol=1e-12,
@@ -164,19 +166,7 @@ def scipy_forced(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, rtol=1e-12,
             return [z[1], (-k * (z[0] - xo) - c * z[1] - s * ffmax
                            + f0 * math.cos(omega * tt)) / m]
 
-        def v_zero(_, z):
-            return z[1]
-
-        v_zero.terminal = True
-        v_zero.direction = -s
-        events = [v_zero]
-        if edge is not None:
-            def at_edge(_, z, edge=edge):
-                return z[0] - edge
-
-            at_edge.terminal = True
-            at_edge.direction = s
-            events.append(at_edge)
+        events = _event_functions(s, edge)
         sol = solve_ivp(rhs, (t, t_end), [x, v], method=method, rtol=rtol, atol=atol,
                         events=events, max_step=max_step)
         if sol.status != 1:

@@ -155,17 +155,26 @@ def _record(log, n_ev, n_max, kind, t, x, v, s, f_ext, k1, k2, l, ffmax):
     return log, n_ev + 1, n_max, v, s_new, stuck
 
 
+# How a stick phase ends (``_stick``).
+_RELEASED = 0  # before t_end: the run goes on
+_FOR_GOOD = 1  # never: no forcing, or |Fs| + f0 <= ffmax
+_PAST_END = 2  # after t_end
+_AT_LIMIT = 3  # before t_end, but the event bound is reached
+
+
 @njit(cache=True)
-def _release_time(x, t_hi, t_lo, k1, k2, l, ffmax, f0, omega):
-    """End of a stick at x begun at t (compensated pair): (t_hi, t_lo, direction), with
-    t_hi = inf when it never ends (no forcing, or |Fs| + f0 <= ffmax)."""
-    if f0 == 0.0:
-        return math.inf, 0.0, 0.0
-    wait, direction = release(x, _phase(omega, t_hi, t_lo), k1, k2, l, ffmax, f0)
-    if wait == math.inf:
-        return math.inf, 0.0, 0.0
-    hi, lo = _two_sum(t_hi, t_lo, wait / omega)
-    return hi, lo, direction
+def _stick(x, t_hi, t_lo, k, k1, k2, l, ffmax, f0, omega, n_regular, dt, t_end, xs, vs,
+           acc, at_limit):
+    """A stick at x begun at t (compensated pair): writes its samples from index k and
+    returns (next index, outcome, release time hi, lo, direction it slides off in)."""
+    t_rel, t_rel_lo, direction, outcome = math.inf, 0.0, 0.0, _FOR_GOOD
+    if f0 > 0.0:
+        wait, direction = release(x, _phase(omega, t_hi, t_lo), k1, k2, l, ffmax, f0)
+        if wait < math.inf:
+            t_rel, t_rel_lo = _two_sum(t_hi, t_lo, wait / omega)
+            outcome = _PAST_END if t_rel > t_end else (_AT_LIMIT if at_limit else _RELEASED)
+    k = _fill_stuck(x, k, t_rel, n_regular, dt, t_end, xs, vs, acc)
+    return k, outcome, t_rel, t_rel_lo, direction
 
 
 @njit(cache=True)
@@ -187,13 +196,14 @@ def run_exact(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt, n_regular, x
     status, rest_t, rest_x, limit_hit = MOVING, math.nan, math.nan, False
     while True:
         if stuck:
-            tr_hi, tr_lo, s_rel = _release_time(x, t_hi, t_lo, k1, k2, l, ffmax, f0, omega)
-            k = _fill_stuck(x, k, tr_hi, n_regular, dt, t_end, xs, vs, acc)
-            if tr_hi == math.inf:
+            k, outcome, tr_hi, tr_lo, s_rel = _stick(x, t_hi, t_lo, k, k1, k2, l, ffmax, f0,
+                                                     omega, n_regular, dt, t_end, xs, vs,
+                                                     acc, n_ev >= max_events)
+            if outcome == _FOR_GOOD:
                 status, rest_t, rest_x = STUCK, t_hi + t_lo, x
                 break
-            if tr_hi > t_end or n_ev >= max_events:
-                limit_hit = n_ev >= max_events and tr_hi <= t_end
+            if outcome != _RELEASED:
+                limit_hit = outcome == _AT_LIMIT
                 log = _push(log, n_ev, t_end, END, x, 0.0, 0.0)
                 n_ev += 1
                 break
@@ -254,15 +264,15 @@ def run_rk4(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt, n_regular, n_o
     status, rest_t, rest_x, limit_hit = MOVING, math.nan, math.nan, False
     while k < n_out:
         if stuck:
-            tr_hi, tr_lo, s_rel = _release_time(x, t_hi, t_lo, k1, k2, l, ffmax, f0, omega)
-            if store:
-                k = _fill_stuck(x, k, tr_hi, n_regular, dt, t_end, xs, vs, acc)
-            if tr_hi == math.inf:
+            k, outcome, tr_hi, tr_lo, s_rel = _stick(x, t_hi, t_lo, k, k1, k2, l, ffmax, f0,
+                                                     omega, n_regular, dt, t_end, xs, vs,
+                                                     acc, n_ev >= max_events)
+            if outcome == _FOR_GOOD:
                 status, rest_t, rest_x = STUCK, t_hi + t_lo, x
                 break
-            if tr_hi > t_end or n_ev >= max_events:
-                limit_hit = n_ev >= max_events and tr_hi <= t_end
-                x, v, t_hi, t_lo = x, 0.0, t_end, 0.0
+            if outcome != _RELEASED:
+                limit_hit = outcome == _AT_LIMIT
+                v = 0.0
                 break
             t_hi, t_lo, s, stuck = tr_hi, tr_lo, s_rel, False
             log = _push(log, n_ev, t_hi, RELEASE, x, 0.0, s)
