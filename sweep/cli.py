@@ -106,15 +106,17 @@ def _build_parser() -> argparse.ArgumentParser:
 
     sresp = commands.add_parser(
         "response", help="a forced frequency response (resonance curves) to netCDF",
-        description="Sweep the forcing frequency omega up and then down by continuation "
-                    "(each step from the previous steady state) for every combination of "
-                    "the other axes, and write the steady-state amplitude, penetrations, "
-                    "period ratio, stick fraction and Poincare samples to netCDF.  The "
-                    "TOML file is shaped like that of `sweep map`, with f0 in [params] and "
-                    "omega the first axis of [sweep]; with no file, a built-in example "
-                    "(three clearances).")
+        description="Sweep the forcing frequency omega (or the amplitude f0) up and then "
+                    "down by continuation (each step from the previous steady state) for "
+                    "every combination of the other axes, and write the steady-state "
+                    "amplitude, penetrations, period ratio, stick fraction and Poincare "
+                    "samples to netCDF.  The TOML file is shaped like that of `sweep map`, "
+                    "with f0 in [params] and omega the first axis of [sweep] (or f0 "
+                    "first, omega in [params]); with no file, a built-in example (three "
+                    "clearances).")
     sresp.add_argument("config", nargs="?", metavar="CONFIG.toml",
-                       help="response definition ([params], [sweep] with omega first, [run])")
+                       help="response definition ([params], [sweep] with omega or f0 "
+                            "first, [run])")
     _add_model_flags(sresp, with_defaults=False, skip=("omega",))  # omega is the axis
     sresp.add_argument("--x0", type=float, metavar="VALUE",
                        help="overrides [params] x0 [m] (start of each chain, default 0)")
@@ -152,9 +154,9 @@ def _build_parser() -> argparse.ArgumentParser:
     splot.add_argument("--along", metavar="PARAM",
                        help="for a sweep or a response: the swept parameter that labels "
                             "the lines")
-    splot.add_argument("--against", metavar="PARAM", default="omega",
+    splot.add_argument("--against", metavar="PARAM",
                        help="with --kind bifurcation: the swept parameter on the x axis "
-                            "(omega or f0; default omega)")
+                            "(default: the continued one, omega or f0)")
     splot.add_argument("--surface", action="store_true",
                        help="with --kind 3d or trajectories: draw the force surface too")
     splot.add_argument("--frames", type=int, default=120, metavar="N",

@@ -14,8 +14,8 @@
 A ``[cases]`` table of equal-length lists replaces ``[sweep]`` for a list of cases.
 
 A frequency response (``sweep response``, kind ``"response"``) has the same shape, with
-f0 in ``[params]``, omega the first axis of ``[sweep]`` (the one swept up and down) and
-the ``[run]`` keys of ``RESPONSE_RUN_KEYS``.
+f0 in ``[params]``, omega the first axis of ``[sweep]`` (the one swept up and down; or
+f0, with omega in ``[params]``) and the ``[run]`` keys of ``RESPONSE_RUN_KEYS``.
 """
 
 from __future__ import annotations
@@ -129,9 +129,9 @@ def parse(text: str, where: str = "<string>", kind: str = "map") -> SweepDefinit
         if "cases" in doc:
             raise ValueError(f"{where}: a frequency response takes [sweep], not [cases]")
         first = next(iter(doc["sweep"]), None)
-        if first != "omega":
-            raise ValueError(f"{where}: the first axis of [sweep] must be omega (swept up "
-                             f"and down), got {first or 'none'}")
+        if first not in ("omega", "f0"):
+            raise ValueError(f"{where}: the first axis of [sweep] must be omega (or f0), "
+                             f"the one swept up and down, got {first or 'none'}")
     for name, value in doc.get("params", {}).items():
         _check_name(name, where, "params")
         definition.params[name] = _number(value, f"[params] {name}", where)

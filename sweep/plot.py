@@ -359,10 +359,11 @@ def period_image(ds: xr.Dataset, ax=None, *, along: str | None = None):
     return ax
 
 
-def _response_lines(ds: xr.Dataset, along: str | None, keep: tuple[str, ...]):
-    """The swept dimension that labels the lines (others than ``keep`` at their first
-    value) and its values."""
-    others = [d for d in ds.amplitude.dims if d not in ("omega", "direction", *keep)]
+def _response_lines(ds: xr.Dataset, along: str | None):
+    """The swept dimension that labels the lines (the others but the continued one at
+    their first value) and its values."""
+    lead = ds.amplitude.dims[0]
+    others = [d for d in ds.amplitude.dims if d not in (lead, "direction")]
     if along is None:
         along = others[0] if others else None
     if along is not None and along not in others:
@@ -372,12 +373,14 @@ def _response_lines(ds: xr.Dataset, along: str | None, keep: tuple[str, ...]):
 
 
 def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None):
-    """Steady-state amplitude against omega, one colour per value of ``along``: the up
-    sweep solid with dots, the down sweep dashed with open circles, so the jumps and
-    the hysteresis between them show.  Steps without a steady state are crossed."""
+    """Steady-state amplitude against omega (the continued axis), one colour per value
+    of ``along``: the up sweep solid with dots, the down sweep dashed with open circles,
+    so the jumps and the hysteresis between them show.  Steps without a steady state
+    are crossed."""
     ax = _axes(ax)
-    sub, along, values = _response_lines(ds, along, ())
-    omega = sub.omega.values
+    sub, along, values = _response_lines(ds, along)
+    lead = ds.amplitude.dims[0]
+    omega = sub[lead].values
     for value, colour in zip(values, _colours(len(values))):
         line = sub.sel({along: value}) if along is not None else sub
         label = f"{along} = {value:g} {INPUT_INFO[along][0]}" if along is not None else None
@@ -390,28 +393,34 @@ def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None):
             lost = ~np.isfinite(ratio)
             ax.plot(omega[lost], line.amplitude.sel(direction=direction).values[lost], "x",
                     color=colour, ms=5)
-    ax.set_xlabel(_label("omega"))
+    ax.set_xlabel(_label(lead))
     ax.set_ylabel("amplitude (x_max - x_min) / 2 [m]")
-    f0 = ds.attrs.get("f0")
-    ax.set_title("Resonance curves" + (f", f0 = {f0:g} N" if f0 is not None else ""))
+    fixed = "omega" if lead == "f0" else "f0"
+    value, unit = ds.attrs.get(fixed), INPUT_INFO[fixed][0]
+    ax.set_title("Resonance curves" + (f", {fixed} = {value:g} {unit}"
+                                       if value is not None else ""))
     ax.grid(True, alpha=0.3)
     from matplotlib.lines import Line2D
 
-    styles = [Line2D([], [], color="k", ls="-", marker=".", label="omega up"),
-              Line2D([], [], color="k", ls="--", marker="o", mfc="none", label="omega down"),
+    styles = [Line2D([], [], color="k", ls="-", marker=".", label=f"{lead} up"),
+              Line2D([], [], color="k", ls="--", marker="o", mfc="none",
+                     label=f"{lead} down"),
               Line2D([], [], color="k", ls="", marker="x", label="no steady state")]
     handles = ax.get_legend_handles_labels()[0]
     ax.legend(handles=handles + styles, fontsize=8)
     return ax
 
 
-def bifurcation(ds: xr.Dataset, ax=None, *, against: str = "omega",
+def bifurcation(ds: xr.Dataset, ax=None, *, against: str | None = None,
                 direction: str | None = None):
     """The stroboscopic samples of x (x at t = n 2 pi / omega after the transient)
-    against ``against`` (omega or another swept input): one point per period-1 orbit,
-    p points for a subharmonic of order p, a cloud where no steady state was found.
-    Both directions are drawn unless ``direction`` picks one."""
+    against ``against`` (by default the continued axis, omega or f0; or another swept
+    input): one point per period-1 orbit, p points for a subharmonic of order p, a
+    cloud where no steady state was found.  Both directions are drawn unless
+    ``direction`` picks one."""
     ax = _axes(ax)
+    lead = ds.poincare_x.dims[0]
+    against = against or lead
     if against not in ds.poincare_x.dims or against in ("direction", "strobe"):
         swept = [d for d in ds.poincare_x.dims if d not in ("direction", "strobe")]
         raise ValueError(f"against must be one of the swept dimensions {swept}, got "
@@ -424,8 +433,8 @@ def bifurcation(ds: xr.Dataset, ax=None, *, against: str = "omega",
         points = sub.sel(direction=name).transpose(against, "strobe").values
         xs = np.repeat(sub[against].values, points.shape[1])
         ax.plot(xs, points.ravel(), ".", ms=1.5, color=colour, alpha=0.7, mew=0)
-        ax.plot([], [], "o", ms=3, color=colour, label=f"{against} {name}"
-                if against == "omega" else name)
+        ax.plot([], [], "o", ms=3, color=colour,
+                label=f"{lead} {name}" if against == lead else f"{lead} {name} (continued)")
     ax.set_xlabel(_label(against))
     ax.set_ylabel("x at t = n 2π/ω [m]")
     fixed = ", ".join(f"{d} = {float(ds[d][i]):g}" for d, i in rest.items())

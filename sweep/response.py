@@ -1,7 +1,7 @@
 """Forced response: resonance curves by continuation, up and down in omega (issue 7).
 
-For each combination of the other swept inputs (a chain) the forcing frequency is
-stepped up through the omega axis and then back down; each step starts from the steady
+For each combination of the other swept inputs (a chain) the forcing frequency (or the
+forcing amplitude f0) is stepped up through its axis and then back down; each step starts from the steady
 state of the previous one, so the branches of a nonlinear resonance are followed and its
 jumps and hysteresis appear where they exist.  Chains are independent and run in
 parallel; within a chain the steps are sequential by nature.
@@ -22,7 +22,7 @@ from .grid import INPUT_INFO, _check_axes, _case_table, _input_attrs, check_forc
 from .io import global_attrs
 from .model import Params
 
-#: Outputs per omega and direction: name -> (units, long name), in kernel order.
+#: Outputs per step and direction: name -> (units, long name), in kernel order.
 STEADY_OUTPUTS: dict[str, tuple[str, str]] = {
     "amplitude": ("m", "steady-state amplitude (max - min) / 2 of x over one response "
                        "period"),
@@ -37,6 +37,8 @@ STEADY_OUTPUTS: dict[str, tuple[str, str]] = {
     "periods_run": ("1", "forcing periods run at this step (transient included)"),
 }
 DIRECTIONS = ("up", "down")
+#: Axes that can be continued (the first axis of a response), in kernel order.
+CONTINUED = ("omega", "f0")
 #: Defaults of the ``[run]`` keys of a response.
 RESPONSE_DEFAULTS = {"transient": 20, "tolerance": 1e-8, "max_periods": 2000,
                      "max_order": 8, "poincare": 32}
@@ -62,32 +64,33 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
                        poincare: int = RESPONSE_DEFAULTS["poincare"],
                        threads: int | None = None,
                        progress: Progress | None = None) -> xr.Dataset:
-    """Steady-state response to f0 cos(omega t), omega swept up and then down.
+    """Steady-state response to f0 cos(omega t), omega (or f0) swept up and then down.
 
     Parameters
     ----------
     axes : mapping of str to 1-D array
-        ``omega`` [rad/s] first (increasing, > 0): the axis swept up and down by
-        continuation.  Any other inputs (f0 [N], l [m], c [N s/m], ffmax [N], k1, k2
-        [N/m], m [kg], x0 [m], v0 [m/s]) follow, in the order the Dataset's dimensions
-        take; every combination of them is one chain, and chains run in parallel.
+        First the axis swept up and down by continuation: ``omega`` [rad/s] (> 0), or
+        ``f0`` [N] (>= 0) at the fixed omega of ``params``; increasing.  Any other
+        inputs (f0 or omega, l [m], c [N s/m], ffmax [N], k1, k2 [N/m], m [kg], x0 [m],
+        v0 [m/s]) follow, in the order the Dataset's dimensions take; every combination
+        of them is one chain, and chains run in parallel.
     params : Params or mapping, optional
         Fixed parameters, f0 [N] among them (the paper's first case where not given).
     x0, v0 : float
-        State [m], [m/s] from which each chain starts at its lowest omega.
+        State [m], [m/s] from which each chain starts at the first value of its axis.
     transient : int
-        Forcing periods discarded at each omega before the steady state is sought.
+        Forcing periods discarded at each step before the steady state is sought.
     tolerance : float
         A steady state of order p is accepted when the stroboscopic state (at t = n 2
         pi / omega) repeats the one p periods earlier to ``tolerance`` times the
         amplitude (times omega for v).
     max_periods : int
-        Periods run at most at one omega; past it the step reports no steady state
+        Periods run at most at one step; past it the step reports no steady state
         (``period_ratio`` NaN) and the metrics of the last ``max_order`` periods.
     max_order : int
         Largest response period sought, in forcing periods (subharmonics up to it).
     poincare : int
-        Stroboscopic samples of x kept per step (the bifurcation diagram's points).
+        Stroboscopic samples kept per step (the bifurcation diagram's points).
     threads : int, optional
         Threads of the parallel kernel (all cores by default); results do not depend
         on it.
@@ -98,21 +101,26 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
     Returns
     -------
     xarray.Dataset
-        On (omega, other axes..., ``direction``): ``amplitude``, ``x_max``, ``x_min``,
-        ``penetration_1``, ``penetration_2`` [m], ``period_ratio``, ``stick_fraction``,
-        ``turns_per_period``, ``periods_run`` [1]; ``poincare_x`` [m] and
-        ``poincare_v`` [m/s] with an extra dimension ``strobe`` (oldest first; the p
-        points of an orbit of order p, repeated).  Global attribute ``kind = "response"``.
+        On (the continued axis, other axes..., ``direction``): ``amplitude``, ``x_max``,
+        ``x_min``, ``penetration_1``, ``penetration_2`` [m], ``period_ratio``,
+        ``stick_fraction``, ``turns_per_period``, ``periods_run`` [1]; ``poincare_x``
+        [m] and ``poincare_v`` [m/s] with an extra dimension ``strobe`` (oldest first;
+        the p points of an orbit of order p, repeated).  Global attribute
+        ``kind = "response"``; attribute ``continued`` names the continued axis.
     """
-    if not isinstance(axes, Mapping) or not axes or next(iter(axes)) != "omega":
-        raise ValueError("the first swept axis of a frequency response must be omega, got "
-                         + (", ".join(axes) if isinstance(axes, Mapping) and axes
-                            else "none"))
-    omega = _omega_axis(axes["omega"])
+    lead = next(iter(axes), None) if isinstance(axes, Mapping) else None
+    if lead not in CONTINUED:
+        raise ValueError("the first swept axis of a frequency response must be omega (or "
+                         "f0), got " + (", ".join(axes) if isinstance(axes, Mapping) and axes
+                                        else "none"))
+    values = _continued_axis(lead, axes[lead])
     if params is None:
         params = Params()
     if isinstance(params, Mapping):
-        params = Params(**({"omega": omega[0]} | dict(params)))
+        params = dict(params)
+        if lead == "omega":
+            params.setdefault("omega", values[0])
+        params = Params(**params)
     if not isinstance(params, Params):
         raise ValueError(f"params must be a Params or a mapping, got {type(params).__name__}")
     transient = _whole("transient", transient, 0)
@@ -123,10 +131,10 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
     if tolerance < 0.0:
         raise ValueError(f"tolerance must be >= 0, got {tolerance}")
     fixed = params.as_dict() | {"x0": finite_float("x0", x0, "m"),
-                                "v0": finite_float("v0", v0, "m/s"), "omega": omega[-1]}
-    others = {k: v for k, v in axes.items() if k != "omega"}
-    if "omega" in list(others):
-        raise ValueError("omega may be swept only once")
+                                "v0": finite_float("v0", v0, "m/s"), lead: values[-1]}
+    others = {k: v for k, v in axes.items() if k != lead}
+    if lead == "f0" and "omega" not in others and fixed["omega"] <= 0.0:
+        raise ValueError("omega must be > 0 [rad/s] in params when f0 is the continued axis")
     if others:
         checked = _check_axes(others, fixed, "grid")
         cases = _case_table(fixed, checked, "grid")
@@ -134,49 +142,53 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
         checked = {}
         cases = np.array([[fixed[name] for name in CASE_COLUMNS]], dtype=float)
     check_forcing(cases)
-    results = _continuation(cases, omega, (transient, max_periods, tolerance, max_order),
+    steps = np.full((2, values.size), np.nan)  # (omega, f0) per step; NaN: the case's
+    steps[CONTINUED.index(lead)] = values
+    results = _continuation(cases, steps, (transient, max_periods, tolerance, max_order),
                             poincare, threads, progress)
     settings = dict(transient=transient, tolerance=tolerance, max_periods=max_periods,
-                    max_order=max_order)
-    return _dataset(results, omega, checked, fixed, settings)
+                    max_order=max_order, continued=lead)
+    return _dataset(results, lead, values, checked, fixed, settings)
 
 
-def _omega_axis(values) -> np.ndarray:
+def _continued_axis(name: str, values) -> np.ndarray:
     try:
-        omega = np.asarray(values, dtype=float)
+        arr = np.asarray(values, dtype=float)
     except (TypeError, ValueError):
-        raise ValueError(f"axis omega is not numeric: {values!r}") from None
-    if omega.ndim != 1 or omega.size == 0:
-        raise ValueError(f"axis omega must be a non-empty 1-D list, got shape {omega.shape}")
-    bad = np.flatnonzero(~np.isfinite(omega) | (omega <= 0.0))
+        raise ValueError(f"axis {name} is not numeric: {values!r}") from None
+    if arr.ndim != 1 or arr.size == 0:
+        raise ValueError(f"axis {name} must be a non-empty 1-D list, got shape {arr.shape}")
+    low = (arr <= 0.0) if name == "omega" else (arr < 0.0)
+    bad = np.flatnonzero(~np.isfinite(arr) | low)
     if bad.size:
-        raise ValueError(f"omega[{bad[0]}] = {omega[bad[0]]:g}: omega must be > 0 [rad/s] "
+        allowed = "> 0 [rad/s]" if name == "omega" else ">= 0 [N]"
+        raise ValueError(f"{name}[{bad[0]}] = {arr[bad[0]]:g}: {name} must be {allowed} "
                          "in a frequency response")
-    if omega.size > 1 and np.any(np.diff(omega) <= 0.0):
-        raise ValueError("omega must increase along its axis (it is swept up, then down)")
-    return omega
+    if arr.size > 1 and np.any(np.diff(arr) <= 0.0):
+        raise ValueError(f"{name} must increase along its axis (it is swept up, then down)")
+    return arr
 
 
-def _continuation(cases, omega, settings, poincare, threads, progress):
+def _continuation(cases, steps, settings, poincare, threads, progress):
     import numba
 
-    n_chains, n_omega = cases.shape[0], omega.size
-    out = np.full((n_omega, 2, n_chains, N_STEADY), np.nan)
-    strobe = np.full((n_omega, 2, n_chains, 2, poincare), np.nan)
+    n_chains, n_steps = cases.shape[0], steps.shape[1]
+    out = np.full((n_steps, 2, n_chains, N_STEADY), np.nan)
+    strobe = np.full((n_steps, 2, n_chains, 2, poincare), np.nan)
     x_state = cases[:, CASE_COLUMNS.index("x0")].copy()
     v_state = cases[:, CASE_COLUMNS.index("v0")].copy()
     previous = numba.get_num_threads()
     if threads is not None:
         numba.set_num_threads(_whole("threads", threads, 1))
     try:
-        done, total = 0, 2 * n_omega
+        done, total = 0, 2 * n_steps
         for d in range(2):
-            steps = np.arange(n_omega) if d == 0 else np.arange(n_omega - 1, -1, -1)
-            for block in np.array_split(steps, max(1, round(n_omega / STEPS_PER_BLOCK))):
+            order = np.arange(n_steps) if d == 0 else np.arange(n_steps - 1, -1, -1)
+            for block in np.array_split(order, max(1, round(n_steps / STEPS_PER_BLOCK))):
                 block_out = np.full((block.size, n_chains, N_STEADY), np.nan)
                 block_strobe = np.full((block.size, n_chains, 2, poincare), np.nan)
-                continue_chains(cases, omega[block], x_state, v_state, *settings,
-                                block_out, block_strobe)
+                continue_chains(cases, steps[0, block], steps[1, block], x_state, v_state,
+                                *settings, block_out, block_strobe)
                 out[block, d] = block_out
                 strobe[block, d] = block_strobe
                 done += block.size
@@ -187,37 +199,38 @@ def _continuation(cases, omega, settings, poincare, threads, progress):
     return out, strobe
 
 
-def _dataset(results, omega, others, fixed, settings) -> xr.Dataset:
+def _dataset(results, lead, values, others, fixed, settings) -> xr.Dataset:
     out, strobe = results
     other_shape = [len(v) for v in others.values()]
-    dims = ["omega", *others, "direction"]
+    dims = [lead, *others, "direction"]
 
-    def arrange(a):  # (omega, direction, chain, ...) -> (omega, others..., direction, ...)
+    def arrange(a):  # (step, direction, chain, ...) -> (step, others..., direction, ...)
         a = np.moveaxis(a, 1, 2)
-        return a.reshape(omega.size, *other_shape, 2, *a.shape[3:])
+        return a.reshape(values.size, *other_shape, 2, *a.shape[3:])
 
-    values = arrange(out)
+    steady = arrange(out)
     points = arrange(strobe)
-    data = {name: (dims, values[..., j], {"units": u, "long_name": n})
+    data = {name: (dims, steady[..., j], {"units": u, "long_name": n})
             for j, (name, (u, n)) in enumerate(STEADY_OUTPUTS.items())}
     data["poincare_x"] = ((*dims, "strobe"), points[..., 0, :], {
         "units": "m", "long_name": "stroboscopic x at t = n 2 pi / omega (Poincare "
                                    "section), oldest first"})
     data["poincare_v"] = ((*dims, "strobe"), points[..., 1, :], {
         "units": "m/s", "long_name": "stroboscopic v at t = n 2 pi / omega"})
-    coords: dict[str, Any] = {"omega": ("omega", omega, _input_attrs("omega"))}
+    coords: dict[str, Any] = {lead: (lead, values, _input_attrs(lead))}
     coords |= {name: (name, v, _input_attrs(name)) for name, v in others.items()}
     coords["direction"] = ("direction", np.array(DIRECTIONS, dtype=object), {
-        "units": "1", "long_name": "direction of the continuation in omega"})
+        "units": "1", "long_name": f"direction of the continuation in {lead}"})
     coords["strobe"] = ("strobe", np.arange(points.shape[-1]), {
         "units": "1", "long_name": "stroboscopic sample index"})
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update(global_attrs("response"))
-    ds.attrs.update({k: v for k, v in fixed.items() if k not in others and k != "omega"})
+    ds.attrs.update({k: v for k, v in fixed.items() if k not in others and k != lead})
     ds.attrs.update(settings)
     ds.attrs.update(
-        swept=" ".join(["omega", *others]), method="exact",
-        continuation="omega up, then down; each step starts from the previous steady state",
+        swept=" ".join([lead, *others]), method="exact",
+        continuation=f"{lead} up, then down; each step starts from the previous steady "
+                     "state",
         units_of_parameters="; ".join(f"{n} [{u}]" for n, (u, _) in INPUT_INFO.items()),
     )
     return ds

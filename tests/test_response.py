@@ -206,3 +206,29 @@ def test_forcing_can_be_swept_in_an_ordinary_sweep():
                                   one.period.values[:n])
     with pytest.raises(ValueError, match="omega must be > 0 .* where f0 > 0"):
         run({"omega": [0.0, 1.0]}, dict(f0=1.0, omega=1.0))
+
+
+def test_continuation_in_f0_scales_the_orbit_without_gap_or_friction(tmp_path):
+    # l = 0 and ffmax = 0: the bilinear oscillator is positively homogeneous, so every
+    # orbit (its Poincare points included) scales with f0 and its order does not change;
+    # at omega = 2.5 rad/s its attractor is a single orbit of order 3
+    p = dict(m=1.0, k1=25.0, k2=1.0, l=0.0, c=0.05, ffmax=0.0, omega=2.5)
+    f0 = np.array([0.25, 0.5, 1.0, 2.0])
+    ds = frequency_response({"f0": f0}, p, transient=50, max_periods=3000, poincare=3,
+                            tolerance=1e-11)
+    assert ds.attrs["continued"] == "f0" and ds.amplitude.dims == ("f0", "direction")
+    np.testing.assert_array_equal(ds.period_ratio, 3.0)
+    # the same three points, whichever of them the sampling starts from
+    scaled = np.sort(ds.poincare_x.sel(direction="up").values, axis=1) / f0[:, None]
+    assert np.ptp(scaled[-1]) > 0.5
+    np.testing.assert_allclose(scaled, np.broadcast_to(scaled[-1], scaled.shape),
+                               rtol=1e-8, atol=1e-9)
+    np.testing.assert_allclose(ds.amplitude.sel(direction="up") / f0,
+                               float(ds.amplitude.sel(direction="up")[-1]) / f0[-1],
+                               rtol=1e-8)
+    from sweep import plot
+
+    ax = plot.bifurcation(ds)
+    assert ax.get_xlabel() == "f0 [N]"
+    with pytest.raises(ValueError, match="omega must be > 0"):
+        frequency_response({"f0": f0}, dict(p, omega=0.0))

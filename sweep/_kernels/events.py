@@ -158,8 +158,9 @@ def _velocity_minimum(method, r, x0, v0, lo, hi):
 
 @njit(cache=True)
 def search_step(r):
-    """Length [s] of the sub-intervals on which a forced velocity zero is bracketed: a
-    quarter of the fastest of the forcing, the spring and the damping time scales."""
+    """Length [s] of the sub-intervals on which a forced velocity zero is bracketed:
+    pi / 4 over the fastest rate of the forcing (omega), the spring (sqrt(k/m)) and the
+    damping (c/m)."""
     rate = max(r.omega, math.sqrt(r.w2), 2.0 * r.g)
     return 0.25 * math.pi / rate
 

@@ -153,21 +153,22 @@ def steady_state(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, transient, max_perio
 
 
 @njit(cache=True, parallel=True)
-def continue_chains(cases, omegas, x_state, v_state, transient, max_periods, tol,
+def continue_chains(cases, omegas, f0s, x_state, v_state, transient, max_periods, tol,
                     max_order, out, strobe):
-    """Continuation steps of every chain: the steady states at omegas[0], omegas[1], ...
-    [rad/s] in turn, each started from the last, for each row of ``cases`` (columns
-    ``grid.CASE_COLUMNS``; its omega is ignored), from (x_state, v_state), which are
-    updated to the states reached.  out[j, i] and strobe[j, i] receive step j of chain
-    i.  Chains are spread over the threads whole, so a slow step in one chain does not
-    hold the others up."""
+    """Continuation steps of every chain: the steady states at (omegas[j] [rad/s],
+    f0s[j] [N]), j = 0, 1, ... in turn, each started from the last, for each row of
+    ``cases`` (columns ``grid.CASE_COLUMNS``; NaN in omegas or f0s takes the row's
+    value), from (x_state, v_state), which are updated to the states reached.
+    out[j, i] and strobe[j, i] receive step j of chain i.  Chains are spread over the
+    threads whole, so a slow step in one chain does not hold the others up."""
     for i in prange(cases.shape[0]):
         m, k1, k2, l, c, ffmax = (cases[i, 0], cases[i, 1], cases[i, 2], cases[i, 3],
                                   cases[i, 4], cases[i, 5])
         x, v = x_state[i], v_state[i]
         for j in range(omegas.shape[0]):
-            x, v, _ = steady_state(m, k1, k2, l, c, ffmax, cases[i, 6], omegas[j], x, v,
-                                   transient, max_periods, tol, max_order, out[j, i],
-                                   strobe[j, i])
+            f0 = cases[i, 6] if math.isnan(f0s[j]) else f0s[j]
+            omega = cases[i, 7] if math.isnan(omegas[j]) else omegas[j]
+            x, v, _ = steady_state(m, k1, k2, l, c, ffmax, f0, omega, x, v, transient,
+                                   max_periods, tol, max_order, out[j, i], strobe[j, i])
         x_state[i] = x
         v_state[i] = v
