@@ -75,6 +75,26 @@ def _check_axes(axes: Mapping[str, Any], fixed: dict[str, float], mode: str):
     return checked
 
 
+def fixed_params(params: Params | Mapping[str, float] | None, axes) -> Params:
+    """The fixed parameters as Params.  A mapping that sets f0 but not omega, while
+    omega is swept, is completed with omega's first positive value: the fixed omega is
+    then never used, and f0 > 0 alone is no error."""
+    if params is None:
+        params = Params()
+    if isinstance(params, Mapping):
+        params = dict(params)
+        if isinstance(axes, Mapping) and "omega" in axes and "omega" not in params:
+            try:
+                positive = [float(w) for w in np.ravel(axes["omega"]) if float(w) > 0.0]
+            except (TypeError, ValueError):
+                positive = []  # the axis check names the problem
+            params["omega"] = positive[0] if positive else 0.0
+        params = Params(**params)
+    if not isinstance(params, Params):
+        raise ValueError(f"params must be a Params or a mapping, got {type(params).__name__}")
+    return params
+
+
 def check_forcing(cases: np.ndarray) -> None:
     """Refuse a case table holding f0 > 0 with omega = 0 (a constant force)."""
     f0, omega = cases[:, CASE_COLUMNS.index("f0")], cases[:, CASE_COLUMNS.index("omega")]
@@ -243,12 +263,7 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
         ``n_cycles``, ``rest_time``, ``rest_position``, ``status``; attributes for the
         fixed parameters and the run settings (GUIDE sections 3 and 4).
     """
-    if params is None:
-        params = Params()
-    if isinstance(params, Mapping):
-        params = Params(**params)
-    if not isinstance(params, Params):
-        raise ValueError(f"params must be a Params or a mapping, got {type(params).__name__}")
+    params = fixed_params(params, axes)
     fixed = params.as_dict() | {"x0": finite_float("x0", x0, "m"),
                                 "v0": finite_float("v0", v0, "m/s")}
     if isinstance(max_cycles, bool) or not isinstance(max_cycles, (int, np.integer)) \

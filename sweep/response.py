@@ -18,7 +18,9 @@ import xarray as xr
 from ._kernels.grid import CASE_COLUMNS
 from ._kernels.steady import N_STEADY, continue_chains
 from .common import finite_float
-from .grid import INPUT_INFO, _check_axes, _case_table, _input_attrs, check_forcing
+from .grid import (
+    INPUT_INFO, _case_table, _check_axes, _input_attrs, check_forcing, fixed_params,
+)
 from .io import global_attrs
 from .model import Params
 
@@ -114,15 +116,7 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
                          "f0), got " + (", ".join(axes) if isinstance(axes, Mapping) and axes
                                         else "none"))
     values = _continued_axis(lead, axes[lead])
-    if params is None:
-        params = Params()
-    if isinstance(params, Mapping):
-        params = dict(params)
-        if lead == "omega":
-            params.setdefault("omega", values[0])
-        params = Params(**params)
-    if not isinstance(params, Params):
-        raise ValueError(f"params must be a Params or a mapping, got {type(params).__name__}")
+    params = fixed_params(params, axes)
     transient = _whole("transient", transient, 0)
     max_periods = _whole("max_periods", max_periods, 1)
     max_order = _whole("max_order", max_order, 1)

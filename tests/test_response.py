@@ -232,3 +232,13 @@ def test_continuation_in_f0_scales_the_orbit_without_gap_or_friction(tmp_path):
     assert ax.get_xlabel() == "f0 [N]"
     with pytest.raises(ValueError, match="omega must be > 0"):
         frequency_response({"f0": f0}, dict(p, omega=0.0))
+
+
+def test_a_sweep_file_may_set_f0_and_sweep_omega(tmp_path):
+    config = tmp_path / "forced_map.toml"
+    config.write_text("[params]\nf0 = 1.0\nc = 0.3\n[sweep]\nomega = [1.0, 2.5]\n"
+                      "[run]\nt_end = 10.0\n")
+    out = tmp_path / "forced_map.nc"
+    assert main(["map", str(config), "-o", str(out), "--quiet"]) == 0
+    with read_netcdf(out) as ds:
+        assert ds.attrs["f0"] == 1.0 and list(ds.omega.values) == [1.0, 2.5]
