@@ -17,7 +17,7 @@ from .maps import with_period_map
 from .io import DISTRIBUTION, write_netcdf
 from .model import PARAMETER_INFO, Params
 from .progress import ProgressBar
-from .response import frequency_response
+from .response import RESPONSE_DEFAULTS, frequency_response, steady_state
 from .simulate import simulate
 
 #: Defaults of a run: the paper's first case (Kostek, Figs. 2 and 3).
@@ -73,6 +73,21 @@ def _build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--events-only", action="store_true",
                      help="store only the located events and the cycle metrics, not the "
                           "time history (for runs too long to store)")
+    steady = sim.add_argument_group(
+        "steady state", "with --steady-state (and --f0, --omega): run to the periodic "
+        "steady state first, then write one response period of it (t_end is not used)")
+    steady.add_argument("--steady-state", action="store_true",
+                        help="discard the transient and write the steady orbit")
+    steady.add_argument("--transient", type=int, default=RESPONSE_DEFAULTS["transient"],
+                        metavar="N", help="forcing periods discarded (default 20)")
+    steady.add_argument("--tolerance", type=float, default=RESPONSE_DEFAULTS["tolerance"],
+                        metavar="TOL", help="steady-state tolerance (default 1e-8)")
+    steady.add_argument("--max-periods", type=int,
+                        default=RESPONSE_DEFAULTS["max_periods"], metavar="N",
+                        help="forcing periods run at most (default 2000)")
+    steady.add_argument("--max-order", type=int, default=RESPONSE_DEFAULTS["max_order"],
+                        metavar="N", help="longest response period sought, in forcing "
+                                          "periods (default 8)")
     sim.add_argument("-o", "--output", required=True, metavar="FILE.nc",
                      help="netCDF file to write")
     sim.set_defaults(handler=_simulate)
@@ -167,8 +182,19 @@ def _build_parser() -> argparse.ArgumentParser:
 
 def _simulate(args: argparse.Namespace) -> None:
     params = Params(**{name: getattr(args, name) for name in PARAMETER_INFO})
-    ds = simulate(params, args.x0, args.v0, t_end=args.t_end, dt=args.dt,
-                  method=args.method, output="events" if args.events_only else "full")
+    if args.steady_state:
+        if args.method != "exact" or args.events_only:
+            raise ValueError("--steady-state runs the exact stepper and writes the orbit's "
+                             "time history: drop --method rk4 / --events-only")
+        ds = steady_state(params, args.x0, args.v0, dt=args.dt, transient=args.transient,
+                          tolerance=args.tolerance, max_periods=args.max_periods,
+                          max_order=args.max_order)
+        found = ds.attrs["steady_found"]
+        print(f"steady state: {'order ' + str(int(ds.steady_period_ratio)) if found else 'none found'}"
+              f" after {int(ds.steady_periods_run)} periods", file=sys.stderr)
+    else:
+        ds = simulate(params, args.x0, args.v0, t_end=args.t_end, dt=args.dt,
+                      method=args.method, output="events" if args.events_only else "full")
     write_netcdf(ds, args.output)
     print(f"wrote {args.output}: {ds.sizes.get('time', 0)} samples, "
           f"{ds.sizes['event']} events, {int(ds.n_cycles)} cycles, "

@@ -164,9 +164,11 @@ def _titled(prefix, ds):
 
 def _case_title(ds):
     a = ds.attrs
+    forcing = (f", F0={a['f0']:g} N, ω={a.get('omega'):g} rad/s" if a.get("f0", 0) > 0
+               else "")
     return (f"m={a.get('m'):g} kg, k1={a.get('k1'):g} N/m, k2={a.get('k2'):g} N/m, "
-            f"l={a.get('l'):g} m, c={a.get('c'):g} N s/m, Ffmax={a.get('ffmax'):g} N, "
-            f"x(0)={a.get('x0'):g} m, dx/dt(0)={a.get('v0'):g} m/s")
+            f"l={a.get('l'):g} m, c={a.get('c'):g} N s/m, Ffmax={a.get('ffmax'):g} N"
+            f"{forcing}, x(0)={a.get('x0'):g} m, dx/dt(0)={a.get('v0'):g} m/s")
 
 
 def phase_plane(ds: xr.Dataset, ax=None, x: str = "x", y: str = "v"):

@@ -16,13 +16,15 @@ import numpy as np
 import xarray as xr
 
 from ._kernels.grid import CASE_COLUMNS
-from ._kernels.steady import N_STEADY, continue_chains
+from ._kernels.steady import N_STEADY, PERIOD_RATIO, continue_chains
+from ._kernels.steady import steady_state as _steady_state
 from .common import finite_float
 from .grid import (
     INPUT_INFO, _case_table, _check_axes, _input_attrs, check_forcing, fixed_params,
 )
 from .io import global_attrs
 from .model import Params
+from .simulate import simulate
 
 #: Outputs per step and direction: name -> (units, long name), in kernel order.
 STEADY_OUTPUTS: dict[str, tuple[str, str]] = {
@@ -117,13 +119,8 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
                                         else "none"))
     values = _continued_axis(lead, axes[lead])
     params = fixed_params(params, axes)
-    transient = _whole("transient", transient, 0)
-    max_periods = _whole("max_periods", max_periods, 1)
-    max_order = _whole("max_order", max_order, 1)
-    poincare = _whole("poincare", poincare, 0)
-    tolerance = finite_float("tolerance", tolerance, "1")
-    if tolerance < 0.0:
-        raise ValueError(f"tolerance must be >= 0, got {tolerance}")
+    transient, tolerance, max_periods, max_order, poincare = _check_settings(
+        transient, tolerance, max_periods, max_order, poincare)
     fixed = params.as_dict() | {"x0": finite_float("x0", x0, "m"),
                                 "v0": finite_float("v0", v0, "m/s"), lead: values[-1]}
     others = {k: v for k, v in axes.items() if k != lead}
@@ -143,6 +140,76 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
     settings = dict(transient=transient, tolerance=tolerance, max_periods=max_periods,
                     max_order=max_order, continued=lead)
     return _dataset(results, lead, values, checked, fixed, settings)
+
+
+def _check_settings(transient, tolerance, max_periods, max_order, poincare):
+    tolerance = finite_float("tolerance", tolerance, "1")
+    if tolerance < 0.0:
+        raise ValueError(f"tolerance must be >= 0, got {tolerance}")
+    return (_whole("transient", transient, 0), tolerance,
+            _whole("max_periods", max_periods, 1), _whole("max_order", max_order, 1),
+            _whole("poincare", poincare, 0))
+
+
+def steady_state(params: Params, x0: float = 0.0, v0: float = 0.0, *, dt: float = 1e-3,
+                 transient: int = RESPONSE_DEFAULTS["transient"],
+                 tolerance: float = RESPONSE_DEFAULTS["tolerance"],
+                 max_periods: int = RESPONSE_DEFAULTS["max_periods"],
+                 max_order: int = RESPONSE_DEFAULTS["max_order"],
+                 poincare: int = RESPONSE_DEFAULTS["poincare"]) -> xr.Dataset:
+    """Run a forced oscillator from (x0, v0) to its periodic steady state, and simulate
+    one response period of it.
+
+    Parameters
+    ----------
+    params : Params
+        The oscillator with its forcing, f0 > 0 [N] and omega > 0 [rad/s].
+    x0, v0 : float
+        Initial state [m], [m/s] at t = 0 (forcing phase 0).
+    dt : float
+        Output step [s] of the simulated response period.
+    transient, tolerance, max_periods, max_order, poincare
+        As in ``frequency_response``.
+
+    Returns
+    -------
+    xarray.Dataset
+        The ``simulate`` Dataset (kind ``simulation``: x, v, a on time, events, cycle
+        metrics) of one response period (``max_order`` forcing periods when no steady
+        state was found), its time starting at the stroboscopic state reached, plus the
+        steady-state results ``steady_amplitude``, ``steady_x_max``, ... (the outputs
+        of ``frequency_response``, prefixed) and ``steady_poincare_x``,
+        ``steady_poincare_v`` on ``strobe``.  Attribute ``steady_found`` is 1 when an
+        orbit was found.
+    """
+    if not isinstance(params, Params):
+        raise ValueError(f"params must be a sweep.Params, got {type(params).__name__}")
+    if params.f0 <= 0.0:
+        raise ValueError(f"a steady state needs forcing: f0 must be > 0 [N], got {params.f0}")
+    x0 = finite_float("x0", x0, "m")
+    v0 = finite_float("v0", v0, "m/s")
+    transient, tolerance, max_periods, max_order, poincare = _check_settings(
+        transient, tolerance, max_periods, max_order, poincare)
+    out = np.full(N_STEADY, np.nan)
+    strobe = np.full((2, poincare), np.nan)
+    p = params
+    x, v, found = _steady_state(p.m, p.k1, p.k2, p.l, p.c, p.ffmax, p.f0, p.omega, x0, v0,
+                                transient, max_periods, tolerance, max_order, out, strobe)
+    periods = int(out[PERIOD_RATIO]) if found else max_order
+    ds = simulate(params, x, v, t_end=periods * 2 * np.pi / params.omega, dt=dt)
+    for j, (name, (unit, long_name)) in enumerate(STEADY_OUTPUTS.items()):
+        ds[f"steady_{name}"] = ((), out[j], {"units": unit, "long_name": long_name})
+    ds["steady_poincare_x"] = ("strobe", strobe[0], {
+        "units": "m", "long_name": "stroboscopic x of the steady state"})
+    ds["steady_poincare_v"] = ("strobe", strobe[1], {
+        "units": "m/s", "long_name": "stroboscopic v of the steady state"})
+    ds = ds.assign_coords(strobe=("strobe", np.arange(poincare), {
+        "units": "1", "long_name": "stroboscopic sample index"}))
+    ds.attrs.update(steady_found=int(found), steady_x0=x0, steady_v0=v0,
+                    transient=transient, tolerance=tolerance, max_periods=max_periods,
+                    max_order=max_order,
+                    time_origin="t = 0 at the stroboscopic state reached (phase 0)")
+    return ds
 
 
 def _continued_axis(name: str, values) -> np.ndarray:

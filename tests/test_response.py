@@ -242,3 +242,26 @@ def test_a_sweep_file_may_set_f0_and_sweep_omega(tmp_path):
     assert main(["map", str(config), "-o", str(out), "--quiet"]) == 0
     with read_netcdf(out) as ds:
         assert ds.attrs["f0"] == 1.0 and list(ds.omega.values) == [1.0, 2.5]
+
+
+def test_steady_state_writes_one_period_of_the_orbit(tmp_path):
+    from sweep import Params, steady_state
+
+    p = Params(k1=25.0, k2=1.0, l=0.0, c=0.05, f0=1.0, omega=2.8)
+    ds = steady_state(p, transient=50, max_periods=3000)
+    assert ds.attrs["steady_found"] == 1 and float(ds.steady_period_ratio) == 2.0
+    # one response period of a periodic orbit: it ends where it starts
+    assert ds.time.values[-1] == pytest.approx(2 * 2 * math.pi / 2.8)
+    assert ds.x.values[-1] == pytest.approx(ds.x.values[0], abs=1e-6)
+    assert ds.v.values[-1] == pytest.approx(ds.v.values[0], abs=1e-6)
+    extremes = ds.event_x.values
+    assert float(ds.steady_amplitude) == pytest.approx(
+        (extremes.max() - extremes.min()) / 2, rel=1e-6)
+    out = tmp_path / "orbit.nc"
+    assert main(["simulate", "--k1", "25", "--k2", "1", "--l", "0", "--c", "0.05", "--f0",
+                 "1", "--omega", "2.8", "--x0", "0", "--steady-state", "--transient", "50",
+                 "--max-periods", "3000", "-o", str(out)]) == 0
+    assert main(["plot", str(out), "--kind", "trajectories", "-o",
+                 str(tmp_path / "orbit.png")]) == 0
+    with pytest.raises(ValueError, match="needs forcing"):
+        steady_state(Params())
