@@ -361,6 +361,12 @@ def period_image(ds: xr.Dataset, ax=None, *, along: str | None = None):
     return ax
 
 
+def _fixed_title(ds: xr.Dataset) -> str:
+    """The fixed model parameters of a response file, for a title."""
+    names = [n for n in ("m", "k1", "k2", "l", "c", "ffmax", "f0", "omega") if n in ds.attrs]
+    return ", ".join(f"{n} = {ds.attrs[n]:.4g} {INPUT_INFO[n][0]}" for n in names)
+
+
 def _response_lines(ds: xr.Dataset, along: str | None):
     """The swept dimension that labels the lines (the others but the continued one at
     their first value) and its values."""
@@ -385,7 +391,8 @@ def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None):
     omega = sub[lead].values
     for value, colour in zip(values, _colours(len(values))):
         line = sub.sel({along: value}) if along is not None else sub
-        label = f"{along} = {value:g} {INPUT_INFO[along][0]}" if along is not None else None
+        label = (f"{along} = {value:.4g} {INPUT_INFO[along][0]}" if along is not None
+                 else None)
         up, down = line.amplitude.sel(direction="up"), line.amplitude.sel(direction="down")
         ax.plot(omega, up.values, "-", color=colour, lw=1.6, marker=".", ms=4, label=label)
         ax.plot(omega, down.values, "--", color=colour, lw=1.2, marker="o", ms=3.5,
@@ -397,10 +404,7 @@ def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None):
                     color=colour, ms=5)
     ax.set_xlabel(_label(lead))
     ax.set_ylabel("amplitude (x_max - x_min) / 2 [m]")
-    fixed = "omega" if lead == "f0" else "f0"
-    value, unit = ds.attrs.get(fixed), INPUT_INFO[fixed][0]
-    ax.set_title("Resonance curves" + (f", {fixed} = {value:g} {unit}"
-                                       if value is not None else ""))
+    ax.set_title(f"Resonance curves\n{_fixed_title(ds)}", fontsize=10)
     ax.grid(True, alpha=0.3)
     from matplotlib.lines import Line2D
 
@@ -439,8 +443,8 @@ def bifurcation(ds: xr.Dataset, ax=None, *, against: str | None = None,
                 label=f"{lead} {name}" if against == lead else f"{lead} {name} (continued)")
     ax.set_xlabel(_label(against))
     ax.set_ylabel("x at t = n 2π/ω [m]")
-    fixed = ", ".join(f"{d} = {float(ds[d][i]):g}" for d, i in rest.items())
-    ax.set_title("Bifurcation diagram (stroboscopic samples)" + (f"; {fixed}" if fixed else ""),
+    chosen = "".join(f", {d} = {float(ds[d][i]):.4g}" for d, i in rest.items())
+    ax.set_title(f"Bifurcation diagram (stroboscopic samples)\n{_fixed_title(ds)}{chosen}",
                  fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=8, markerscale=2)
