@@ -210,7 +210,8 @@ def _definition_kwargs(args: argparse.Namespace, kind: str, overrides: dict) -> 
             params[name] = getattr(args, name)
     kwargs["params"] = params
     kwargs |= {k: v for k, v in overrides.items() if v is not None}
-    bar = None if args.quiet else ProgressBar(f"sweep {kind}")
+    bar = None if args.quiet else ProgressBar(
+        f"sweep {kind}", unit="cases" if kind == "map" else "steps")
 
     def progress(done: int, total: int) -> None:
         if bar is not None:

@@ -1,4 +1,4 @@
-"""A progress line on stderr: cases done, total, rate and time left."""
+"""A progress line on stderr: units of work (cases, steps) done, total, rate, time left."""
 
 from __future__ import annotations
 
@@ -11,8 +11,9 @@ class ProgressBar:
     """Callable ``(done, total)`` that redraws one line at most every ``interval`` s."""
 
     def __init__(self, label: str = "sweep", stream: TextIO | None = None,
-                 interval: float = 0.2, width: int = 24) -> None:
+                 interval: float = 0.2, width: int = 24, unit: str = "cases") -> None:
         self.label = label
+        self.unit = unit
         self.stream = sys.stderr if stream is None else stream
         self.interval = interval
         self.width = width
@@ -36,8 +37,8 @@ class ProgressBar:
         left = (total - done) / rate if rate > 0 else float("inf")
         filled = int(self.width * done / max(total, 1))
         bar = "#" * filled + "-" * (self.width - filled)
-        self.stream.write(f"\r{self.label} [{bar}] {done}/{total} cases  "
-                          f"{rate:,.0f} cases/s  {left:5.1f} s left ")
+        self.stream.write(f"\r{self.label} [{bar}] {done}/{total} {self.unit}  "
+                          f"{rate:,.0f} {self.unit}/s  {left:5.1f} s left ")
         if done >= total:
             self.stream.write("\n")
         self.stream.flush()
