@@ -3,8 +3,8 @@ diagram, through the command line (`sweep response`, then `sweep plot`).
 
     python scripts/forced_figures.py [OUTPUT_DIR]
 
-Runs scripts/sweeps/resonance.toml and scripts/sweeps/one_stop.toml, writes each result
-as netCDF and its picture as PNG, and prints how many steps found an orbit of each order.
+Runs scripts/sweeps/resonance.toml, one_stop.toml and symmetric_stops.toml, writes each
+result as netCDF and its picture as PNG, and prints how many steps found an orbit of each order.
 """
 
 import sys
@@ -16,7 +16,8 @@ from sweep.cli import main as sweep
 from sweep.io import read_netcdf
 
 SWEEPS = Path(__file__).resolve().parent / "sweeps"
-FIGURES = {"resonance": "resonance", "one_stop": "bifurcation"}
+FIGURES = {"resonance": "resonance", "one_stop": "bifurcation",
+           "symmetric_stops": "bifurcation"}
 
 
 def main(out_dir: str = ".") -> list[Path]:

@@ -55,6 +55,6 @@ def test_forced_figures_script_draws_resonance_curves_and_a_bifurcation_diagram(
         ratio = ds.period_ratio.values
         # the one-stop oscillator's diagram holds subharmonics and unsettled windows
         assert {1.0, 2.0, 4.0} <= set(ratio[np.isfinite(ratio)]) and np.isnan(ratio).any()
-    for name in ("resonance", "one_stop"):
+    for name in ("resonance", "one_stop", "symmetric_stops"):
         img = mpimg.imread(tmp_path / f"response_{name}.png")
         assert img.shape[0] > 200 and img[..., :3].std() > 0.05
