@@ -148,6 +148,11 @@ def _build_parser() -> argparse.ArgumentParser:
                        help="overrides [run] poincare: stroboscopic samples kept per step")
     sresp.add_argument("--threads", type=int, metavar="N",
                        help="threads of the parallel kernel (default: all cores)")
+    where = sresp.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run the chains on the Dask scheduler at ADDRESS")
+    where.add_argument("--local-cluster", action="store_true",
+                       help="run the chains on a Dask LocalCluster on loopback (2 workers)")
     sresp.add_argument("--quiet", action="store_true", help="no progress bar")
     sresp.add_argument("-o", "--output", required=True, metavar="FILE.nc",
                        help="netCDF file to write")
@@ -240,6 +245,9 @@ def _response(args: argparse.Namespace) -> None:
         "x0": args.x0, "v0": args.v0, "transient": args.transient,
         "tolerance": args.tolerance, "max_periods": args.max_periods,
         "max_order": args.max_order, "poincare": args.poincare, "threads": args.threads})
+    if args.scheduler or args.local_cluster:
+        kwargs["scheduler"] = args.scheduler or "local"
+        kwargs.pop("threads", None)
     ds = frequency_response(**kwargs)
     write_netcdf(ds, args.output)
     found = int(np.isfinite(ds.period_ratio.values).sum())

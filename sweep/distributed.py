@@ -1,7 +1,8 @@
 """The same sweep on Dask (``dask.distributed``): chunks of cases as tasks (GUIDE 8).
 
 Each task runs ``grid.compute_chunk`` (the same jitted kernel) on its block of the case
-table; the blocks are put back in order, so the Dataset equals the local run bit for bit.
+table, or for a frequency response the continuation of its block of chains; the blocks
+are put back in order, so the Dataset equals the local run bit for bit.
 """
 
 from __future__ import annotations
@@ -37,22 +38,31 @@ def _client(scheduler: Any, stack: contextlib.ExitStack):
     raise ValueError(f"scheduler must be an address, 'local' or a Client, got {scheduler!r}")
 
 
-def run_dask(cases: np.ndarray, settings: tuple, scheduler: Any, *, chunk: int = DEFAULT_CHUNK,
-             progress=None) -> dict[str, np.ndarray]:
-    """Run the blocks of ``cases`` as Dask tasks and gather them in order."""
+def map_blocks(function, cases: np.ndarray, args: tuple, scheduler: Any, *, chunk: int,
+               progress=None) -> list:
+    """``function(block, *args)`` for the blocks of ``chunk`` rows of ``cases``, as Dask
+    tasks; the results in the blocks' order.  ``progress(rows done, rows)``."""
     from dask.distributed import as_completed
 
     with contextlib.ExitStack() as stack:
         client = _client(scheduler, stack)
         starts = list(range(0, cases.shape[0], chunk))
-        futures = [client.submit(compute_chunk, cases[s:s + chunk], settings, pure=False)
+        futures = [client.submit(function, cases[s:s + chunk], *args, pure=False)
                    for s in starts]
         index = {f.key: i for i, f in enumerate(futures)}
-        parts: list[dict | None] = [None] * len(futures)
+        parts: list = [None] * len(futures)
         done = 0
         for future in as_completed(futures):
-            parts[index[future.key]] = future.result()
-            done += len(cases[starts[index[future.key]]:starts[index[future.key]] + chunk])
+            i = index[future.key]
+            parts[i] = future.result()
+            done += min(chunk, cases.shape[0] - starts[i])
             if progress is not None:
                 progress(done, cases.shape[0])
-        return _concatenate(parts)
+        return parts
+
+
+def run_dask(cases: np.ndarray, settings: tuple, scheduler: Any, *, chunk: int = DEFAULT_CHUNK,
+             progress=None) -> dict[str, np.ndarray]:
+    """Run the blocks of ``cases`` as Dask tasks and gather them in order."""
+    return _concatenate(map_blocks(compute_chunk, cases, (settings,), scheduler,
+                                   chunk=chunk, progress=progress))

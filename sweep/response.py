@@ -67,7 +67,8 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
                        max_order: int = RESPONSE_DEFAULTS["max_order"],
                        poincare: int = RESPONSE_DEFAULTS["poincare"],
                        threads: int | None = None,
-                       progress: Progress | None = None) -> xr.Dataset:
+                       progress: Progress | None = None,
+                       scheduler: Any = None, chunk: int = 1) -> xr.Dataset:
     """Steady-state response to f0 cos(omega t), omega (or f0) swept up and then down.
 
     Parameters
@@ -100,7 +101,10 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
         on it.
     progress : callable(done, total), optional
         Called after each block of continuation steps (``STEPS_PER_BLOCK``), with the
-        steps counted over both directions.
+        steps counted over both directions (on Dask: after each task, with chains).
+    scheduler : str or dask.distributed.Client, optional
+        Run the chains on Dask (an address, ``"local"`` for a LocalCluster on loopback,
+        or a Client), ``chunk`` chains per task; the Dataset equals the local run's.
 
     Returns
     -------
@@ -135,8 +139,16 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
     check_forcing(cases)
     steps = np.full((2, values.size), np.nan)  # (omega, f0) per step; NaN: the case's
     steps[CONTINUED.index(lead)] = values
-    results = _continuation(cases, steps, (transient, max_periods, tolerance, max_order),
-                            poincare, threads, progress)
+    settings = (transient, max_periods, tolerance, max_order)
+    if scheduler is None:
+        results = _continuation(cases, steps, settings, poincare, threads, progress)
+    else:
+        from .distributed import map_blocks
+
+        parts = map_blocks(_continuation, cases, (steps, settings, poincare),
+                           scheduler, chunk=_whole("chunk", chunk, 1), progress=progress)
+        results = tuple(np.concatenate([part[j] for part in parts], axis=2)
+                        for j in range(2))
     settings = dict(transient=transient, tolerance=tolerance, max_periods=max_periods,
                     max_order=max_order, continued=lead)
     return _dataset(results, lead, values, checked, fixed, settings)
@@ -230,7 +242,9 @@ def _continued_axis(name: str, values) -> np.ndarray:
     return arr
 
 
-def _continuation(cases, steps, settings, poincare, threads, progress):
+def _continuation(cases, steps, settings, poincare, threads=None, progress=None):
+    """Every chain (row of ``cases``) through the steps up and then down: (out, strobe)
+    of shapes (step, direction, chain, ...)."""
     import numba
 
     n_chains, n_steps = cases.shape[0], steps.shape[1]

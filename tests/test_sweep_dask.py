@@ -34,3 +34,30 @@ def test_unreachable_scheduler_is_a_clear_error(monkeypatch):
     monkeypatch.setattr("sweep.distributed.CONNECT_TIMEOUT", 2.0)
     with pytest.raises(ValueError, match="cannot reach the Dask scheduler"):
         run({"x0": [3.0]}, scheduler="tcp://127.0.0.1:1")
+
+
+def test_a_frequency_response_on_dask_equals_the_local_one(client):
+    from sweep import frequency_response
+
+    axes = {"omega": np.linspace(1.0, 3.0, 7), "l": [0.0, 0.5, 1.0]}
+    params = dict(c=0.2, ffmax=0.1, f0=1.0)
+    local = frequency_response(axes, params, transient=5, max_periods=200)
+    seen = []
+    remote = frequency_response(axes, params, transient=5, max_periods=200,
+                                scheduler=client, chunk=2,
+                                progress=lambda done, total: seen.append((done, total)))
+    xr.testing.assert_identical(local, remote)
+    assert seen[-1] == (3, 3)
+
+
+def test_sweep_response_runs_on_a_local_cluster(tmp_path):
+    from sweep.cli import main
+    from sweep.io import read_netcdf
+
+    config = tmp_path / "frf.toml"
+    config.write_text("[params]\nf0 = 1.0\nc = 0.2\n[sweep]\nomega = [1.0, 2.0]\n"
+                      "l = [0.0, 0.5]\n[run]\ntransient = 5\nmax_periods = 100\n")
+    out = tmp_path / "frf.nc"
+    assert main(["response", str(config), "--local-cluster", "--quiet", "-o", str(out)]) == 0
+    with read_netcdf(out) as ds:
+        assert dict(ds.sizes) == {"omega": 2, "l": 2, "direction": 2, "strobe": 32}
