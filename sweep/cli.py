@@ -45,6 +45,20 @@ def _add_model_flags(parser: argparse.ArgumentParser, *, with_defaults: bool = T
             else f"{long_name} [{unit}]: overrides [params] {name}")
 
 
+def _add_run_flags(parser: argparse.ArgumentParser) -> None:
+    """Where a sweep runs (threads, or Dask), its progress bar and its output file."""
+    parser.add_argument("--threads", type=int, metavar="N",
+                        help="threads of the parallel kernel (default: all cores)")
+    where = parser.add_mutually_exclusive_group()
+    where.add_argument("--scheduler", metavar="ADDRESS",
+                       help="run on the Dask scheduler at ADDRESS (tcp://host:port)")
+    where.add_argument("--local-cluster", action="store_true",
+                       help="run on a Dask LocalCluster on loopback (2 workers)")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("-o", "--output", required=True, metavar="FILE.nc",
+                        help="netCDF file to write")
+
+
 def _build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="sweep",
@@ -107,16 +121,7 @@ def _build_parser() -> argparse.ArgumentParser:
     smap.add_argument("--method", choices=sorted(METHODS), help="overrides [run] method")
     smap.add_argument("--max-cycles", type=int, metavar="N",
                       help="overrides [run] max_cycles (default 100)")
-    smap.add_argument("--threads", type=int, metavar="N",
-                      help="threads of the parallel kernel (default: all cores)")
-    where = smap.add_mutually_exclusive_group()
-    where.add_argument("--scheduler", metavar="ADDRESS",
-                       help="run on the Dask scheduler at ADDRESS (tcp://host:port)")
-    where.add_argument("--local-cluster", action="store_true",
-                       help="run on a Dask LocalCluster on loopback (2 workers)")
-    smap.add_argument("--quiet", action="store_true", help="no progress bar")
-    smap.add_argument("-o", "--output", required=True, metavar="FILE.nc",
-                      help="netCDF file to write")
+    _add_run_flags(smap)
     smap.set_defaults(handler=_map)
 
     sresp = commands.add_parser(
@@ -146,16 +151,7 @@ def _build_parser() -> argparse.ArgumentParser:
                        help="overrides [run] max_order: longest response period sought")
     sresp.add_argument("--poincare", type=int, metavar="N",
                        help="overrides [run] poincare: stroboscopic samples kept per step")
-    sresp.add_argument("--threads", type=int, metavar="N",
-                       help="threads of the parallel kernel (default: all cores)")
-    where = sresp.add_mutually_exclusive_group()
-    where.add_argument("--scheduler", metavar="ADDRESS",
-                       help="run the chains on the Dask scheduler at ADDRESS")
-    where.add_argument("--local-cluster", action="store_true",
-                       help="run the chains on a Dask LocalCluster on loopback (2 workers)")
-    sresp.add_argument("--quiet", action="store_true", help="no progress bar")
-    sresp.add_argument("-o", "--output", required=True, metavar="FILE.nc",
-                       help="netCDF file to write")
+    _add_run_flags(sresp)
     sresp.set_defaults(handler=_response)
 
     splot = commands.add_parser(
@@ -225,6 +221,9 @@ def _definition_kwargs(args: argparse.Namespace, kind: str, overrides: dict) -> 
             raise KeyboardInterrupt
 
     kwargs["progress"] = progress
+    if args.scheduler or args.local_cluster:
+        kwargs["scheduler"] = args.scheduler or "local"
+        kwargs.pop("threads", None)
     return kwargs
 
 
@@ -232,9 +231,6 @@ def _map(args: argparse.Namespace) -> None:
     kwargs = _definition_kwargs(args, "map", {
         "x0": args.x0, "v0": args.v0, "t_end": args.t_end, "dt": args.dt,
         "method": args.method, "max_cycles": args.max_cycles, "threads": args.threads})
-    if args.scheduler or args.local_cluster:
-        kwargs["scheduler"] = args.scheduler or "local"
-        kwargs.pop("threads", None)
     ds = with_period_map(run(**kwargs))
     write_netcdf(ds, args.output)
     print(f"wrote {args.output}: {dict(ds.sizes)}", file=sys.stderr)
@@ -245,9 +241,6 @@ def _response(args: argparse.Namespace) -> None:
         "x0": args.x0, "v0": args.v0, "transient": args.transient,
         "tolerance": args.tolerance, "max_periods": args.max_periods,
         "max_order": args.max_order, "poincare": args.poincare, "threads": args.threads})
-    if args.scheduler or args.local_cluster:
-        kwargs["scheduler"] = args.scheduler or "local"
-        kwargs.pop("threads", None)
     ds = frequency_response(**kwargs)
     write_netcdf(ds, args.output)
     found = int(np.isfinite(ds.period_ratio.values).sum())
