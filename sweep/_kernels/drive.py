@@ -93,7 +93,9 @@ def _fill_segment(r, x0, v0, t0_hi, t0_lo, t_stop, k, n_regular, dt, t_end, xs, 
     if k >= n_out or not _sample_time(k, n_regular, dt, t_end) < t_stop:
         return k
     forced = r.forced != UNFORCED
-    shift, d11, d12, d21, d22, b1, b2 = step_map(r, dt)
+    shift, d11, d12, d21, d22, b1, b2 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
+    if not forced:  # with forcing every sample is the closed form
+        shift, d11, d12, d21, d22, b1, b2 = step_map(r, dt)
     while k < n_out:
         t_k = _sample_time(k, n_regular, dt, t_end)
         if not t_k < t_stop:
@@ -163,10 +165,12 @@ _AT_LIMIT = 3  # before t_end, but the event bound is reached
 
 
 @njit(cache=True)
-def _stick(x, t_hi, t_lo, k, k1, k2, l, ffmax, f0, omega, n_regular, dt, t_end, xs, vs,
-           acc, at_limit):
-    """A stick at x begun at t (compensated pair): writes its samples from index k and
-    returns (next index, outcome, release time hi, lo, direction it slides off in)."""
+def _stick(x, t_hi, t_lo, k, log, n_ev, k1, k2, l, ffmax, f0, omega, n_regular, dt, t_end,
+           xs, vs, acc, at_limit):
+    """A stick at x begun at t (compensated pair): writes its samples from index k and,
+    when it ends before t_end, logs the release.  Returns (next index, outcome, t_hi,
+    t_lo, s, log, n_events): on release the release time and the direction the mass
+    slides off in, otherwise t unchanged and s = 0."""
     t_rel, t_rel_lo, direction, outcome = math.inf, 0.0, 0.0, _FOR_GOOD
     if f0 > 0.0:
         wait, direction = release(x, _phase(omega, t_hi, t_lo), k1, k2, l, ffmax, f0)
@@ -174,7 +178,10 @@ def _stick(x, t_hi, t_lo, k, k1, k2, l, ffmax, f0, omega, n_regular, dt, t_end, 
             t_rel, t_rel_lo = _two_sum(t_hi, t_lo, wait / omega)
             outcome = _PAST_END if t_rel > t_end else (_AT_LIMIT if at_limit else _RELEASED)
     k = _fill_stuck(x, k, t_rel, n_regular, dt, t_end, xs, vs, acc)
-    return k, outcome, t_rel, t_rel_lo, direction
+    if outcome != _RELEASED:
+        return k, outcome, t_hi, t_lo, 0.0, log, n_ev
+    log = _push(log, n_ev, t_rel, RELEASE, x, 0.0, direction)
+    return k, outcome, t_rel, t_rel_lo, direction, log, n_ev + 1
 
 
 @njit(cache=True)
@@ -196,9 +203,9 @@ def run_exact(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt, n_regular, x
     status, rest_t, rest_x, limit_hit = MOVING, math.nan, math.nan, False
     while True:
         if stuck:
-            k, outcome, tr_hi, tr_lo, s_rel = _stick(x, t_hi, t_lo, k, k1, k2, l, ffmax, f0,
-                                                     omega, n_regular, dt, t_end, xs, vs,
-                                                     acc, n_ev >= max_events)
+            k, outcome, t_hi, t_lo, s, log, n_ev = _stick(
+                x, t_hi, t_lo, k, log, n_ev, k1, k2, l, ffmax, f0, omega, n_regular, dt,
+                t_end, xs, vs, acc, n_ev >= max_events)
             if outcome == _FOR_GOOD:
                 status, rest_t, rest_x = STUCK, t_hi + t_lo, x
                 break
@@ -207,9 +214,7 @@ def run_exact(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt, n_regular, x
                 log = _push(log, n_ev, t_end, END, x, 0.0, 0.0)
                 n_ev += 1
                 break
-            t_hi, t_lo, s, stuck = tr_hi, tr_lo, s_rel, False
-            log = _push(log, n_ev, t_hi, RELEASE, x, 0.0, s)
-            n_ev += 1
+            stuck = False
         horizon = (t_end - t_hi) - t_lo if forced else math.inf
         region, r = _region(x, s, m, k1, k2, l, c, ffmax, f0, omega,
                             _phase(w, t_hi, t_lo))
@@ -264,9 +269,9 @@ def run_rk4(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt, n_regular, n_o
     status, rest_t, rest_x, limit_hit = MOVING, math.nan, math.nan, False
     while k < n_out:
         if stuck:
-            k, outcome, tr_hi, tr_lo, s_rel = _stick(x, t_hi, t_lo, k, k1, k2, l, ffmax, f0,
-                                                     omega, n_regular, dt, t_end, xs, vs,
-                                                     acc, n_ev >= max_events)
+            k, outcome, t_hi, t_lo, s, log, n_ev = _stick(
+                x, t_hi, t_lo, k, log, n_ev, k1, k2, l, ffmax, f0, omega, n_regular, dt,
+                t_end, xs, vs, acc, n_ev >= max_events)
             if outcome == _FOR_GOOD:
                 status, rest_t, rest_x = STUCK, t_hi + t_lo, x
                 break
@@ -274,9 +279,7 @@ def run_rk4(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt, n_regular, n_o
                 limit_hit = outcome == _AT_LIMIT
                 v = 0.0
                 break
-            t_hi, t_lo, s, stuck = tr_hi, tr_lo, s_rel, False
-            log = _push(log, n_ev, t_hi, RELEASE, x, 0.0, s)
-            n_ev += 1
+            stuck = False
             while k < n_out and _sample_time(k, n_regular, dt, t_end) < t_hi:
                 k += 1  # samples during the stick (events only: nothing to write)
             region, r = _region(x, s, m, k1, k2, l, c, ffmax, f0, omega,

@@ -200,9 +200,7 @@ def forced_velocity_zero(method, r, x0, v0, horizon):
         a_b = s * acceleration(r, x_b, v_b, t_b)
         if a_a < 0.0 < a_b:
             t_m, f_m = _velocity_minimum(method, r, x0, v0, t_a, t_b)
-            if f_m <= 0.0:
-                if f_a == 0.0:
-                    return t_m
+            if f_m <= 0.0:  # f_a > 0 here: at entry a_a >= 0
                 return find_root(method, r, x0, v0, True, 0.0, t_m, s * f_m, t_a,
                                  s * f_a)[0]
         t_a, f_a, a_a = t_b, f_b, a_b

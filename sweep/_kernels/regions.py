@@ -126,26 +126,15 @@ def _c_minus_1(r, t):
 
 
 @njit(cache=True)
-def _phi1(z):
-    """(e^z - 1) / z for complex z, without cancellation near 0."""
-    if abs(z) >= 0.5:
-        return (cmath.exp(z) - 1.0) / z
-    term = 1.0 + 0j
+def _phi(z, order):
+    """phi1(z) = (e^z - 1) / z (order 1) or phi2(z) = (e^z - 1 - z) / z^2 (order 2) for
+    complex z, by their series near 0 where the formula cancels."""
+    if abs(z) >= (0.5 if order == 1 else 1.0):
+        head = cmath.exp(z) - 1.0
+        return head / z if order == 1 else (head - z) / (z * z)
+    term = (1.0 if order == 1 else 0.5) + 0j  # 1 / order!
     total = term
-    for n in range(2, 18):
-        term = term * z / n
-        total += term
-    return total
-
-
-@njit(cache=True)
-def _phi2(z):
-    """(e^z - 1 - z) / z^2 for complex z, without cancellation near 0."""
-    if abs(z) >= 1.0:
-        return (cmath.exp(z) - 1.0 - z) / (z * z)
-    term = 0.5 + 0j
-    total = term
-    for n in range(3, 24):
+    for n in range(order + 1, order + 22):
         term = term * z / n
         total += term
     return total
@@ -156,7 +145,7 @@ def _divided_exp(a, b, t):
     """(e^{a t} - e^{b t}) / (a - b), continuous as a -> b (Re b <= 0 < overflow)."""
     z = (a - b) * t
     if abs(z) < 1.0:
-        return cmath.exp(b * t) * t * _phi1(z)
+        return cmath.exp(b * t) * t * _phi(z, 1)
     return (cmath.exp(a * t) - cmath.exp(b * t)) / (a - b)
 
 
@@ -174,10 +163,10 @@ def _forced_closed_form(r, x0, v0, t):
             tau_c = r.m / r.c
             e = math.expm1(-t / tau_c)
             v0f = v0 - r.pc.real  # the free part: v minus the particular solution
-            x = x0 + r.vt * t - (v0f - r.vt) * tau_c * e + (r.pc * t * _phi1(iwt)).real
+            x = x0 + r.vt * t - (v0f - r.vt) * tau_c * e + (r.pc * t * _phi(iwt, 1)).real
             return x, v0f + (v0f - r.vt) * e + (r.pc * cmath.exp(iwt)).real
-        x = x0 + (v0 + 0.5 * r.a0 * t) * t + (r.pc * t * t * _phi2(iwt)).real
-        return x, v0 + r.a0 * t + (r.pc * t * _phi1(iwt)).real
+        x = x0 + (v0 + 0.5 * r.a0 * t) * t + (r.pc * t * t * _phi(iwt, 2)).real
+        return x, v0 + r.a0 * t + (r.pc * t * _phi(iwt, 1)).real
     y0 = x0 - r.xq
     cc, ss = _cs(r, t)
     if r.forced == PARTICULAR:
