@@ -49,9 +49,9 @@ def _mass(path, given):
     if given is not None:
         return given
     if str(path).lower().endswith((".nc", ".nc4", ".cdf")):
-        import xarray as xr
+        from sweep.io import open_file
 
-        with xr.open_dataset(path) as ds:
+        with open_file(path) as ds:
             return float(ds.attrs.get("m", 1.0))
     return 1.0
 

@@ -1,8 +1,7 @@
-"""Measured or simulated signals in: CSV or netCDF, checked (GUIDE sections 4 and 6)."""
+"""Measured or simulated signals in: CSV or netCDF, checked."""
 
 from __future__ import annotations
 
-import csv
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -84,24 +83,23 @@ def load(path: str | Path, *, time: str = "t", x: str = "x", a: str = "a",
 def _load_csv(path, time, x, a, v):
     try:
         with path.open(newline="") as f:
-            reader = csv.reader(f)
-            header = [h.strip() for h in next(reader)]
-            rows = [row for row in reader if row]
-    except (OSError, UnicodeDecodeError, StopIteration, csv.Error) as err:
+            header = [h.strip() for h in f.readline().strip().split(",")]
+            table = np.loadtxt(f, delimiter=",", ndmin=2)
+    except (OSError, UnicodeDecodeError) as err:
         raise ValueError(f"cannot read {str(path)!r} as CSV: {err}") from None
+    except ValueError as err:
+        raise ValueError(f"{str(path)!r} has a value that is not a number or a short row "
+                         f"({err})") from None
     wanted = {"time": time, "x": x, "a": a}
     missing = [col for col in wanted.values() if col not in header]
     if missing:
         raise ValueError(f"{str(path)!r} has no column {missing[0]!r} (columns: "
                          f"{', '.join(header)})")
-    columns = {}
-    for key, col in list(wanted.items()) + ([("v", v)] if v in header else []):
-        j = header.index(col)
-        try:
-            columns[key] = np.array([float(row[j]) for row in rows])
-        except (ValueError, IndexError):
-            raise ValueError(f"column {col!r} of {str(path)!r} has a value that is not a "
-                             "number or a short row") from None
+    if table.size and table.shape[1] != len(header):
+        raise ValueError(f"{str(path)!r} has {table.shape[1]} values per row for "
+                         f"{len(header)} columns in its header")
+    columns = {key: table[:, header.index(col)] for key, col in
+               list(wanted.items()) + ([("v", v)] if v in header else [])}
     return check_signals(columns["time"], columns["x"], columns["a"], columns.get("v"))
 
 
@@ -109,7 +107,7 @@ def _load_netcdf(path, time, x, a, v):
     import xarray as xr
 
     try:
-        ds = xr.open_dataset(path)
+        ds = xr.open_dataset(path, decode_times=False)
     except Exception as err:  # netCDF4 raises its own errors
         raise ValueError(f"{str(path)!r} is not a readable netCDF file ({err})") from None
     with ds:
@@ -119,5 +117,21 @@ def _load_netcdf(path, time, x, a, v):
                 raise ValueError(f"{str(path)!r} has no variable {name!r} (has: "
                                  f"{', '.join(map(str, ds.variables))})")
         has_v = v is not None and v in ds.variables
-        return check_signals(ds[time_name].values, ds[x].values, ds[a].values,
+        return check_signals(_seconds(ds[time_name]), ds[x].values, ds[a].values,
                              ds[v].values if has_v else None)
+
+
+#: Seconds in each unit a CF time coordinate may count in ("<unit> since <epoch>").
+_TIME_UNITS = {"s": 1.0, "sec": 1.0, "second": 1.0, "seconds": 1.0, "ms": 1e-3,
+               "milliseconds": 1e-3, "min": 60.0, "minute": 60.0, "minutes": 60.0,
+               "h": 3600.0, "hour": 3600.0, "hours": 3600.0, "day": 86400.0,
+               "days": 86400.0}
+
+
+def _seconds(time) -> np.ndarray:
+    """A time variable read without decoding, in seconds (CF "<unit> since <epoch>",
+    as ``sweep`` writes it, or plain seconds)."""
+    units = str(time.attrs.get("units", "s")).strip()
+    head = units.split(" since ")[0].strip().lower() if " since " in units else units
+    scale = _TIME_UNITS.get(head, 1.0)
+    return np.asarray(time.values, dtype=float) * scale

@@ -9,6 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.signal import oaconvolve, savgol_coeffs
+from scipy.stats import median_abs_deviation
 
 #: Polynomial order of the local fits.
 POLYORDER = 3
@@ -49,7 +50,7 @@ def noise_level(signal: np.ndarray) -> float:
     d4 = np.diff(signal, 4)
     if d4.size == 0:
         return 0.0
-    return float(1.4826 * np.median(np.abs(d4 - np.median(d4))) / _D4)
+    return float(median_abs_deviation(d4, scale="normal") / _D4)
 
 
 @functools.lru_cache(maxsize=256)

@@ -1,4 +1,5 @@
-"""Fit k1, k2, l, c, ffmax and the gap's position to x-a data (GUIDE section 6).
+"""Fit k1, k2, l, c, ffmax and the gap's position to x-a data (``docs/design.md``,
+"Identification").
 
 Method: separable least squares.  With both gap edges fixed, m a is linear in k1, k2,
 c and ffmax (``identify.design``); that inner problem is solved exactly with
@@ -16,7 +17,7 @@ Intervals: by default a parametric bootstrap over noise (the fitted model along 
 observed motion plus noise at the estimated levels, refitted with the velocity
 estimate and the edge search each time), because Wald intervals from the Jacobian alone
 understate the errors when the regressors come from an estimated v and breakpoints are
-in play (GUIDE section 6); ``intervals="wald"`` gives those for comparison.
+in play; ``intervals="wald"`` gives those for comparison.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize, stats
 
-from sweep.model import spring_force, sticks
+from sweep.model import net_force, sticks
 
 from .data import Signals, check_signals
 from .derivative import estimate_velocity, noise_level
@@ -290,10 +291,11 @@ def predict_acceleration(x, v, m, k1, k2, lo, hi, c, ffmax):
     v = np.asarray(v, float)
     lo_eff = lo if math.isfinite(lo) else (hi if math.isfinite(hi) else 0.0)
     hi_eff = hi if math.isfinite(hi) else lo_eff
-    fs = spring_force(x - lo_eff, k1 if math.isfinite(hi) else 0.0,
-                      k2 if math.isfinite(lo) else 0.0, hi_eff - lo_eff)
-    stuck = (v == 0.0) & sticks(fs, ffmax)
-    return np.where(stuck, 0.0, (fs - c * v - ffmax * np.sign(v)) / m)
+    springs = (k1 if math.isfinite(hi) else 0.0, k2 if math.isfinite(lo) else 0.0,
+               hi_eff - lo_eff)
+    force = net_force(x - lo_eff, v, *springs, c, ffmax)
+    stuck = (v == 0.0) & sticks(net_force(x - lo_eff, 0.0, *springs, 0.0, 0.0), ffmax)
+    return np.where(stuck, 0.0, force / m)
 
 
 def _bootstrap(result: FitResult, best: Variant, prep: Prepared, n_boot: int,

@@ -5,6 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from sweep._names import IDENTIFIED
+
 from .fit import predict_acceleration
 
 
@@ -50,8 +52,7 @@ def fit_diagnostics(result, t, x, a, fig=None):
 
 def _title(result):
     parts = []
-    for name, unit in (("k1", "N/m"), ("k2", "N/m"), ("l", "m"), ("c", "N s/m"),
-                       ("ffmax", "N"), ("x_gap", "m")):
+    for name, unit in IDENTIFIED.items():
         e = result.params[name]
         parts.append(f"{name} = {e.value:.4g} {unit}" if e.identifiable else f"{name}: -")
     return "fit: " + ", ".join(parts)

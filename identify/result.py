@@ -8,8 +8,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-#: Parameters in the order they are reported, with units.
-PARAMETERS = {"k1": "N/m", "k2": "N/m", "l": "m", "c": "N s/m", "ffmax": "N", "x_gap": "m"}
+from sweep._names import IDENTIFIED as PARAMETERS
 
 
 @dataclass

@@ -25,6 +25,8 @@ import numpy as np
 from baselines import TimeCap, scipy_events, scipy_sign
 from sweep import Params, simulate
 from sweep._kernels.events import EXACT, RK4
+from sweep.common import check_time_grid
+from sweep.model import is_turning_point
 from sweep.simulate import run_kernel
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -66,7 +68,7 @@ def reference(name):
 
 def our_errors(ds, ref_tp, t_s, x_s):
     kinds = ds.event_kind.values
-    t_tp = ds.event_time.values[np.isin(kinds, ["start_turn", "turn", "stick"])]
+    t_tp = ds.event_time.values[is_turning_point(kinds)]
     n = min(len(t_tp), len(ref_tp))
     idx = np.rint(t_s / DT).astype(int)
     return np.max(np.abs(t_tp[:n] - ref_tp[:n])), np.max(np.abs(ds.x.values[idx] - x_s))
@@ -77,6 +79,7 @@ def bench_case(name, params, repeats, cap):
     rows = []
     p = params
     n_regular = int(round(T_END / DT)) + 1
+    grid = check_time_grid(p, T_END, DT, "exact")
     for method, code in (("exact", EXACT), ("rk4", RK4)):
         t0 = time.perf_counter()
         simulate(p, X0, t_end=1.0, dt=DT, method=method)
@@ -84,11 +87,9 @@ def bench_case(name, params, repeats, cap):
         wall, ds = timed(lambda: simulate(p, X0, t_end=T_END, dt=DT, method=method), repeats)
         e_tp, e_x = our_errors(ds, ref_tp, t_s, x_s)
         # the kernel alone: what a sweep pays per case
-        k_wall, _ = timed(lambda: run_kernel(p, X0, 0.0, T_END, DT, n_regular, n_regular,
-                                             code, True), 5 * repeats)
-        ev_wall, ev = timed(lambda: run_kernel(p, X0, 0.0, T_END, DT, n_regular, n_regular,
-                                               code, False), 5 * repeats)
-        n_events = len(ev[1][0])
+        k_wall, _ = timed(lambda: run_kernel(p, X0, 0.0, grid, code, True), 5 * repeats)
+        ev_wall, ev = timed(lambda: run_kernel(p, X0, 0.0, grid, code, False), 5 * repeats)
+        n_events = ev[1].shape[1]
         rows.append(dict(method=f"{method} kernel (dt={DT:g})", wall=k_wall,
                          steps=n_regular / k_wall, events=n_events / ev_wall, e_tp=e_tp,
                          e_x=e_x, note=f"events only: {ev_wall * 1e6:.1f} us per run"))

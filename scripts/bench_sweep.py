@@ -109,7 +109,7 @@ FRF_RUN = dict(transient=20, tolerance=1e-8, max_periods=2000)
 
 
 def response(args):
-    """The frequency-response benchmark of issue 7 (see the module docstring)."""
+    """The frequency-response benchmark (see the module docstring)."""
     omega = np.linspace(0.5, 4.0, 200)
     axes = {"omega": omega, "l": np.linspace(0.0, 1.0, 10)}
     frequency_response({"omega": [1.0, 2.0], "l": [0.5]}, FRF_PARAMS, **FRF_RUN)  # compile
@@ -168,7 +168,7 @@ def response(args):
 
 
 def free_vibration(args):
-    """The free-vibration sweep benchmark of issue 3."""
+    """The free-vibration sweep benchmark (see the module docstring)."""
     print(f"# {args.cases} case-B-like cases (x0 x c grid), t_end = {T_END} s, dt = {DT} s")
     rows = []
     for method in ("exact", "rk4"):

@@ -1,12 +1,15 @@
 # %% [markdown]
 # # Walkthrough: an oscillator with clearance, damping and dry friction
 #
-# Runs as a plain script (`python scripts/walkthrough.py [OUTPUT_DIR]`) and opens as a
-# notebook (jupytext, or VS Code's `# %%` cells).  It simulates the paper's case C,
+# Runs as a plain script (`python scripts/walkthrough.py [OUTPUT_DIR]`) and as a
+# notebook (`jupytext --to notebook scripts/walkthrough.py`, or VS Code's `# %%` cells;
+# the folder for its files then comes from `WALKTHROUGH_OUT`, or a new temporary one).
+# It simulates the paper's case C,
 # sweeps a small grid, writes and re-opens netCDF with xarray, draws an
 # amplitude-period map and fits a noisy signal.
 
 # %%
+import os
 import sys
 import tempfile
 from pathlib import Path
@@ -21,10 +24,13 @@ import xarray as xr  # noqa: E402
 import identify  # noqa: E402
 import sweep  # noqa: E402
 from sweep import plot  # noqa: E402
-from sweep.io import write_netcdf  # noqa: E402
+from sweep.io import open_file, write_netcdf  # noqa: E402
 from sweep.maps import with_period_map  # noqa: E402
 
-out = Path(sys.argv[1] if len(sys.argv) > 1 else tempfile.mkdtemp(prefix="walkthrough-"))
+# a Jupyter kernel's own arguments are not ours: only a script reads the command line
+script_args = [] if "ipykernel" in sys.modules else sys.argv[1:]
+out = Path(script_args[0] if script_args else
+           os.environ.get("WALKTHROUGH_OUT") or tempfile.mkdtemp(prefix="walkthrough-"))
 out.mkdir(parents=True, exist_ok=True)
 
 # %% [markdown]
@@ -50,7 +56,7 @@ path = write_netcdf(with_period_map(grid), out / "map.nc")
 # ## The file is plain netCDF: open it with xarray
 
 # %%
-with xr.open_dataset(path) as ds:
+with open_file(path) as ds:
     print(ds.attrs["kind"], ds.attrs["source"], dict(ds.sizes))
     print("periods of the first case:", ds.period.isel(x0=0, l=0).values[:4])
     fig, ax = plt.subplots(figsize=(6.4, 4.4))

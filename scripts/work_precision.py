@@ -32,6 +32,8 @@ import numpy as np
 from baselines import TimeCap, naive_rk4, scipy_events, scipy_sign
 from bench_simulate import machine
 from sweep import METHODS, Params, simulate
+from sweep.common import check_time_grid
+from sweep.model import is_turning_point
 from sweep.simulate import run_kernel
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -49,7 +51,7 @@ N_TURNS = 8
 
 def metrics_from_events(ds):
     kinds = ds.event_kind.values
-    turning = np.isin(kinds, ["start_turn", "turn", "stick"])
+    turning = is_turning_point(kinds)
     t = ds.event_time.values[turning][:N_TURNS]
     periods = ds.period.values[np.isfinite(ds.period.values)]
     rest = float(ds.rest_position) if ds.status.item() == "stuck" else math.nan
@@ -137,11 +139,11 @@ def run_case(name, params, x0, t_end, settings, cap, repeats):
         for dt in settings["dt"][method]:
             if method == "rk4" and dt * p.largest_rate() > 2.78:
                 continue
-            n_reg = int(math.floor(t_end / dt * (1 + 4e-16))) + 1
+            grid = check_time_grid(p, t_end, dt, method)
             code = METHODS[method][0]
             # timed: the jitted driver alone (events only), what a sweep pays per case
             add(method, f"dt={dt:g}",
-                lambda: run_kernel(p, x0, 0.0, t_end, dt, n_reg, n_reg, code, False),
+                lambda: run_kernel(p, x0, 0.0, grid, code, False),
                 metrics_from_events,
                 lambda: simulate(p, x0, t_end=t_end, dt=dt, method=method, output="events"))
     for dt in settings["naive"]:

@@ -1,11 +1,147 @@
-"""Names of the kernels' integer codes, as written into Datasets and shown to users."""
+"""Names, units and long names of everything the package reads, writes or shows.
 
-#: Event kinds, indexed by the codes of ``sweep._kernels.events`` (as in
-#: ``shared/reference/cases.json``).
-EVENT_KINDS = (
+This is the bottom layer: plain tables, no imports from the rest of the package.  The
+kernels' integer codes are positions in these tuples, the file writer takes its CF
+attributes from them, the CLI its help and the plots their labels; every count is
+derived from a table here, never typed.
+"""
+
+#: Model parameters in the paper's order: name -> (units, long name).
+PARAMETERS: dict[str, tuple[str, str]] = {
+    "m": ("kg", "mass"),
+    "k1": ("N/m", "stiffness of spring 1 (x > l)"),
+    "k2": ("N/m", "stiffness of spring 2 (x < 0)"),
+    "l": ("m", "clearance"),
+    "c": ("N s/m", "viscous damping coefficient"),
+    "ffmax": ("N", "largest dry friction force"),
+    "f0": ("N", "forcing amplitude"),
+    "omega": ("rad/s", "forcing angular frequency"),
+}
+
+#: The initial state of a run.
+INITIAL_STATE: dict[str, tuple[str, str]] = {
+    "x0": ("m", "initial displacement"),
+    "v0": ("m/s", "initial velocity"),
+}
+
+#: Every input a sweep can vary, in the column order of the kernels' case table.
+INPUTS: dict[str, tuple[str, str]] = PARAMETERS | INITIAL_STATE
+CASE_COLUMNS: tuple[str, ...] = tuple(INPUTS)
+#: Fields of the model record the kernels take (the first columns of a case row).
+MODEL_FIELDS: tuple[str, ...] = tuple(PARAMETERS)
+
+#: Time histories: name -> (units, long name).
+HISTORY: dict[str, tuple[str, str]] = {
+    "x": ("m", "displacement"),
+    "v": ("m/s", "velocity"),
+    "a": ("m/s2", "acceleration"),
+}
+
+#: Event kinds; a kind's kernel code is its position here.
+EVENT_KINDS: tuple[str, ...] = (
     "start", "start_turn", "start_stick", "turn", "stick",
     "cross_l_up", "cross_l_down", "cross_0_up", "cross_0_down", "end", "release",
 )
+#: The events that are turning points of the cycle metrics (``docs/numerics.md``).
+TURNING_POINTS: tuple[str, ...] = ("start_turn", "turn", "stick")
 
-#: Run statuses (GUIDE section 3), indexed by the kernels' status codes.
-STATUSES = ("escaped", "stuck", "creeping", "cycle_limit", "moving")
+#: Outcomes of a run, the first that applies; a status's kernel code is its position.
+STATUSES: tuple[str, ...] = ("escaped", "stuck", "creeping", "cycle_limit", "moving")
+
+#: Per-cycle outputs, in the order the kernels fill them: name -> (units, long name).
+PER_CYCLE: dict[str, tuple[str, str]] = {
+    "period": ("s", "time from maximum i to maximum i+1"),
+    "amplitude": ("m", "(x_max - following x_min) / 2"),
+    "x_max": ("m", "maximum i of x (a turning point)"),
+    "x_min": ("m", "first minimum of x after maximum i"),
+    "penetration_1": ("m", "largest penetration into spring 1 in the cycle"),
+    "penetration_2": ("m", "largest penetration into spring 2 in the cycle"),
+    "impact_speed_1": ("m/s", "speed at the first entry into spring 1 in the cycle"),
+    "impact_speed_2": ("m/s", "speed at the first entry into spring 2 in the cycle"),
+}
+#: How many of the per-cycle outputs the cycle-shape kernel fills (the rest: the
+#: per-spring kernel).
+N_CYCLE_SHAPE = 4
+
+#: Per-run summaries beside the per-cycle outputs.
+RUN_SUMMARY: dict[str, tuple[str, str]] = {
+    "n_cycles": ("1", "number of complete cycles"),
+    "rest_time": ("s", "time the motion stops for good"),
+    "rest_position": ("m", "position of rest, or the limit of a creep"),
+    "status": ("1", "outcome of the run: " + ", ".join(STATUSES)),
+    "event_limit_hit": ("1", "1 where the run hit the event bound"),
+}
+
+#: Outputs of one forced steady state, in kernel order: name -> (units, long name).
+STEADY_OUTPUTS: dict[str, tuple[str, str]] = {
+    "amplitude": ("m", "steady-state amplitude (max - min) / 2 of x over one response "
+                       "period"),
+    "x_max": ("m", "largest x over one response period"),
+    "x_min": ("m", "smallest x over one response period"),
+    "penetration_1": ("m", "largest penetration into spring 1 (x - l)"),
+    "penetration_2": ("m", "largest penetration into spring 2 (-x)"),
+    "period_ratio": ("1", "response period / forcing period (NaN: no steady state "
+                          "found)"),
+    "stick_fraction": ("1", "fraction of the response period spent stuck"),
+    "turns_per_period": ("1", "velocity zeros (turns and sticks) per forcing period"),
+    "periods_run": ("1", "forcing periods run at this step (transient included)"),
+}
+
+#: Identified quantities, in the order a fit reports them: name -> units.
+IDENTIFIED: dict[str, str] = {
+    "k1": PARAMETERS["k1"][0], "k2": PARAMETERS["k2"][0], "l": PARAMETERS["l"][0],
+    "c": PARAMETERS["c"][0], "ffmax": PARAMETERS["ffmax"][0], "x_gap": "m",
+}
+
+#: File kinds (global attribute ``kind``) this package writes.
+FILE_KINDS: tuple[str, ...] = ("simulation", "sweep", "response")
+
+#: Units of the time coordinate.  CF requires a time coordinate to be counted from a
+#: reference time; a run's t = 0 is written as that epoch, so the values are the
+#: seconds since the start of the run (read them with ``decode_times=False``, as
+#: ``sweep.io.open_file`` does, to get plain seconds).
+TIME_UNITS = "seconds since 1970-01-01 00:00:00"
+
+#: Index dimensions: name -> long name (units "1").
+INDEX_DIMS: dict[str, str] = {
+    "cycle": "cycle index (counts the maxima)",
+    "event": "event index",
+    "case": "case",
+    "strobe": "stroboscopic sample index",
+}
+
+
+def attrs(name: str) -> dict[str, str]:
+    """CF attributes ``units`` and ``long_name`` of a named quantity."""
+    for table in (INPUTS, HISTORY, PER_CYCLE, RUN_SUMMARY, STEADY_OUTPUTS):
+        if name in table:
+            unit, long_name = table[name]
+            return {"units": unit, "long_name": long_name}
+    if name in INDEX_DIMS:
+        return {"units": "1", "long_name": INDEX_DIMS[name]}
+    raise KeyError(f"no units and long name for {name!r}")
+
+
+def unit(name: str) -> str:
+    """Units of an input (``""`` for a name that is not one)."""
+    return INPUTS.get(name, ("", ""))[0]
+
+
+def label(name: str) -> str:
+    """An axis label: ``name [units]``."""
+    u = unit(name)
+    return f"{name} [{u}]" if u else name
+
+
+def units_summary(names) -> str:
+    """One attribute string listing the units of ``names``: ``m [kg]; k1 [N/m]; ...``."""
+    return "; ".join(f"{n} [{unit(n)}]" for n in names)
+
+#: Defaults of a run (``sweep.simulate``, ``sweep.run``, ``sweep simulate``): the paper's
+#: first case starts at rest at x0 = 3 m.
+RUN_DEFAULTS = {"x0": 3.0, "v0": 0.0, "t_end": 30.0, "dt": 1e-3, "method": "exact"}
+#: Default cycle limit of a sweep (``[run] max_cycles``).
+DEFAULT_MAX_CYCLES = 100
+#: Defaults of the ``[run]`` keys of a frequency response.
+RESPONSE_DEFAULTS = {"transient": 20, "tolerance": 1e-8, "max_periods": 2000,
+                     "max_order": 8, "poincare": 32}

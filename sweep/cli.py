@@ -1,8 +1,9 @@
-"""The ``sweep`` command: argument parsing only, over the package's API (GUIDE 5)."""
+"""The ``sweep`` command: argument parsing only, over the package's API."""
 
 from __future__ import annotations
 
 import argparse
+import inspect
 import signal
 import sys
 from collections.abc import Sequence
@@ -10,18 +11,16 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import config
+from ._names import DEFAULT_MAX_CYCLES, PARAMETERS, RESPONSE_DEFAULTS, RUN_DEFAULTS
 from ._version import __version__
 from .common import METHODS
 from .grid import run
 from .maps import with_period_map
 from .io import DISTRIBUTION, write_netcdf
-from .model import PARAMETER_INFO, Params
+from .model import Params
 from .progress import ProgressBar
-from .response import RESPONSE_DEFAULTS, frequency_response, steady_state
+from .response import frequency_response, steady_state
 from .simulate import simulate
-
-#: Defaults of a run: the paper's first case (Kostek, Figs. 2 and 3).
-RUN_DEFAULTS = {"x0": 3.0, "v0": 0.0, "t_end": 30.0, "dt": 1e-3, "method": "exact"}
 
 
 class _Parser(argparse.ArgumentParser):
@@ -31,17 +30,21 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message}\n")
 
 
+#: Where each chain of a response starts by default.
+_RESPONSE_X0 = inspect.signature(frequency_response).parameters["x0"].default
+
+
 def _add_model_flags(parser: argparse.ArgumentParser, *, with_defaults: bool = True,
                      skip: tuple[str, ...] = ()) -> None:
     defaults = Params()
-    for name, (unit, long_name) in PARAMETER_INFO.items():
+    for name, (unit, long_name) in PARAMETERS.items():
         if name in skip:
             continue
         default = getattr(defaults, name)
         parser.add_argument(
             f"--{name}", type=float, default=default if with_defaults else None,
             metavar="VALUE",
-            help=f"{long_name} [{unit}] (default {default})" if with_defaults
+            help=f"{long_name} [{unit}] (default %(default)s)" if with_defaults
             else f"{long_name} [{unit}]: overrides [params] {name}")
 
 
@@ -75,15 +78,15 @@ def _build_parser() -> argparse.ArgumentParser:
                     "netCDF.  Every flag defaults to the paper's first case.")
     _add_model_flags(sim)
     sim.add_argument("--x0", type=float, default=RUN_DEFAULTS["x0"], metavar="VALUE",
-                     help="initial displacement [m] (default 3)")
+                     help="initial displacement [m] (default %(default)s)")
     sim.add_argument("--v0", type=float, default=RUN_DEFAULTS["v0"], metavar="VALUE",
-                     help="initial velocity [m/s] (default 0)")
+                     help="initial velocity [m/s] (default %(default)s)")
     sim.add_argument("--t-end", type=float, default=RUN_DEFAULTS["t_end"], metavar="S",
-                     help="end time [s] (default 30)")
+                     help="end time [s] (default %(default)s)")
     sim.add_argument("--dt", type=float, default=RUN_DEFAULTS["dt"], metavar="S",
-                     help="output step [s] (default 1e-3)")
+                     help="output step [s] (default %(default)s)")
     sim.add_argument("--method", default=RUN_DEFAULTS["method"], choices=sorted(METHODS),
-                     help="stepper (default exact)")
+                     help="stepper (default %(default)s)")
     sim.add_argument("--events-only", action="store_true",
                      help="store only the located events and the cycle metrics, not the "
                           "time history (for runs too long to store)")
@@ -93,15 +96,15 @@ def _build_parser() -> argparse.ArgumentParser:
     steady.add_argument("--steady-state", action="store_true",
                         help="discard the transient and write the steady orbit")
     steady.add_argument("--transient", type=int, default=RESPONSE_DEFAULTS["transient"],
-                        metavar="N", help="forcing periods discarded (default 20)")
+                        metavar="N", help="forcing periods discarded (default %(default)s)")
     steady.add_argument("--tolerance", type=float, default=RESPONSE_DEFAULTS["tolerance"],
-                        metavar="TOL", help="steady-state tolerance (default 1e-8)")
+                        metavar="TOL", help="steady-state tolerance (default %(default)s)")
     steady.add_argument("--max-periods", type=int,
                         default=RESPONSE_DEFAULTS["max_periods"], metavar="N",
-                        help="forcing periods run at most (default 2000)")
+                        help="forcing periods run at most (default %(default)s)")
     steady.add_argument("--max-order", type=int, default=RESPONSE_DEFAULTS["max_order"],
                         metavar="N", help="longest response period sought, in forcing "
-                                          "periods (default 8)")
+                                          "periods (default %(default)s)")
     sim.add_argument("-o", "--output", required=True, metavar="FILE.nc",
                      help="netCDF file to write")
     sim.set_defaults(handler=_simulate)
@@ -120,7 +123,7 @@ def _build_parser() -> argparse.ArgumentParser:
     smap.add_argument("--dt", type=float, metavar="S", help="overrides [run] dt [s]")
     smap.add_argument("--method", choices=sorted(METHODS), help="overrides [run] method")
     smap.add_argument("--max-cycles", type=int, metavar="N",
-                      help="overrides [run] max_cycles (default 100)")
+                      help=f"overrides [run] max_cycles (default {DEFAULT_MAX_CYCLES})")
     _add_run_flags(smap)
     smap.set_defaults(handler=_map)
 
@@ -139,7 +142,8 @@ def _build_parser() -> argparse.ArgumentParser:
                             "first, [run])")
     _add_model_flags(sresp, with_defaults=False, skip=("omega",))  # omega is the axis
     sresp.add_argument("--x0", type=float, metavar="VALUE",
-                       help="overrides [params] x0 [m] (start of each chain, default 0)")
+                       help="overrides [params] x0 [m] (start of each chain, default "
+                            f"{_RESPONSE_X0})")
     sresp.add_argument("--v0", type=float, metavar="VALUE", help="overrides [params] v0 [m/s]")
     sresp.add_argument("--transient", type=int, metavar="N",
                        help="overrides [run] transient: forcing periods discarded per step")
@@ -176,13 +180,13 @@ def _build_parser() -> argparse.ArgumentParser:
     splot.add_argument("--surface", action="store_true",
                        help="with --kind 3d or trajectories: draw the force surface too")
     splot.add_argument("--frames", type=int, default=120, metavar="N",
-                       help="with --kind animation: number of frames (default 120)")
+                       help="with --kind animation: number of frames (default %(default)s)")
     splot.set_defaults(handler=_plot)
     return parser
 
 
 def _simulate(args: argparse.Namespace) -> None:
-    params = Params(**{name: getattr(args, name) for name in PARAMETER_INFO})
+    params = Params(**{name: getattr(args, name) for name in PARAMETERS})
     if args.steady_state:
         if args.method != "exact" or args.events_only:
             raise ValueError("--steady-state runs the exact stepper and writes the orbit's "
@@ -206,13 +210,13 @@ def _definition_kwargs(args: argparse.Namespace, kind: str, overrides: dict) -> 
     """The API's keyword arguments: the TOML file's, then the command line's overrides."""
     kwargs = config.load(args.config, kind).run_kwargs()
     params = dict(kwargs.pop("params"))
-    for name in PARAMETER_INFO:
+    for name in PARAMETERS:
         if getattr(args, name, None) is not None:
             params[name] = getattr(args, name)
     kwargs["params"] = params
     kwargs |= {k: v for k, v in overrides.items() if v is not None}
     bar = None if args.quiet else ProgressBar(
-        f"sweep {kind}", unit="cases" if kind == "map" else "steps")
+        f"sweep {kind}", unit="cases" if kind == "map" else "steps", disable=None)
 
     def progress(done: int, total: int) -> None:
         if bar is not None:

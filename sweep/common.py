@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ._kernels.events import EXACT, RK4
 from ._kernels.events import event_bound as _event_bound
+from ._kernels.record import Model, TimeGrid, model_of
+from ._names import CASE_COLUMNS, INITIAL_STATE
 from .model import Params
 
 #: Steppers by name: kernel code and a one-line description.
@@ -45,11 +49,11 @@ def rk4_dt_bound(params: Params) -> float:
     return math.inf if rate == 0.0 else RK4_STABILITY_LIMIT / rate
 
 
-def check_time_grid(params: Params, t_end, dt, method: str) -> tuple[float, float, int]:
-    """Validate t_end [s] and dt [s]; return them with the number of regular samples.
+def check_time_grid(params: Params, t_end, dt, method: str) -> TimeGrid:
+    """Validate t_end [s] and dt [s] for ``method``; return the output grid.
 
     Samples are at k dt for k = 0 .. n_regular - 1, plus t_end itself when dt does not
-    divide it (to within rounding).
+    divide it (to within rounding): n_out samples in all (``sample_count``).
     """
     t_end = finite_float("t_end", t_end, "s")
     dt = finite_float("dt", dt, "s")
@@ -71,7 +75,7 @@ def check_time_grid(params: Params, t_end, dt, method: str) -> tuple[float, floa
     n_regular = int(math.floor(t_end / dt * (1.0 + 4e-16))) + 1
     if (n_regular - 1) * dt > t_end:
         n_regular -= 1
-    return t_end, dt, n_regular
+    return TimeGrid(t_end, dt, n_regular, sample_count(t_end, dt, n_regular))
 
 
 def sample_count(t_end: float, dt: float, n_regular: int) -> int:
@@ -82,6 +86,18 @@ def sample_count(t_end: float, dt: float, n_regular: int) -> int:
     return n_regular + (1 if t_end - (n_regular - 1) * dt > 1e-9 * dt else 0)
 
 
+def case_row(params: Params, x0: float = 0.0, v0: float = 0.0) -> np.ndarray:
+    """One row of the case table (columns ``sweep._names.CASE_COLUMNS``)."""
+    values = params.as_dict() | dict(zip(INITIAL_STATE, (x0, v0)))
+    return np.array([values[name] for name in CASE_COLUMNS], dtype=float)
+
+
+def model_record(params: Params) -> Model:
+    """The record the kernels take for ``params``, built as the sweep kernel builds it
+    from a case row."""
+    return model_of(case_row(params))
+
+
 def event_bound(params: Params, t_end: float) -> int:
     """Most events a run may log before it is stopped and flagged (``events.event_bound``)."""
-    return int(_event_bound(params.m, params.k1, params.k2, t_end, params.omega))
+    return int(_event_bound(model_record(params), float(t_end)))

@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from .grid import DEFAULT_MAX_CYCLES, INPUT_INFO
+from ._names import DEFAULT_MAX_CYCLES, INPUTS
 
 TABLES = ("params", "sweep", "cases", "run")
 RUN_KEYS = {"t_end": float, "dt": float, "method": str, "max_cycles": int, "threads": int}
@@ -150,9 +150,9 @@ def parse(text: str, where: str = "<string>", kind: str = "map") -> SweepDefinit
 
 
 def _check_name(name: str, where: str, table: str) -> None:
-    if name not in INPUT_INFO:
+    if name not in INPUTS:
         raise ValueError(f"{where}: unknown parameter [{table}] {name}; allowed: "
-                         + ", ".join(INPUT_INFO))
+                         + ", ".join(INPUTS))
 
 
 def _number(value, what: str, where: str) -> float:

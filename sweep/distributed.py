@@ -1,6 +1,6 @@
-"""The same sweep on Dask (``dask.distributed``): chunks of cases as tasks (GUIDE 8).
+"""The same sweep on Dask (``dask.distributed``): blocks of cases as tasks.
 
-Each task runs ``grid.compute_chunk`` (the same jitted kernel) on its block of the case
+Each task runs ``blocks.compute_chunk`` (the same jitted kernel) on its block of the case
 table, or for a frequency response the continuation of its block of chains; the blocks
 are put back in order, so the Dataset equals the local run bit for bit.
 """
@@ -12,7 +12,7 @@ from typing import Any
 
 import numpy as np
 
-from .grid import DEFAULT_CHUNK, _concatenate, compute_chunk
+from .blocks import compute_chunk, concatenate
 
 #: Seconds to keep trying to reach a scheduler given by address.
 CONNECT_TIMEOUT = 10.0
@@ -61,8 +61,8 @@ def map_blocks(function, cases: np.ndarray, args: tuple, scheduler: Any, *, chun
         return parts
 
 
-def run_dask(cases: np.ndarray, settings: tuple, scheduler: Any, *, chunk: int = DEFAULT_CHUNK,
+def run_dask(cases: np.ndarray, settings: tuple, scheduler: Any, *, chunk: int,
              progress=None) -> dict[str, np.ndarray]:
     """Run the blocks of ``cases`` as Dask tasks and gather them in order."""
-    return _concatenate(map_blocks(compute_chunk, cases, (settings,), scheduler,
+    return concatenate(map_blocks(compute_chunk, cases, (settings,), scheduler,
                                    chunk=chunk, progress=progress))

@@ -1,19 +1,32 @@
-"""netCDF output: atomic writes and the metadata every file of ours carries (GUIDE 4)."""
+"""netCDF output: atomic writes and the metadata every file of ours carries
+(``docs/design.md``, "Files")."""
 
 from __future__ import annotations
 
+import datetime
 import os
+import shlex
+import sys
 import tempfile
 from pathlib import Path
 
 import xarray as xr
 
+from ._names import FILE_KINDS
 from ._version import __version__
 
 #: Package (distribution) name recorded in the ``source`` attribute.
 DISTRIBUTION = "gapvib"
-#: File kinds (global attribute ``kind``) this package writes.
-FILE_KINDS = ("simulation", "sweep", "response", "fit")
+#: The ``title`` of each file kind.
+TITLES = {
+    "simulation": "one run of an oscillator with clearance, viscous damping and dry "
+                  "friction",
+    "sweep": "cycle metrics of a parameter sweep of an oscillator with clearance, viscous "
+             "damping and dry friction",
+    "response": "forced steady states of an oscillator with clearance, viscous damping and "
+                "dry friction, by continuation up and down",
+}
+assert tuple(TITLES) == FILE_KINDS
 
 
 def global_attrs(kind: str) -> dict[str, str]:
@@ -21,27 +34,43 @@ def global_attrs(kind: str) -> dict[str, str]:
     if kind not in FILE_KINDS:
         raise ValueError(f"kind must be one of {FILE_KINDS}, got {kind!r}")
     return {
+        "title": f"{DISTRIBUTION}: {TITLES[kind]}",
         "kind": kind,
         "source": f"{DISTRIBUTION} {__version__}",
         "Conventions": "CF-1.8",
     }
 
 
-def write_netcdf(ds: xr.Dataset, path: str | os.PathLike) -> Path:
+def command_line() -> str:
+    """The command that is running, as a shell would read it (for ``history``)."""
+    argv = [os.path.basename(sys.argv[0]) or "python", *sys.argv[1:]]
+    return " ".join(shlex.quote(a) for a in argv)
+
+
+def write_netcdf(ds: xr.Dataset, path: str | os.PathLike, *,
+                 history: str | None = None) -> Path:
     """Write ``ds`` to ``path`` (netCDF4) through a temporary file and a rename.
 
-    An interrupted or failed write never leaves a truncated file under ``path``: the
-    data go to a temporary file in the same folder, which replaces ``path`` only when
+    The global attribute ``history`` records when and by what command the file was
+    written (``history``, by default the running command line).  Coordinates are
+    written without ``_FillValue`` (CF: a coordinate has no missing values).  An
+    interrupted or failed write never leaves a truncated file under ``path``: the data
+    go to a temporary file in the same folder, which replaces ``path`` only when
     complete, and is removed on any error (KeyboardInterrupt included).
     """
     path = Path(path)
     folder = path.resolve().parent
     if not folder.is_dir():
         raise ValueError(f"output folder {str(folder)!r} does not exist")
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    ds = ds.copy(deep=False)
+    ds.attrs["history"] = f"{stamp}: {history or command_line()}"
+    encoding = {name: {"_FillValue": None} for name in ds.coords
+                if ds[name].dtype.kind == "f"}
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=folder)
     os.close(fd)
     try:
-        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
+        ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
         os.replace(tmp, path)
     except BaseException:
@@ -57,13 +86,19 @@ def _umask() -> int:
     return current
 
 
+def open_file(path: str | os.PathLike) -> xr.Dataset:
+    """``xarray.open_dataset`` as this package's files are meant to be read: times as
+    plain seconds from the start of the run (CF writes them against an epoch)."""
+    return xr.open_dataset(path, engine="netcdf4", decode_times=False)
+
+
 def read_netcdf(path: str | os.PathLike) -> xr.Dataset:
     """Open a file written by this package, refusing one that is not ours."""
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"no such file: {str(path)!r}")
     try:
-        ds = xr.open_dataset(path, engine="netcdf4")
+        ds = open_file(path)
     except Exception as err:  # netCDF4 raises OSError or its own errors
         raise ValueError(f"{str(path)!r} is not a readable netCDF file ({err})") from None
     source = str(ds.attrs.get("source", ""))

@@ -1,4 +1,4 @@
-"""Amplitude-period maps from sweep Datasets (GUIDE section 3)."""
+"""Amplitude-period maps from sweep Datasets (``docs/numerics.md``, "Cycle metrics")."""
 
 from __future__ import annotations
 

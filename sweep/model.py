@@ -18,19 +18,10 @@ from __future__ import annotations
 import math
 from dataclasses import asdict, dataclass, fields
 
+import numpy as np
 from numba import njit, vectorize
 
-#: Parameter names in the paper's order, with units and long names (CF attributes).
-PARAMETER_INFO: dict[str, tuple[str, str]] = {
-    "m": ("kg", "mass"),
-    "k1": ("N/m", "stiffness of spring 1 (x > l)"),
-    "k2": ("N/m", "stiffness of spring 2 (x < 0)"),
-    "l": ("m", "clearance"),
-    "c": ("N s/m", "viscous damping coefficient"),
-    "ffmax": ("N", "largest dry friction force"),
-    "f0": ("N", "forcing amplitude"),
-    "omega": ("rad/s", "forcing angular frequency"),
-}
+from ._names import PARAMETERS, TURNING_POINTS
 
 
 @dataclass(frozen=True)
@@ -87,7 +78,7 @@ class Params:
         for name in ("k1", "k2", "l", "c", "ffmax", "f0", "omega"):
             if getattr(self, name) < 0.0:
                 raise ValueError(
-                    f"{name} must be >= 0 [{PARAMETER_INFO[name][0]}], "
+                    f"{name} must be >= 0 [{PARAMETERS[name][0]}], "
                     f"got {getattr(self, name)}"
                 )
         if self.f0 > 0.0 and self.omega == 0.0:
@@ -173,3 +164,54 @@ def sticks(force, ffmax):
 def slide_direction(force):
     """Direction (+1 or -1) in which the mass slides off when it does not stick."""
     return 1.0 if force > 0.0 else -1.0
+
+
+# ---------------------------------------------------------- the same law on whole arrays
+def net_force(x, v, k1, k2, l, c, ffmax, f=0.0):
+    """Fs(x) + Fd(v) + Ff(v) + f [N] on arrays while sliding (paper eqs. 1-6).
+
+    Where v = 0 the friction term is 0 here: at a velocity zero the stick rule
+    (``sticks``), not the sign of v, decides the friction force, and callers that
+    predict motion apply it there.
+    """
+    v = np.asarray(v, float)
+    return spring_force(np.asarray(x, float), k1, k2, l) - c * v - ffmax * np.sign(v) + f
+
+
+def potential_energy(x, k1, k2, l):
+    """Energy [J] stored in the springs at x [m]: k1 (x - l)^2 / 2 above l, k2 x^2 / 2
+    below 0, none in the gap."""
+    x = np.asarray(x, float)
+    return (np.where(x > l, 0.5 * k1 * (x - l) ** 2, 0.0)
+            + np.where(x < 0.0, 0.5 * k2 * x * x, 0.0))
+
+
+def energy(params: Params, x, v):
+    """Kinetic plus spring energy [J] at (x [m], v [m/s])."""
+    return 0.5 * params.m * np.asarray(v, float) ** 2 + potential_energy(
+        x, params.k1, params.k2, params.l)
+
+
+def undamped_period(amplitude, m, k1, k2, l):
+    """The paper's eq. 8: the period [s] of the undamped, frictionless motion of
+    amplitude (x_max - x_min) / 2 [m], T = pi sqrt(m/k1) + pi sqrt(m/k2) + 2 l / vmax.
+
+    Energy conservation between the turning points gives k1 (x_max - l)^2 = k2 x_min^2
+    and vmax = sqrt(k1 / m) (x_max - l).  NaN where the amplitude does not reach both
+    springs (amplitude <= l / 2) or a spring is missing.
+    """
+    amplitude = np.asarray(amplitude, float)
+    if not (k1 > 0.0 and k2 > 0.0):
+        return np.full(amplitude.shape, np.nan)
+    r = math.sqrt(k1 / k2)
+    reach = (2.0 * amplitude - l) / (1.0 + r)  # x_max - l
+    with np.errstate(divide="ignore", invalid="ignore"):
+        period = (math.pi * math.sqrt(m / k1) + math.pi * math.sqrt(m / k2)
+                  + 2.0 * l / (math.sqrt(k1 / m) * reach))
+    return np.where(reach > 0.0, period, np.nan)
+
+
+def is_turning_point(event_kind):
+    """Which events are turning points of the cycle metrics (the start when the mass
+    moves off from rest, every velocity zero, every stick), by kind name."""
+    return np.isin(np.asarray(event_kind), TURNING_POINTS)

@@ -16,9 +16,10 @@ import string
 import numpy as np
 import xarray as xr
 
-from .grid import INPUT_INFO
+from ._names import label as _label
+from ._names import unit as _unit
 from .maps import MAP_DIM, MAP_VAR, period_map
-from .model import spring_force
+from .model import is_turning_point, net_force, spring_force, undamped_period
 
 LABELS = {"x": "x [m]", "v": "dx/dt [m/s]", "a": "d²x/dt² [m/s²]", "time": "t [s]"}
 #: How many events get a letter (the rest are marked without one).
@@ -31,11 +32,6 @@ def _axes(ax=None, **subplot_kw):
 
         _, ax = plt.subplots(figsize=(6.4, 4.4), **subplot_kw)
     return ax
-
-
-def _label(name: str) -> str:
-    unit, long_name = INPUT_INFO.get(name, ("", name))
-    return f"{name} [{unit}]" if unit else name
 
 
 def period_amplitude(ds: xr.Dataset, ax=None, *, along: str | None = None, eq8: bool = True):
@@ -59,7 +55,7 @@ def period_amplitude(ds: xr.Dataset, ax=None, *, along: str | None = None, eq8: 
     colours = _colours(len(values))
     for value, colour in zip(values, colours):
         line = pm.sel({along: value}) if along is not None else pm
-        label = f"{along} = {value:g} {INPUT_INFO[along][0]}" if along is not None else None
+        label = f"{along} = {value:g} {_unit(along)}" if along is not None else None
         ax.plot(amp, line.values, color=colour, lw=1.8, label=label)
         if eq8:
             _draw_eq8(ax, ds, along, value, amp, colour)
@@ -79,16 +75,10 @@ def _param(ds, name, along, value):
 
 def _draw_eq8(ax, ds, along, value, amp, colour):
     p = {n: _param(ds, n, along, value) for n in ("m", "k1", "k2", "l", "c", "ffmax")}
-    if not (p["c"] == 0 and p["ffmax"] == 0 and p["k1"] > 0 and p["k2"] > 0):
+    if not (p["c"] == 0 and p["ffmax"] == 0):
         return
-    # start at rest at x_max: k1 (x_max - l)^2 = k2 x_min^2, A = (x_max - x_min) / 2
-    r = np.sqrt(p["k1"] / p["k2"])
-    y = 2 * amp / (1 + r) - p["l"] / (1 + r)  # x_max - l
-    with np.errstate(divide="ignore", invalid="ignore"):
-        vmax = np.sqrt(p["k1"] / p["m"]) * y
-        t = (np.pi * np.sqrt(p["m"] / p["k1"]) + np.pi * np.sqrt(p["m"] / p["k2"])
-             + 2 * p["l"] / vmax)
-    ax.plot(amp[y > 0], t[y > 0], ls="--", color=colour, lw=1.0, alpha=0.9)
+    period = undamped_period(amp, p["m"], p["k1"], p["k2"], p["l"])
+    ax.plot(amp, period, ls="--", color=colour, lw=1.0, alpha=0.9)
 
 
 def _log_period_axis(ax):
@@ -195,7 +185,7 @@ def x_a_with_energy(ds: xr.Dataset, ax=None):
     ax = phase_plane(ds, ax, "x", "a")
     a = ds.attrs
     m, k1, k2, l = a["m"], a["k1"], a["k2"], a["l"]
-    turns = ds.event_x.values[np.isin(ds.event_kind.values, ["start_turn", "turn", "stick"])]
+    turns = ds.event_x.values[is_turning_point(ds.event_kind.values)]
     first_max = next((x for x in turns if x > l), None)
     first_min = next((x for x in turns if x < 0), None)
     for edge, x_turn, name, k in ((l, first_max, "E_S1", k1), (0.0, first_min, "E_S2", k2)):
@@ -228,8 +218,7 @@ def trajectory_3d(ds: xr.Dataset, ax=None, *, surface: bool = False):
     if surface:
         a = ds.attrs
         xg, vg = np.meshgrid(np.linspace(x.min(), x.max(), 40), np.linspace(v.min(), v.max(), 40))
-        ag = (spring_force(xg, a["k1"], a["k2"], a["l"]) - a["c"] * vg
-              - a["ffmax"] * np.sign(vg)) / a["m"]
+        ag = net_force(xg, vg, a["k1"], a["k2"], a["l"], a["c"], a["ffmax"]) / a["m"]
         ax.plot_wireframe(xg, vg, ag, rstride=3, cstride=3, color="C2", lw=0.5, alpha=0.45)
     ax.set_xlabel(LABELS["x"])
     ax.set_ylabel(LABELS["v"])
@@ -364,7 +353,7 @@ def period_image(ds: xr.Dataset, ax=None, *, along: str | None = None):
 def _fixed_title(ds: xr.Dataset) -> str:
     """The fixed model parameters of a response file, for a title."""
     names = [n for n in ("m", "k1", "k2", "l", "c", "ffmax", "f0", "omega") if n in ds.attrs]
-    return ", ".join(f"{n} = {ds.attrs[n]:.4g} {INPUT_INFO[n][0]}" for n in names)
+    return ", ".join(f"{n} = {ds.attrs[n]:.4g} {_unit(n)}" for n in names)
 
 
 def _response_lines(ds: xr.Dataset, along: str | None):
@@ -391,7 +380,7 @@ def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None):
     omega = sub[lead].values
     for value, colour in zip(values, _colours(len(values))):
         line = sub.sel({along: value}) if along is not None else sub
-        label = (f"{along} = {value:.4g} {INPUT_INFO[along][0]}" if along is not None
+        label = (f"{along} = {value:.4g} {_unit(along)}" if along is not None
                  else None)
         up, down = line.amplitude.sel(direction="up"), line.amplitude.sel(direction="down")
         ax.plot(omega, up.values, "-", color=colour, lw=1.6, marker=".", ms=4, label=label)

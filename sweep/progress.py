@@ -1,44 +1,49 @@
-"""A progress line on stderr: units of work (cases, steps) done, total, rate, time left."""
+"""Progress of long work as a tqdm bar: a line on a terminal, a widget in a notebook."""
 
 from __future__ import annotations
 
 import sys
-import time
 from typing import TextIO
+
+from tqdm.auto import tqdm
 
 
 class ProgressBar:
-    """Callable ``(done, total)`` that redraws one line at most every ``interval`` s."""
+    """Callable ``(done, total)`` that drives a tqdm bar (the ``progress`` argument of
+    ``sweep.run`` and ``sweep.frequency_response``).
 
-    def __init__(self, label: str = "sweep", stream: TextIO | None = None,
-                 interval: float = 0.2, width: int = 24, unit: str = "cases") -> None:
+    Parameters
+    ----------
+    label : str
+        Text before the bar.
+    unit : str
+        What is counted (cases, steps).
+    stream : file, optional
+        Where a terminal bar is drawn (standard error by default).
+    disable : bool or None
+        True: silent; None: silent unless ``stream`` is a terminal (the command line's
+        choice); False (default): always drawn.
+    """
+
+    def __init__(self, label: str = "sweep", unit: str = "cases",
+                 stream: TextIO | None = None, disable: bool | None = False) -> None:
         self.label = label
         self.unit = unit
         self.stream = sys.stderr if stream is None else stream
-        self.interval = interval
-        self.width = width
-        self.start = time.perf_counter()
-        self._last = -float("inf")
-        self._first = None  # (time, done) of the first report with work done
+        self.disable = disable
+        self._bar = None
 
     def __call__(self, done: int, total: int) -> None:
-        now = time.perf_counter()
-        if 0 < done < total and now - self._last < self.interval:
-            return
-        self._last = now
-        if self._first is None and done > 0:
-            self._first = (now, done)
-        t1, d1 = self._first or (self.start, 0)
-        # the rate since the first block: that one includes compiling the kernel
-        if now > t1 and done > d1:
-            rate = (done - d1) / (now - t1)
-        else:
-            rate = done / max(now - self.start, 1e-9)
-        left = (total - done) / rate if rate > 0 else float("inf")
-        filled = int(self.width * done / max(total, 1))
-        bar = "#" * filled + "-" * (self.width - filled)
-        self.stream.write(f"\r{self.label} [{bar}] {done}/{total} {self.unit}  "
-                          f"{rate:,.0f} {self.unit}/s  {left:5.1f} s left ")
+        if self._bar is None:
+            self._bar = tqdm(total=total, desc=self.label, unit=f" {self.unit}",
+                             file=self.stream, disable=self.disable, dynamic_ncols=True,
+                             mininterval=0.2)
+        self._bar.total = total
+        self._bar.update(done - self._bar.n)
         if done >= total:
-            self.stream.write("\n")
-        self.stream.flush()
+            self.close()
+
+    def close(self) -> None:
+        """End the bar (its line stays on a terminal)."""
+        if self._bar is not None:
+            self._bar.close()

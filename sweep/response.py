@@ -1,4 +1,5 @@
-"""Forced response: resonance curves by continuation, up and down in omega (issue 7).
+"""Forced response: resonance curves by continuation, up and down in omega
+(``docs/forced-response.md``).
 
 For each combination of the other swept inputs (a chain) the forcing frequency (or the
 forcing amplitude f0) is stepped up through its axis and then back down; each step starts from the steady
@@ -15,37 +16,20 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ._kernels.grid import CASE_COLUMNS
-from ._kernels.steady import N_STEADY, PERIOD_RATIO, continue_chains
+from ._kernels.record import V0, X0
+from ._kernels.steady import PERIOD_RATIO, continue_chains
 from ._kernels.steady import steady_state as _steady_state
-from .common import finite_float
-from .grid import (
-    INPUT_INFO, _case_table, _check_axes, _input_attrs, check_forcing, fixed_params,
-)
+from ._names import CASE_COLUMNS, INPUTS, RESPONSE_DEFAULTS, STEADY_OUTPUTS, attrs, units_summary
+from .blocks import threads as _threads
+from .cases import axis_coord, case_table, check_axes, check_forcing, fixed_params
+from .common import finite_float, model_record
 from .io import global_attrs
 from .model import Params
 from .simulate import simulate
 
-#: Outputs per step and direction: name -> (units, long name), in kernel order.
-STEADY_OUTPUTS: dict[str, tuple[str, str]] = {
-    "amplitude": ("m", "steady-state amplitude (max - min) / 2 of x over one response "
-                       "period"),
-    "x_max": ("m", "largest x over one response period"),
-    "x_min": ("m", "smallest x over one response period"),
-    "penetration_1": ("m", "largest penetration into spring 1 (x - l)"),
-    "penetration_2": ("m", "largest penetration into spring 2 (-x)"),
-    "period_ratio": ("1", "response period / forcing period (NaN: no steady state "
-                          "found)"),
-    "stick_fraction": ("1", "fraction of the response period spent stuck"),
-    "turns_per_period": ("1", "velocity zeros (turns and sticks) per forcing period"),
-    "periods_run": ("1", "forcing periods run at this step (transient included)"),
-}
 DIRECTIONS = ("up", "down")
 #: Axes that can be continued (the first axis of a response), in kernel order.
 CONTINUED = ("omega", "f0")
-#: Defaults of the ``[run]`` keys of a response.
-RESPONSE_DEFAULTS = {"transient": 20, "tolerance": 1e-8, "max_periods": 2000,
-                     "max_order": 8, "poincare": 32}
 
 Progress = Callable[[int, int], None]
 #: Continuation steps per call of the kernel (the unit of progress and interruption).
@@ -131,8 +115,8 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
     if lead == "f0" and "omega" not in others and fixed["omega"] <= 0.0:
         raise ValueError("omega must be > 0 [rad/s] in params when f0 is the continued axis")
     if others:
-        checked = _check_axes(others, fixed, "grid")
-        cases = _case_table(fixed, checked, "grid")
+        checked = check_axes(others, fixed, "grid")
+        cases = case_table(fixed, checked, "grid")
     else:
         checked = {}
         cases = np.array([[fixed[name] for name in CASE_COLUMNS]], dtype=float)
@@ -202,11 +186,10 @@ def steady_state(params: Params, x0: float = 0.0, v0: float = 0.0, *, dt: float 
     v0 = finite_float("v0", v0, "m/s")
     transient, tolerance, max_periods, max_order, poincare = _check_settings(
         transient, tolerance, max_periods, max_order, poincare)
-    out = np.full(N_STEADY, np.nan)
+    out = np.full(len(STEADY_OUTPUTS), np.nan)
     strobe = np.full((2, poincare), np.nan)
-    p = params
-    x, v, found = _steady_state(p.m, p.k1, p.k2, p.l, p.c, p.ffmax, p.f0, p.omega, x0, v0,
-                                transient, max_periods, tolerance, max_order, out, strobe)
+    x, v, found = _steady_state(model_record(params), x0, v0,
+                                (transient, max_periods, tolerance, max_order), out, strobe)
     periods = int(out[PERIOD_RATIO]) if found else max_order
     ds = simulate(params, x, v, t_end=periods * 2 * np.pi / params.omega, dt=dt)
     for j, (name, (unit, long_name)) in enumerate(STEADY_OUTPUTS.items()):
@@ -215,8 +198,8 @@ def steady_state(params: Params, x0: float = 0.0, v0: float = 0.0, *, dt: float 
         "units": "m", "long_name": "stroboscopic x of the steady state"})
     ds["steady_poincare_v"] = ("strobe", strobe[1], {
         "units": "m/s", "long_name": "stroboscopic v of the steady state"})
-    ds = ds.assign_coords(strobe=("strobe", np.arange(poincare), {
-        "units": "1", "long_name": "stroboscopic sample index"}))
+    ds = ds.assign_coords(strobe=("strobe", np.arange(poincare, dtype=np.int32),
+                                  attrs("strobe")))
     ds.attrs.update(steady_found=int(found), steady_x0=x0, steady_v0=v0,
                     transient=transient, tolerance=tolerance, max_periods=max_periods,
                     max_order=max_order,
@@ -245,32 +228,24 @@ def _continued_axis(name: str, values) -> np.ndarray:
 def _continuation(cases, steps, settings, poincare, threads=None, progress=None):
     """Every chain (row of ``cases``) through the steps up and then down: (out, strobe)
     of shapes (step, direction, chain, ...)."""
-    import numba
-
     n_chains, n_steps = cases.shape[0], steps.shape[1]
-    out = np.full((n_steps, 2, n_chains, N_STEADY), np.nan)
+    out = np.full((n_steps, 2, n_chains, len(STEADY_OUTPUTS)), np.nan)
     strobe = np.full((n_steps, 2, n_chains, 2, poincare), np.nan)
-    x_state = cases[:, CASE_COLUMNS.index("x0")].copy()
-    v_state = cases[:, CASE_COLUMNS.index("v0")].copy()
-    previous = numba.get_num_threads()
-    if threads is not None:
-        numba.set_num_threads(_whole("threads", threads, 1))
-    try:
+    state = np.ascontiguousarray(cases[:, [X0, V0]].T)
+    with _threads(None if threads is None else _whole("threads", threads, 1)):
         done, total = 0, 2 * n_steps
         for d in range(2):
             order = np.arange(n_steps) if d == 0 else np.arange(n_steps - 1, -1, -1)
             for block in np.array_split(order, max(1, round(n_steps / STEPS_PER_BLOCK))):
-                block_out = np.full((block.size, n_chains, N_STEADY), np.nan)
+                block_out = np.full((block.size, n_chains, len(STEADY_OUTPUTS)), np.nan)
                 block_strobe = np.full((block.size, n_chains, 2, poincare), np.nan)
-                continue_chains(cases, steps[0, block], steps[1, block], x_state, v_state,
-                                *settings, block_out, block_strobe)
+                continue_chains(cases, np.ascontiguousarray(steps[:, block]), state,
+                                settings, block_out, block_strobe)
                 out[block, d] = block_out
                 strobe[block, d] = block_strobe
                 done += block.size
                 if progress is not None:
                     progress(done, total)
-    finally:
-        numba.set_num_threads(previous)
     return out, strobe
 
 
@@ -292,12 +267,12 @@ def _dataset(results, lead, values, others, fixed, settings) -> xr.Dataset:
                                    "section), oldest first"})
     data["poincare_v"] = ((*dims, "strobe"), points[..., 1, :], {
         "units": "m/s", "long_name": "stroboscopic v at t = n 2 pi / omega"})
-    coords: dict[str, Any] = {lead: (lead, values, _input_attrs(lead))}
-    coords |= {name: (name, v, _input_attrs(name)) for name, v in others.items()}
+    coords: dict[str, Any] = {lead: axis_coord(lead, values)}
+    coords |= {name: axis_coord(name, v) for name, v in others.items()}
     coords["direction"] = ("direction", np.array(DIRECTIONS, dtype=object), {
         "units": "1", "long_name": f"direction of the continuation in {lead}"})
-    coords["strobe"] = ("strobe", np.arange(points.shape[-1]), {
-        "units": "1", "long_name": "stroboscopic sample index"})
+    coords["strobe"] = ("strobe", np.arange(points.shape[-1], dtype=np.int32),
+                        attrs("strobe"))
     ds = xr.Dataset(data, coords=coords)
     ds.attrs.update(global_attrs("response"))
     ds.attrs.update({k: v for k, v in fixed.items() if k not in others and k != lead})
@@ -306,6 +281,6 @@ def _dataset(results, lead, values, others, fixed, settings) -> xr.Dataset:
         swept=" ".join([lead, *others]), method="exact",
         continuation=f"{lead} up, then down; each step starts from the previous steady "
                      "state",
-        units_of_parameters="; ".join(f"{n} [{u}]" for n, (u, _) in INPUT_INFO.items()),
+        units_of_parameters=units_summary(INPUTS),
     )
     return ds

@@ -1,4 +1,4 @@
-"""One run of the oscillator as an ``xarray.Dataset`` (GUIDE sections 2 to 4)."""
+"""One run of the oscillator as an ``xarray.Dataset`` (``docs/design.md``, "File kinds")."""
 
 from __future__ import annotations
 
@@ -7,13 +7,13 @@ import warnings
 import numpy as np
 import xarray as xr
 
-from ._kernels.drive import run_exact, run_rk4
-from ._kernels.events import RK4
-from ._names import EVENT_KINDS
-from .common import METHODS, check_time_grid, event_bound, finite_float, sample_count
+from ._kernels.drive import LOG_KIND, LOG_T, LOG_V, LOG_X, run
+from ._kernels.record import TimeGrid
+from ._names import EVENT_KINDS, HISTORY, PARAMETERS, RUN_DEFAULTS, TIME_UNITS, attrs, units_summary
+from .common import METHODS, check_time_grid, event_bound, finite_float, model_record
 from .io import global_attrs
 from .metrics import cycle_dataset
-from .model import PARAMETER_INFO, Params
+from .model import Params
 
 #: Largest time history ``simulate`` stores by default [bytes] (x, v, a and time).
 MAX_HISTORY_BYTES = 2 * 1024**3
@@ -21,29 +21,22 @@ MAX_HISTORY_BYTES = 2 * 1024**3
 OUTPUTS = ("full", "events")
 
 
-def run_kernel(params: Params, x0: float, v0: float, t_end: float, dt: float,
-               n_regular: int, n_out: int, method_code: int, store: bool,
-               max_maxima: int = 2**62):
-    """Call a driver kernel; returns (samples or None, events, status, rest, flag)."""
-    size = n_out if store else 0
-    xs, vs, acc = np.empty(size), np.empty(size), np.empty(size)
-    p = params
-    common = (p.m, p.k1, p.k2, p.l, p.c, p.ffmax, p.f0, p.omega, x0, v0, t_end, dt,
-              n_regular)
-    limits = (event_bound(params, t_end), max_maxima)
-    if method_code == RK4:
-        out = run_rk4(*common, n_out, xs, vs, acc, *limits)
-    else:
-        out = run_exact(*common, xs, vs, acc, *limits)
-    log, n_ev, status, rest_t, rest_x, limit_hit = out
-    ev_t, ev_kind, ev_x, ev_v, ev_dir = (row[:n_ev].copy() for row in log)
-    events = (ev_t, ev_kind.astype(np.int8), ev_x, ev_v, ev_dir.astype(np.int8))
-    samples = (xs, vs, acc) if store else None
-    return samples, events, int(status), float(rest_t), float(rest_x), bool(limit_hit)
+def run_kernel(params: Params, x0: float, v0: float, grid: TimeGrid, method_code: int,
+               store: bool, max_maxima: int = 2**62):
+    """Call the driver kernel; returns (samples or None, event log, status, rest time,
+    rest position, event limit hit)."""
+    size = grid.n_out if store else 0
+    samples = (np.empty(size), np.empty(size), np.empty(size))
+    limits = (event_bound(params, grid.t_end), max_maxima)
+    log, n_ev, status, rest_t, rest_x, limit_hit = run(
+        method_code, model_record(params), float(x0), float(v0), grid, samples, limits)
+    return (samples if store else None, log[:, :n_ev].copy(), int(status), float(rest_t),
+            float(rest_x), bool(limit_hit))
 
 
-def simulate(params: Params, x0: float, v0: float = 0.0, t_end: float = 30.0,
-             dt: float = 1e-3, method: str = "exact", output: str = "full",
+def simulate(params: Params, x0: float, v0: float = RUN_DEFAULTS["v0"],
+             t_end: float = RUN_DEFAULTS["t_end"], dt: float = RUN_DEFAULTS["dt"],
+             method: str = RUN_DEFAULTS["method"], output: str = "full",
              max_bytes: int = MAX_HISTORY_BYTES) -> xr.Dataset:
     """Simulate from (x0, v0) on the fixed grid t_k = k dt: free vibration, or forced
     by f0 cos(omega t) when params.f0 > 0.
@@ -80,7 +73,7 @@ def simulate(params: Params, x0: float, v0: float = 0.0, t_end: float = 30.0,
         ``event_v`` on ``event`` (the paper's points A, B, C, D are crossings and
         turns); per-cycle ``period``, ``amplitude``, ``x_max``, ``x_min`` on ``cycle``;
         ``n_cycles``, ``rest_time``, ``rest_position`` and ``status``; the parameters,
-        stepper, dt and version as attributes (GUIDE section 4).
+        stepper, dt and version as attributes (``docs/design.md``).
     """
     if not isinstance(params, Params):
         raise ValueError(f"params must be a sweep.Params, got {type(params).__name__}")
@@ -88,8 +81,8 @@ def simulate(params: Params, x0: float, v0: float = 0.0, t_end: float = 30.0,
     v0 = finite_float("v0", v0, "m/s")
     if output not in OUTPUTS:
         raise ValueError(f"output must be one of {OUTPUTS}, got {output!r}")
-    t_end, dt, n_regular = check_time_grid(params, t_end, dt, method)
-    n_out = sample_count(t_end, dt, n_regular)
+    grid = check_time_grid(params, t_end, dt, method)
+    t_end, dt, n_out = grid.t_end, grid.dt, grid.n_out
     store = output == "full"
     size = 4 * 8 * n_out
     if store and size > max_bytes:
@@ -100,17 +93,17 @@ def simulate(params: Params, x0: float, v0: float = 0.0, t_end: float = 30.0,
             "events and cycle metrics only, or a larger dt"
         )
     code = METHODS[method][0]
-    samples, events, status, rest_t, rest_x, limit_hit = run_kernel(
-        params, x0, v0, t_end, dt, n_regular, n_out, code, store)
+    samples, log, status, rest_t, rest_x, limit_hit = run_kernel(params, x0, v0, grid, code,
+                                                                 store)
     if limit_hit:
         warnings.warn(
             f"the run was stopped at the event bound {event_bound(params, t_end)} "
             f"before t_end = {t_end} s (event chatter?)", RuntimeWarning, stacklevel=2)
-    parts = [cycle_dataset(*events, l=params.l, status=status, rest_time=rest_t,
-                           rest_position=rest_x), _event_dataset(*events)]
+    parts = [cycle_dataset(log, l=params.l, status=status, rest_time=rest_t,
+                           rest_position=rest_x), _event_dataset(log)]
     if samples is not None:
         time = np.arange(n_out) * dt
-        time[n_regular:] = t_end
+        time[grid.n_regular:] = t_end
         parts.append(_history_dataset(time, *samples))
     ds = xr.merge(parts, combine_attrs="override", join="exact", compat="no_conflicts")
     ds.attrs.update(global_attrs("simulation"))
@@ -121,37 +114,35 @@ def simulate(params: Params, x0: float, v0: float = 0.0, t_end: float = 30.0,
 
 def run_attrs(params: Params, *, t_end: float, dt: float, method: str) -> dict:
     """Attributes recording the fixed parameters and the run settings."""
-    attrs = {name: value for name, value in params.as_dict().items()}
-    attrs.update(
+    return params.as_dict() | dict(
         t_end=t_end, dt=dt, method=method,
         time_grid="t_k = k dt; t_end is the last sample when dt does not divide it",
-        units_of_parameters="; ".join(f"{n} [{u}]" for n, (u, _) in PARAMETER_INFO.items()),
+        units_of_parameters=units_summary(PARAMETERS),
     )
-    return attrs
 
 
 def _history_dataset(time, x, v, a) -> xr.Dataset:
-    return xr.Dataset(
-        {
-            "x": ("time", x, {"units": "m", "long_name": "displacement"}),
-            "v": ("time", v, {"units": "m/s", "long_name": "velocity"}),
-            "a": ("time", a, {"units": "m/s2", "long_name": "acceleration"}),
-        },
-        coords={"time": ("time", time, {"units": "s", "long_name": "time"})},
-    )
+    data = {name: ("time", values, attrs(name)) for name, values in zip(HISTORY, (x, v, a))}
+    return xr.Dataset(data, coords={"time": ("time", time, TIME_ATTRS)})
 
 
-def _event_dataset(ev_t, ev_kind, ev_x, ev_v, ev_dir) -> xr.Dataset:
-    kinds = np.array([EVENT_KINDS[k] for k in ev_kind], dtype=object)
+#: CF attributes of the time coordinate.
+TIME_ATTRS = {"units": TIME_UNITS, "long_name": "time since the start of the run",
+              "standard_name": "time", "calendar": "proleptic_gregorian"}
+
+
+def _event_dataset(log) -> xr.Dataset:
+    kinds = np.array([EVENT_KINDS[int(k)] for k in log[LOG_KIND]], dtype=object)
     return xr.Dataset(
         {
-            "event_time": ("event", ev_t, {"units": "s", "long_name": "time of event"}),
+            "event_time": ("event", log[LOG_T], {"units": "s", "long_name": "time of event"}),
             "event_kind": ("event", kinds, {
-                "units": "1", "long_name": "kind of event",
-                "flag_meanings": " ".join(EVENT_KINDS)}),
-            "event_x": ("event", ev_x, {"units": "m", "long_name": "displacement at event"}),
-            "event_v": ("event", ev_v, {"units": "m/s", "long_name": "velocity at event"}),
+                "units": "1", "long_name": "kind of event: " + ", ".join(EVENT_KINDS)}),
+            "event_x": ("event", log[LOG_X], {"units": "m",
+                                              "long_name": "displacement at event"}),
+            "event_v": ("event", log[LOG_V], {"units": "m/s",
+                                              "long_name": "velocity at event"}),
         },
-        coords={"event": ("event", np.arange(len(ev_t)),
-                          {"units": "1", "long_name": "event index"})},
+        coords={"event": ("event", np.arange(log.shape[1], dtype=np.int32),
+                          attrs("event"))},
     )

@@ -4,7 +4,7 @@ from pathlib import Path
 
 import pytest
 
-#: A copy of shared/reference/cases.json (independent closed-form event-driven solver,
+#: Reference cases (``tests/data/README.md``: an independent closed-form event-driven solver,
 #: cross-checked against scipy and mpmath; see its "description").
 REFERENCE = Path(__file__).resolve().parent / "data" / "cases.json"
 

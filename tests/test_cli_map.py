@@ -11,8 +11,10 @@ import numpy as np
 import pytest
 import xarray as xr
 
+from helpers import read_terminal, run_on_terminal
 from sweep import config
 from sweep.cli import main
+from sweep.io import open_file
 
 
 def run_cli(*args, cwd=None):
@@ -40,8 +42,13 @@ def test_map_from_a_toml_file(tmp_path):
     out = tmp_path / "map.nc"
     res = run_cli("map", str(cfg), "-o", str(out))
     assert res.returncode == 0, res.stderr
-    assert "cases/s" in res.stderr and "24/24 cases" in res.stderr  # the progress bar
-    with xr.open_dataset(out) as ds:
+    assert "cases/s" not in res.stderr  # no progress bar when stderr is not a terminal
+    proc, terminal = run_on_terminal([sys.executable, "-m", "sweep.cli", "map", str(cfg),
+                                      "-o", str(out)])
+    shown = read_terminal(terminal)
+    assert proc.wait(timeout=600) == 0
+    assert "cases/s" in shown and "24/24" in shown and "sweep map" in shown  # the bar
+    with open_file(out) as ds:
         assert ds.attrs["kind"] == "sweep" and ds.attrs["c"] == 0.3
         assert list(ds.period.dims) == ["x0", "l", "cycle"]
         assert ds.sizes["x0"] == 12 and ds.attrs["max_cycles"] == 20
@@ -57,7 +64,7 @@ def test_flags_override_the_file_and_quiet_is_quiet(tmp_path):
                   "--dt", "0.01", "--quiet", "-o", str(out))
     assert res.returncode == 0, res.stderr
     assert "cases/s" not in res.stderr
-    with xr.open_dataset(out) as ds:
+    with open_file(out) as ds:
         assert ds.attrs["c"] == 0.1 and ds.attrs["t_end"] == 12 and ds.attrs["method"] == "rk4"
         assert ds.attrs["stepping"].startswith("fixed steps")
 
@@ -67,7 +74,7 @@ def test_cases_table_gives_a_case_dimension(tmp_path):
     cfg.write_text("[cases]\nx0 = [3.0, 2.5]\nffmax = [0.0, 0.9]\n[run]\nt_end = 30.0\n")
     out = tmp_path / "cases.nc"
     assert main(["map", str(cfg), "--quiet", "-o", str(out)]) == 0
-    with xr.open_dataset(out) as ds:
+    with open_file(out) as ds:
         assert ds.period.dims == ("case", "cycle")
         assert ds.period.values[0, 0] == pytest.approx(math.pi + 0.5, rel=1e-12)
         assert list(ds.status.values) == ["moving", "stuck"]
@@ -76,7 +83,7 @@ def test_cases_table_gives_a_case_dimension(tmp_path):
 def test_bare_map_runs_the_built_in_default(tmp_path):
     res = run_cli("map", "-o", "map.nc", cwd=tmp_path)
     assert res.returncode == 0, res.stderr
-    with xr.open_dataset(tmp_path / "map.nc") as ds:
+    with open_file(tmp_path / "map.nc") as ds:
         assert ds.sizes["x0"] == 200 and list(ds.l.values) == [0.0, 0.5, 1.0, 2.0]
 
 
@@ -124,18 +131,14 @@ def test_an_interrupted_sweep_leaves_no_file(tmp_path, sig):
     cfg.write_text("[sweep]\nx0 = {start = 1.5, stop = 5.0, num = 2000}\n"
                    "[run]\nt_end = 100.0\ndt = 1e-4\nmethod = 'rk4'\n")
     out = tmp_path / "long.nc"
-    proc = subprocess.Popen([sys.executable, "-m", "sweep.cli", "map", str(cfg), "-o",
-                             str(out), "--threads", "1"], stderr=subprocess.PIPE, text=True)
-    # wait for the first progress report after a block: the sweep is under way
-    deadline = time.time() + 120
-    buf = ""
-    while time.time() < deadline and proc.poll() is None and "] 0/2000 cases" not in buf:
-        buf += proc.stderr.read(1)
-    assert "] 0/2000 cases" in buf
+    proc, terminal = run_on_terminal([sys.executable, "-m", "sweep.cli", "map", str(cfg),
+                                      "-o", str(out), "--threads", "1"])
+    # wait for the progress bar: the sweep is under way
+    assert "0/2000" in read_terminal(terminal, until="0/2000", timeout=120)
     time.sleep(1.0)
     proc.send_signal(sig)
-    _, err = proc.communicate(timeout=120)
-    assert proc.returncode != 0
+    err = read_terminal(terminal, timeout=120)
+    assert proc.wait(timeout=120) != 0
     assert "interrupted" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml"]
 
@@ -148,5 +151,8 @@ def test_map_on_a_local_cluster_equals_the_local_run(tmp_path):
     assert main(["map", str(cfg), "--quiet", "-o", str(local)]) == 0
     res = run_cli("map", str(cfg), "--quiet", "--local-cluster", "-o", str(dask))
     assert res.returncode == 0, res.stderr
-    with xr.open_dataset(local) as a, xr.open_dataset(dask) as b:
+    with open_file(local) as a, open_file(dask) as b:
+        # the same but for the history, which records each command
+        assert "--local-cluster" in b.attrs.pop("history")
+        assert "--local-cluster" not in a.attrs.pop("history")
         xr.testing.assert_identical(a.load(), b.load())

@@ -10,7 +10,7 @@ import xarray as xr
 
 from sweep import Params, __version__, simulate
 from sweep.cli import main
-from sweep.io import read_netcdf, write_netcdf
+from sweep.io import open_file, read_netcdf, write_netcdf
 
 
 def run_cli(*args):
@@ -26,7 +26,7 @@ def test_version():
 def test_bare_simulate_writes_the_papers_first_case(tmp_path):
     path = tmp_path / "run.nc"
     assert main(["simulate", "-o", str(path)]) == 0
-    ds = xr.open_dataset(path, engine="netcdf4")
+    ds = open_file(path)
     assert ds.attrs["kind"] == "simulation" and ds.attrs["source"].startswith("gapvib")
     for name in ("m", "k1", "k2", "l", "c", "ffmax", "x0", "v0", "t_end", "dt"):
         assert name in ds.attrs
@@ -43,8 +43,9 @@ def test_bare_simulate_writes_the_papers_first_case(tmp_path):
 def test_round_trip_is_whole(tmp_path):
     ds = simulate(Params(ffmax=0.9), 3.0)
     path = write_netcdf(ds, tmp_path / "c.nc")
-    back = read_netcdf(path)
-    xr.testing.assert_identical(back.load(), ds)
+    back = read_netcdf(path).load()
+    assert back.attrs.pop("history").startswith("20")  # when and by what it was written
+    xr.testing.assert_identical(back, ds)
 
 
 def test_flags_reach_the_model(tmp_path):
@@ -52,7 +53,7 @@ def test_flags_reach_the_model(tmp_path):
     code = main(["simulate", "--c", "0.3", "--x0", "2.5", "--t-end", "10", "--dt", "0.01",
                  "--method", "rk4", "-o", str(path)])
     assert code == 0
-    ds = xr.open_dataset(path)
+    ds = open_file(path)
     assert ds.attrs["c"] == 0.3 and ds.attrs["method"] == "rk4" and ds.sizes["time"] == 1001
     assert ds.x.values[0] == 2.5
     ds.close()
@@ -88,7 +89,7 @@ def test_a_run_too_long_to_store_can_give_its_events_only(tmp_path):
     code = main(["simulate", "--x0", "1.000001", "--t-end", "3.5e6", "--events-only",
                  "-o", str(path)])
     assert code == 0
-    ds = xr.open_dataset(path)
+    ds = open_file(path)
     assert "time" not in ds.dims and ds.sizes["event"] == 21
     assert int(ds.n_cycles) == 3
     # graze: period ~ 1e6 + pi, eq. 8 with vmax = 2e-6

@@ -10,12 +10,13 @@ import math
 import numpy as np
 import pytest
 from baselines import _release, scipy_forced
+from helpers import region
 from scipy.integrate import solve_ivp
 
 from sweep import Params, simulate
 from sweep._kernels.events import EXACT, forced_velocity_zero
 from sweep._kernels.regions import (
-    CRITICAL, DUHAMEL, FREE, OVER, PARTICULAR, UNDER, closed_form, make_region,
+    CRITICAL, DUHAMEL, FREE, OVER, PARTICULAR, UNDER, closed_form,
 )
 
 X0, V0 = 0.4, -0.3
@@ -41,7 +42,7 @@ def _scipy_region(k, xo, s, m, c, ffmax, f0, omega, phase, t):
     ((4.0, 0.0, 1.0, 2.0, 0.1, 0.3, 2.0, 1.4142135, 0.1), UNDER, DUHAMEL),
 ])
 def test_forced_closed_form_matches_a_tight_scipy_solution(args, regime, forced):
-    r = make_region(*args)
+    r = region(*args)
     assert (r.regime, r.forced) == (regime, forced)
     for t in (0.01, 0.7, 3.0, 11.0):
         x, v = closed_form(r, X0, V0, t)
@@ -52,7 +53,7 @@ def test_forced_closed_form_matches_a_tight_scipy_solution(args, regime, forced)
 
 def test_undamped_resonance_is_exact_and_the_limit_of_nearby_frequencies():
     w, force, phase, y0, v0 = 2.0, 1.0, 0.3, 0.5, -0.2
-    r = make_region(4.0, 1.0, 1.0, 1.0, 0.0, 0.0, force, w, phase)
+    r = region(4.0, 1.0, 1.0, 1.0, 0.0, 0.0, force, w, phase)
     for t in (0.5, 5.0, 50.0):
         # y'' + w^2 y = F cos(w t + phase): y_p = F t sin(w t + phase) / (2 w)
         y = (y0 * math.cos(w * t) + (v0 - force * math.sin(phase) / (2 * w)) / w
@@ -62,7 +63,7 @@ def test_undamped_resonance_is_exact_and_the_limit_of_nearby_frequencies():
     x_res, v_res = closed_form(r, 1.5, -0.2, 10.0)
     errors = []
     for detune in (1e-3, 1e-5, 1e-7):
-        near = make_region(4.0, 1.0, 1.0, 1.0, 0.0, 0.0, force, w * (1 + detune), phase)
+        near = region(4.0, 1.0, 1.0, 1.0, 0.0, 0.0, force, w * (1 + detune), phase)
         x, v = closed_form(near, 1.5, -0.2, 10.0)
         errors.append(max(abs(x - x_res), abs(v - v_res)))
     # continuous through resonance: the difference shrinks in proportion to the detuning
@@ -74,7 +75,7 @@ def test_a_velocity_zero_grazed_between_sub_interval_ends_is_found():
     # free region, c = ffmax = 0: v = v0 + (f0 / m w) (sin(phase + w t) - sin(phase)),
     # whose minimum v0 - (f0 / m w)(1 + sin phase) is set just below or above zero
     m, f0, w, phase = 1.0, 1.0, 1.0, 0.3
-    r = make_region(0.0, 0.0, 1.0, m, 0.0, 0.0, f0, w, phase)
+    r = region(0.0, 0.0, 1.0, m, 0.0, 0.0, f0, w, phase)
     reach = (f0 / (m * w)) * (1 + math.sin(phase))
     eps = 1e-9
     t_v = forced_velocity_zero(EXACT, r, 0.0, reach * (1 - eps), 2 * math.pi / w)

@@ -1,6 +1,7 @@
-"""GUIDE section 2's hard cases, for both steppers: each with the property it must keep.
+"""The hard cases (``docs/hard-cases.md``), for both steppers: each with the property it
+must keep.
 
-Cases also in shared/reference/cases.json (grazing with friction, threshold stick, l = 0,
+Cases also in ``tests/data/cases.json`` (grazing with friction, threshold stick, l = 0,
 critical and over-damped contact, starts on the gap edge) are checked against it in
 test_reference_cases.py; here are the outcomes and invariants, and the cases it lacks.
 """
@@ -12,15 +13,13 @@ import pytest
 
 from baselines import scipy_events
 from sweep import Params, simulate
-from sweep._kernels.drive import _REANCHOR, run_exact, run_rk4
+from sweep._kernels.drive import _REANCHOR, LOG_KIND, run
+from sweep._kernels.events import END, EXACT, RK4
+from sweep._names import EVENT_KINDS
+from sweep.common import check_time_grid, model_record
+from sweep.model import energy, is_turning_point
 
 METHODS = ["exact", "rk4"]
-
-
-def energy(p, x, v):
-    x = np.asarray(x)
-    pot = np.where(x > p.l, 0.5 * p.k1 * (x - p.l) ** 2, 0.0)
-    return 0.5 * p.m * np.asarray(v) ** 2 + pot + np.where(x < 0, 0.5 * p.k2 * x**2, 0.0)
 
 
 def kinds(ds):
@@ -226,7 +225,7 @@ def test_mass_other_than_one_with_damping_and_friction_against_scipy(method):
     p = Params(m=0.3, k1=2.0, k2=5.0, l=0.4, c=0.05, ffmax=0.1)
     ref, final = scipy_events(p.m, p.k1, p.k2, p.l, p.c, p.ffmax, 2.0, 0.0, 20.0)
     ds = simulate(p, 2.0, t_end=20.0, dt=1e-3, method=method)
-    turning = np.isin(ds.event_kind.values, ["start_turn", "turn", "stick"])
+    turning = is_turning_point(ds.event_kind.values)
     assert turning.sum() == len(ref)
     np.testing.assert_allclose(ds.event_time.values[turning], [q[0] for q in ref],
                                atol=1e-9 if method == "exact" else 1e-7)
@@ -240,14 +239,42 @@ def test_many_events_per_step_with_a_coarse_grid():
     assert_finite(ds)
 
 
-@pytest.mark.parametrize("driver", [run_exact, run_rk4])
-def test_the_event_bound_stops_a_run_and_says_so(driver):
-    empty = np.empty(0)
-    args = (1.0, 4.0, 4.0, 1.0, 0.0, 0.0, 0.0, 0.0, 3.0, 0.0, 1000.0, 1e-3, 1000001)
-    if driver is run_rk4:
-        args = args + (1000001,)
-    log, n_ev, status, _, _, limit_hit = driver(*args, empty, empty, empty, 10, 2**62)
-    assert limit_hit and n_ev <= 11
+@pytest.mark.parametrize("stored", [False, True])
+def test_the_event_bound_stops_both_steppers_alike_and_says_so(stored):
+    p = Params()
+    grid = check_time_grid(p, 100.0, 1e-3, "rk4")
+    logs = {}
+    for method in (EXACT, RK4):
+        size = grid.n_out if stored else 0
+        samples = (np.empty(size), np.empty(size), np.empty(size))
+        log, n_ev, status, _, _, limit_hit = run(method, model_record(p), 3.0, 0.0, grid,
+                                                 samples, (10, 2**62))
+        assert limit_hit and n_ev == 11 and log[LOG_KIND, n_ev - 1] == END
+        logs[method] = log[:, :n_ev]
+        if stored:  # samples up to the stop, none after it
+            t_stop = log[0, n_ev - 1]
+            k = int(np.ceil(t_stop / grid.dt))
+            assert np.isfinite(samples[0][:k - 1]).all() and np.isnan(samples[0][k + 1:]).all()
+    np.testing.assert_array_equal(logs[EXACT][LOG_KIND], logs[RK4][LOG_KIND])
+    np.testing.assert_allclose(logs[EXACT][0], logs[RK4][0], atol=1e-9)
+
+
+@pytest.mark.parametrize("params, x0", [
+    (Params(), 3.0), (Params(c=0.3), 3.0), (Params(ffmax=0.9), 3.0),
+    (Params(c=0.01), 0.5), (Params(k2=0.0, c=0.0), -0.5),
+    (Params(c=0.1, ffmax=0.3, f0=1.0, omega=1.7), 0.0),
+    (Params(k1=4, k2=4, l=0.5, ffmax=0.7, f0=1.0, omega=0.5), 0.2),
+])
+def test_both_steppers_give_the_same_events_and_ends(params, x0):
+    # one driver: the same event kinds in the same order, the same end and status, the
+    # times within each stepper's accuracy (rk4 at dt = 1e-3: about 1e-9 s here)
+    ex = simulate(params, x0, t_end=40.0, dt=1e-3, method="exact")
+    rk = simulate(params, x0, t_end=40.0, dt=1e-3, method="rk4")
+    assert ex.event_kind.values.tolist() == rk.event_kind.values.tolist()
+    assert ex.status.item() == rk.status.item()
+    np.testing.assert_allclose(ex.event_time.values, rk.event_time.values, atol=1e-7)
+    np.testing.assert_allclose(ex.x.values, rk.x.values, atol=1e-6)
+    assert set(ex.event_kind.values) <= set(EVENT_KINDS)
 
 
 @pytest.mark.parametrize("method", METHODS)

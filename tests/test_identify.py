@@ -1,4 +1,4 @@
-"""Identification on data made by the simulator from known parameters (GUIDE section 6).
+"""Identification on data made by the simulator from known parameters (``docs/design.md``, "Identification").
 
 Every record is sampled at dt = 1e-3 s over t in [0, 30] s (the coverage test: 5 s),
 with fixed seeds; the fit never sees its own output.
@@ -16,6 +16,7 @@ import xarray as xr
 import identify
 from identify.design import regressors
 from sweep import Params, simulate
+from sweep.io import open_file
 from sweep.model import spring_force
 
 # name: (params, x0 in the data's coordinates, gap position)
@@ -230,7 +231,7 @@ def test_cli_on_a_simulation_file_with_renamed_columns(tmp_path):
     fit = json.loads(out.read_text())
     assert fit["m"] == 2.0 and fit["c"]["value"] == pytest.approx(0.3, rel=1e-6)
     csv = tmp_path / "renamed.csv"
-    with xr.open_dataset(sim) as ds:
+    with open_file(sim) as ds:
         np.savetxt(csv, np.column_stack([ds.time, ds.x, ds.a]), delimiter=",",
                    header="time_s,disp,acc", comments="")
     res = run_cli(str(csv), "-o", str(out), "--time-col", "time_s", "--x-col", "disp",

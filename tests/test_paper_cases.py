@@ -7,6 +7,7 @@ import pytest
 
 from baselines import scipy_events
 from sweep import Params, simulate
+from sweep.model import energy, is_turning_point
 
 CASE_A = Params()  # m = 1, k1 = k2 = 4, l = 1, c = ffmax = 0
 CASE_B = Params(c=0.3)
@@ -14,17 +15,9 @@ CASE_C = Params(ffmax=0.9)
 PERIOD_A = math.pi + 0.5  # eq. 8 with vmax = 4
 
 
-def energy(p, x, v):
-    """Kinetic plus spring energy [J]."""
-    x = np.asarray(x)
-    pot = np.where(x > p.l, 0.5 * p.k1 * (x - p.l) ** 2, 0.0)
-    pot = pot + np.where(x < 0, 0.5 * p.k2 * x**2, 0.0)
-    return 0.5 * p.m * np.asarray(v) ** 2 + pot
-
-
 def turning_points(ds):
     kinds = ds.event_kind.values
-    mask = np.isin(kinds, ["start_turn", "turn", "stick"])
+    mask = is_turning_point(kinds)
     return ds.event_time.values[mask], ds.event_x.values[mask]
 
 

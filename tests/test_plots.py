@@ -15,7 +15,7 @@ import pytest  # noqa: E402
 import xarray as xr  # noqa: E402
 
 from sweep import Params, plot, run, simulate  # noqa: E402
-from sweep.io import write_netcdf  # noqa: E402
+from sweep.io import open_file, write_netcdf  # noqa: E402
 from sweep.maps import with_period_map  # noqa: E402
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
@@ -86,7 +86,7 @@ def test_animation_gif(tmp_path, case_c):
 
 @pytest.mark.parametrize("draw", ["period_amplitude", "period_image"])
 def test_maps(tmp_path, sweep_file, draw):
-    with xr.open_dataset(sweep_file) as ds:
+    with open_file(sweep_file) as ds:
         ax = getattr(plot, draw)(ds, along="c")
     ax.figure.savefig(tmp_path / "m.png")
     plt.close(ax.figure)
@@ -142,3 +142,21 @@ def test_walkthrough_runs_to_the_end(tmp_path, monkeypatch):
     for name in ("case_c_history.png", "case_c_trajectories.png", "map.png", "fit.png"):
         assert_image(tmp_path / name)
     assert (tmp_path / "map.nc").is_file()
+
+
+def test_walkthrough_runs_as_a_notebook_in_a_jupyter_kernel(tmp_path, monkeypatch):
+    jupytext = pytest.importorskip("jupytext")
+    nbclient = pytest.importorskip("nbclient")
+    notebook = jupytext.read(SCRIPTS / "walkthrough.py")
+    assert sum(cell.cell_type == "code" for cell in notebook.cells) >= 4
+    monkeypatch.setenv("WALKTHROUGH_OUT", str(tmp_path))
+    client = nbclient.NotebookClient(notebook, timeout=600, kernel_name="python3",
+                                     resources={"metadata": {"path": str(tmp_path)}})
+    client.execute()
+    outputs = [o for cell in notebook.cells if cell.cell_type == "code"
+               for o in cell.get("outputs", [])]
+    assert not [o for o in outputs if o.get("output_type") == "error"]
+    printed = "".join(o.get("text", "") for o in outputs if o.get("name") == "stdout")
+    assert "stuck at t =" in printed and "95 % interval" in printed
+    for name in ("case_c_history.png", "case_c_trajectories.png", "map.png", "fit.png"):
+        assert_image(tmp_path / name)

@@ -7,17 +7,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from sweep import Params, simulate
-from sweep.model import spring_force
+from sweep._names import STATUSES
+from sweep.model import energy, is_turning_point, spring_force
 
 positive = st.floats(0.2, 5.0)
 stiffness = st.one_of(st.just(0.0), st.floats(0.5, 50.0))
 nonneg = st.one_of(st.just(0.0), st.floats(0.01, 2.0))
-
-
-def energy(p, x, v):
-    x = np.asarray(x)
-    pot = np.where(x > p.l, 0.5 * p.k1 * (x - p.l) ** 2, 0.0)
-    return 0.5 * p.m * np.asarray(v) ** 2 + pot + np.where(x < 0, 0.5 * p.k2 * x**2, 0.0)
 
 
 @settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
@@ -30,7 +25,7 @@ def test_runs_keep_their_invariants(m, k1, k2, l, c, ffmax, x0, v0):
     kinds = ds.event_kind.values.tolist()
     assert np.all(np.isfinite(t)) and np.all(np.diff(t) >= 0) and t[-1] <= 15.0
     assert np.all(np.isfinite(ds.event_x.values))
-    assert ds.status.item() in ("escaped", "stuck", "creeping", "cycle_limit", "moving")
+    assert ds.status.item() in STATUSES
     # energy never grows (dissipation only), to rounding
     e = energy(p, ds.event_x.values, ds.event_v.values)
     assert np.all(np.diff(e) <= 1e-9 * max(e[0], 1.0))
@@ -39,7 +34,7 @@ def test_runs_keep_their_invariants(m, k1, k2, l, c, ffmax, x0, v0):
         np.testing.assert_allclose(e, e[0], rtol=1e-10, atol=1e-12)
     # turning points alternate maxima and minima, and a turn is never inside the gap
     # unless it is a stick (no force there to turn the mass back)
-    turning = [i for i, k in enumerate(kinds) if k in ("start_turn", "turn", "stick")]
+    turning = np.flatnonzero(is_turning_point(kinds))
     for i in turning:
         x = ds.event_x.values[i]
         if kinds[i] == "turn":
@@ -65,5 +60,5 @@ def test_the_two_steppers_agree(k1, k2, l, c, ffmax, x0):
     m = min(n, 6)
     assert ex.event_kind.values[:m].tolist() == rk.event_kind.values[:m].tolist()
     np.testing.assert_allclose(rk.event_time.values[:m], ex.event_time.values[:m],
-                               atol=1e-6)
+                               atol=1e-8)
     assert math.isfinite(float(rk.event_x.values[-1]))

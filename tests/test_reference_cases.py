@@ -1,4 +1,4 @@
-"""Every case of shared/reference/cases.json, for both steppers."""
+"""Every case of ``tests/data/cases.json`` (``tests/data/README.md``), for both steppers."""
 
 import numpy as np
 import pytest
@@ -10,6 +10,8 @@ from sweep import Params, simulate
 
 CASES = [c["name"] for c in json.loads(REFERENCE.read_text())["cases"]]
 STATUS = {"stick": "stuck", "asymptotic": "creeping", "moving": "moving"}
+#: The reference file truncates lists at this length (its "description").
+TRUNCATED = 400
 
 #: rk4 settings per case: dt, and the tolerance its error of order dt^4 allows.
 RK4 = {"stiff_asym": (1e-4, 1e-8), "stiff_asym_damped": (1e-4, 1e-8),
@@ -40,7 +42,10 @@ def check(ds, case, tol):
     np.testing.assert_allclose(ds.period.values[:m], case["periods"][:m], rtol=tol)
     amplitudes = ds.amplitude.values[~np.isnan(ds.amplitude.values)]
     m = min(len(case["amplitudes"]), len(amplitudes))
-    assert len(amplitudes) == min(len(case["amplitudes"]), ds.sizes["cycle"]) or m == 400
+    if len(case["amplitudes"]) < TRUNCATED:
+        assert len(amplitudes) == len(case["amplitudes"])
+    else:  # the file keeps the first TRUNCATED of a longer list
+        assert len(amplitudes) >= TRUNCATED
     np.testing.assert_allclose(amplitudes[:m], case["amplitudes"][:m], rtol=0, atol=tol)
     rest = case["rest"]
     assert ds.status.item() == STATUS[rest["kind"]]

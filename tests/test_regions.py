@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from helpers import region
 from sweep._kernels.regions import (
-    CRITICAL, FREE, OVER, UNDER, closed_form, make_region, step_map, velocity_zero_time,
+    CRITICAL, FREE, OVER, UNDER, closed_form, step_map, velocity_zero_time,
 )
 
 # (k, xo, s, m, c, ffmax, regime): one of each regime, with and without friction
@@ -32,7 +33,7 @@ def _scipy(k, xo, s, m, c, ffmax, x0, v0, t):
 @pytest.mark.parametrize("case", REGIONS)
 def test_closed_form_matches_scipy(case):
     *args, regime = case
-    r = make_region(*args)
+    r = region(*args)
     assert r.regime == regime
     x0, v0 = 2.0, 0.7 * args[2]
     for t in (0.01, 0.3, 1.7):
@@ -44,8 +45,8 @@ def test_closed_form_matches_scipy(case):
 
 @pytest.mark.parametrize("side", [1 - 1e-9, 1 + 1e-9])
 def test_critical_is_the_limit_of_under_and_over_damping(side):
-    crit = make_region(4.0, 0.0, 1.0, 1.0, 4.0, 0.3)
-    near = make_region(4.0, 0.0, 1.0, 1.0, 4.0 * side, 0.3)
+    crit = region(4.0, 0.0, 1.0, 1.0, 4.0, 0.3)
+    near = region(4.0, 0.0, 1.0, 1.0, 4.0 * side, 0.3)
     assert crit.regime == CRITICAL and near.regime in (UNDER, OVER)
     for t in (0.1, 1.0, 5.0):
         xc, vc = closed_form(crit, 3.0, -1.0, t)
@@ -56,7 +57,7 @@ def test_critical_is_the_limit_of_under_and_over_damping(side):
 @pytest.mark.parametrize("case", REGIONS)
 def test_step_map_repeated_equals_closed_form(case):
     *args, _ = case
-    r = make_region(*args)
+    r = region(*args)
     h, n = 1e-3, 1000
     shift, d11, d12, d21, d22, b1, b2 = step_map(r, h)
     x0, v0 = 2.0, 0.7 * args[2]
@@ -71,7 +72,7 @@ def test_step_map_repeated_equals_closed_form(case):
 @pytest.mark.parametrize("case", REGIONS)
 def test_velocity_zero_time_is_the_first_zero(case):
     *args, _ = case
-    r = make_region(*args)
+    r = region(*args)
     s = args[2]
     x0, v0 = 2.0, 0.7 * s
     t_v = velocity_zero_time(r, x0, v0)

@@ -1,7 +1,7 @@
-"""Frequency-response sweeps (issue 7) against closed forms and independent solutions.
+"""Frequency-response sweeps against closed forms and independent solutions.
 
 References: the linear frequency-response function; Den Hartog's 1931 closed form for
-Coulomb friction without stops (shared/NUMERICS.md); scipy solutions with their own
+Coulomb friction without stops (``docs/numerics.md``); scipy solutions with their own
 force law and stick rule (scripts/baselines.scipy_forced) for subharmonic orbits.
 """
 
@@ -46,7 +46,7 @@ def test_coulomb_friction_without_stops_is_den_hartogs_closed_form():
     v = 1 / (1 - r**2)
     u = np.sin(np.pi / r) / (r * (1 + np.cos(np.pi / r)))
     expected = f0 / k * np.sqrt(v**2 - (ffmax / f0) ** 2 * u**2)
-    np.testing.assert_allclose(up.amplitude.values, expected, rtol=1e-6, atol=0)
+    np.testing.assert_allclose(up.amplitude.values, expected, rtol=1e-10, atol=0)
 
 
 @pytest.fixture(scope="module")
@@ -73,18 +73,30 @@ def test_up_and_down_sweeps_agree_away_from_the_hysteresis_band(clearance_sweep)
     assert np.all(np.abs(lin.sel(direction="up") - lin.sel(direction="down")) < 1e-8)
 
 
-def test_penetrations_are_the_excursions_past_the_gap(clearance_sweep):
-    ds = clearance_sweep.sel(l=0.5)
-    np.testing.assert_allclose(ds.penetration_1, np.maximum(ds.x_max - 0.5, 0.0))
-    np.testing.assert_allclose(ds.penetration_2, np.maximum(-ds.x_min, 0.0))
-    np.testing.assert_allclose(ds.amplitude, (ds.x_max - ds.x_min) / 2)
+def test_penetrations_are_those_of_an_independent_solution_of_the_orbit(clearance_sweep):
+    # from each stroboscopic state of a period-1 orbit, one forcing period of the scipy
+    # solution (its own event logic) visits the same turning points: its extremes give
+    # the penetrations past the gap [0, 0.5] and the amplitude
+    ds = clearance_sweep.sel(l=0.5, direction="up")
+    orbits = np.flatnonzero(ds.period_ratio.values == 1.0)
+    assert orbits.size > 20
+    args = dict(m=1.0, k1=4.0, k2=4.0, l=0.5, c=0.2, ffmax=0.1, f0=1.0)
+    for i in orbits[::4]:
+        omega = float(ds.omega[i])
+        x0, v0 = float(ds.poincare_x[i, -1]), float(ds.poincare_v[i, -1])
+        events, _ = scipy_forced(*args.values(), omega, x0, v0, 2 * math.pi / omega)
+        turns = [x0] + [x for _, kind, x in events if kind in ("turn", "stick")]
+        high, low = max(turns), min(turns)
+        assert float(ds.penetration_1[i]) == pytest.approx(max(high - 0.5, 0.0), abs=1e-8)
+        assert float(ds.penetration_2[i]) == pytest.approx(max(-low, 0.0), abs=1e-8)
+        assert float(ds.amplitude[i]) == pytest.approx((high - low) / 2, abs=1e-8)
 
 
 def test_a_subharmonic_orbit_is_kept_and_confirmed_by_scipy():
     # one stop (a bilinear spring, k1 / k2 = 25, light damping): period doubling
     p = dict(m=1.0, k1=25.0, k2=1.0, l=0.0, c=0.05, ffmax=0.0, f0=1.0)
     ds = frequency_response({"omega": [2.0, 2.7, 2.8]}, p, transient=50, max_periods=3000,
-                            poincare=8)
+                            poincare=8, tolerance=1e-12)
     up = ds.sel(direction="up")
     assert list(up.period_ratio.values) == [1.0, 4.0, 2.0]
     x2 = up.poincare_x.sel(omega=2.8).values
@@ -95,8 +107,9 @@ def test_a_subharmonic_orbit_is_kept_and_confirmed_by_scipy():
     args = [p[n] for n in ("m", "k1", "k2", "l", "c", "ffmax", "f0")] + [2.8]
     _, one = scipy_forced(*args, x2[0], v2[0], period)
     _, two = scipy_forced(*args, x2[0], v2[0], 2 * period)
-    assert one == pytest.approx((x2[1], v2[1]), abs=1e-6)
-    assert two == pytest.approx((x2[0], v2[0]), abs=1e-6)
+    # to the steady-state tolerance (1e-12 of an amplitude of about 1 m) and scipy's
+    assert one == pytest.approx((x2[1], v2[1]), abs=1e-9)
+    assert two == pytest.approx((x2[0], v2[0]), abs=1e-9)
     assert len(set(np.round(up.poincare_x.sel(omega=2.0).values, 12))) == 1
     assert len(set(np.round(up.poincare_x.sel(omega=2.7).values, 9))) == 4
 
@@ -248,15 +261,16 @@ def test_steady_state_writes_one_period_of_the_orbit(tmp_path):
     from sweep import Params, steady_state
 
     p = Params(k1=25.0, k2=1.0, l=0.0, c=0.05, f0=1.0, omega=2.8)
-    ds = steady_state(p, transient=50, max_periods=3000)
+    ds = steady_state(p, transient=50, max_periods=3000, tolerance=1e-12)
     assert ds.attrs["steady_found"] == 1 and float(ds.steady_period_ratio) == 2.0
-    # one response period of a periodic orbit: it ends where it starts
+    # one response period of a periodic orbit: it ends where it starts, to the
+    # tolerance times the amplitude (about 1 m here)
     assert ds.time.values[-1] == pytest.approx(2 * 2 * math.pi / 2.8)
-    assert ds.x.values[-1] == pytest.approx(ds.x.values[0], abs=1e-6)
-    assert ds.v.values[-1] == pytest.approx(ds.v.values[0], abs=1e-6)
+    assert ds.x.values[-1] == pytest.approx(ds.x.values[0], abs=1e-10)
+    assert ds.v.values[-1] == pytest.approx(ds.v.values[0], abs=1e-10)
     extremes = ds.event_x.values
     assert float(ds.steady_amplitude) == pytest.approx(
-        (extremes.max() - extremes.min()) / 2, rel=1e-6)
+        (extremes.max() - extremes.min()) / 2, rel=1e-10)
     out = tmp_path / "orbit.nc"
     assert main(["simulate", "--k1", "25", "--k2", "1", "--l", "0", "--c", "0.05", "--f0",
                  "1", "--omega", "2.8", "--x0", "0", "--steady-state", "--transient", "50",

@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-import xarray as xr
+from sweep.io import open_file
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 
@@ -15,7 +15,7 @@ def test_paper_cases_script_writes_three_files(tmp_path, monkeypatch):
     runpy.run_path(str(SCRIPTS / "paper_cases.py"), run_name="__main__")
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == ["case_A.nc", "case_B.nc", "case_C.nc"]
-    with xr.open_dataset(tmp_path / "case_C.nc") as ds:
+    with open_file(tmp_path / "case_C.nc") as ds:
         assert ds.attrs["ffmax"] == 0.9 and ds.status.item() == "stuck"
         assert np.isfinite(ds.x.values).all()
 
@@ -26,7 +26,7 @@ def test_paper_maps_script_writes_maps_and_pictures(tmp_path, monkeypatch):
     monkeypatch.setattr(sys, "argv", ["paper_maps.py", str(tmp_path)])
     runpy.run_path(str(SCRIPTS / "paper_maps.py"), run_name="__main__")
     for name in ("clearance", "damping", "friction"):
-        with xr.open_dataset(tmp_path / f"map_{name}.nc") as ds:
+        with open_file(tmp_path / f"map_{name}.nc") as ds:
             assert ds.attrs["kind"] == "sweep" and "map_period" in ds
         img = mpimg.imread(tmp_path / f"map_{name}.png")
         assert img.shape[0] > 200 and img[..., :3].std() > 0.05  # not blank
@@ -51,7 +51,7 @@ def test_forced_figures_script_draws_resonance_curves_and_a_bifurcation_diagram(
 
     spec = runpy.run_path(str(SCRIPTS / "forced_figures.py"))
     spec["main"](str(tmp_path))
-    with xr.open_dataset(tmp_path / "response_one_stop.nc") as ds:
+    with open_file(tmp_path / "response_one_stop.nc") as ds:
         ratio = ds.period_ratio.values
         # the one-stop oscillator's diagram holds subharmonics and unsettled windows
         assert {1.0, 2.0, 4.0} <= set(ratio[np.isfinite(ratio)]) and np.isnan(ratio).any()

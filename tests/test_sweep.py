@@ -7,7 +7,7 @@ import pytest
 import xarray as xr
 
 from sweep import Params, period_map, run, simulate
-from sweep.io import read_netcdf, write_netcdf
+from sweep.io import open_file, read_netcdf, write_netcdf
 from sweep.maps import MAP_DIM, with_period_map
 from sweep.metrics import PER_CYCLE
 
@@ -99,7 +99,7 @@ def test_results_do_not_depend_on_threads_or_chunks():
 def test_file_round_trip_carries_the_metadata(tmp_path):
     ds = with_period_map(run({"x0": np.linspace(1.5, 5, 20), "l": [0.5, 1.0]}, {"c": 0.3}))
     path = write_netcdf(ds, tmp_path / "map.nc")
-    back = xr.open_dataset(path)
+    back = open_file(path)
     assert back.attrs["kind"] == "sweep" and back.attrs["c"] == 0.3
     assert back.attrs["method"] == "exact" and "event to event" in back.attrs["stepping"]
     for attr in ("m", "k1", "k2", "ffmax", "v0", "t_end", "dt", "max_cycles", "source"):
@@ -107,7 +107,10 @@ def test_file_round_trip_carries_the_metadata(tmp_path):
     for name in list(back.data_vars) + list(back.coords):
         assert {"units", "long_name"} <= set(back[name].attrs), name
     assert back.map_period.dims == (MAP_DIM, "l")
-    xr.testing.assert_identical(read_netcdf(path).load(), ds)
+    # the file adds only its history: the time and command that wrote it
+    read = read_netcdf(path).load()
+    assert read.attrs.pop("history").startswith("20")
+    xr.testing.assert_identical(read, ds)
     back.close()
 
 

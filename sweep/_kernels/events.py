@@ -12,6 +12,7 @@ import math
 
 from numba import njit
 
+from .._names import EVENT_KINDS, STATUSES
 from ..model import SPRING1, SPRING2, slide_direction, spring_force, sticks
 from .regions import (
     FREE, UNFORCED, acceleration, closed_form, limit_position, time_scale, velocity_zero_time,
@@ -21,46 +22,49 @@ from .regions import (
 EXACT = 0
 RK4 = 1
 
-# Event kinds, in the order of the names in ``sweep._events.EVENT_KINDS``.
-START = 0
-START_TURN = 1
-START_STICK = 2
-TURN = 3
-STICK = 4
-CROSS_L_UP = 5
-CROSS_L_DOWN = 6
-CROSS_0_UP = 7
-CROSS_0_DOWN = 8
-END = 9
-RELEASE = 10  # a stick ends: |Fs + f0 cos(omega t)| passes ffmax
+# Event kinds: positions in ``sweep._names.EVENT_KINDS``.
+START = EVENT_KINDS.index("start")
+START_TURN = EVENT_KINDS.index("start_turn")
+START_STICK = EVENT_KINDS.index("start_stick")
+TURN = EVENT_KINDS.index("turn")
+STICK = EVENT_KINDS.index("stick")
+CROSS_L_UP = EVENT_KINDS.index("cross_l_up")
+CROSS_L_DOWN = EVENT_KINDS.index("cross_l_down")
+CROSS_0_UP = EVENT_KINDS.index("cross_0_up")
+CROSS_0_DOWN = EVENT_KINDS.index("cross_0_down")
+END = EVENT_KINDS.index("end")
+RELEASE = EVENT_KINDS.index("release")  # a stick ends: |Fs + f0 cos(omega t)| > ffmax
 # Outcomes of ``locate`` that are not recorded as events.
-NO_EVENT = 11  # the horizon came first
-CREEP = 12  # no event ever: the motion tends to a finite limit
-ESCAPE = 13  # no event ever: |x| grows without bound
+NO_EVENT = len(EVENT_KINDS)  # the horizon came first
+CREEP = NO_EVENT + 1  # no event ever: the motion tends to a finite limit
+ESCAPE = NO_EVENT + 2  # no event ever: |x| grows without bound
 
-# Status of a run (GUIDE 3), in the order of the names in ``sweep._events.STATUSES``.
-ESCAPED = 0
-STUCK = 1
-CREEPING = 2
-CYCLE_LIMIT = 3
-MOVING = 4
+# Status of a run: positions in ``sweep._names.STATUSES``.
+ESCAPED = STATUSES.index("escaped")
+STUCK = STATUSES.index("stuck")
+CREEPING = STATUSES.index("creeping")
+CYCLE_LIMIT = STATUSES.index("cycle_limit")
+MOVING = STATUSES.index("moving")
 
 _MAX_ROOT_ITERATIONS = 200
+#: The low end of a bracket that starts at a region's entry (``find_root``).
+_ENTRY = (0.0, math.nan)
 _EPS = 2.220446049250313e-16
 
 
 @njit(cache=True)
-def event_bound(m, k1, k2, t_end, omega=0.0):
-    """Most events a run from 0 to t_end [s] may log before it is stopped and flagged.
+def event_bound(model, t_end):
+    """Most events a run of ``model`` from 0 to t_end [s] may log before it is stopped
+    and flagged.
 
     A half-cycle lasts at least a quarter of the shortest natural period (or of the
-    forcing period, omega [rad/s]) and holds at most four events (two edge crossings, a
-    turn or a stick, a release), so chatter cannot run away.
+    forcing period) and holds at most four events (two edge crossings, a turn or a
+    stick, a release), so chatter cannot run away.
     """
-    k_max = max(k1, k2)
-    half_cycles = t_end * omega / (0.5 * math.pi)
+    k_max = max(model.k1, model.k2)
+    half_cycles = t_end * model.omega / (0.5 * math.pi)
     if k_max > 0.0:
-        half_cycles += t_end / (0.5 * math.pi * math.sqrt(m / k_max))
+        half_cycles += t_end / (0.5 * math.pi * math.sqrt(model.m / k_max))
     return int(min(4.0 * half_cycles + 64.0, 4.0e18))
 
 
@@ -91,16 +95,19 @@ def propagate(method, r, x0, v0, t):
 
 
 @njit(cache=True)
-def find_root(method, r, x0, v0, velocity, target, hi, f_hi, lo=0.0, f_lo=math.nan):
-    """Time in [lo, hi] where x (or v, when ``velocity``) equals ``target``, and the
+def find_root(method, r, x0, v0, velocity, target, low, high):
+    """Time in a bracket where x (or v, when ``velocity``) equals ``target``, and the
     state there: (t, x, v).
 
-    The caller guarantees a sign change: f(lo) = f_lo (by default lo = 0 and f_lo =
-    x0 or v0 - target) and f(hi) = f_hi differ in sign (or f_hi is 0).  The iteration
-    starts from the secant and takes Newton steps (the derivative of x is v, that of v
-    is a) kept inside the bracket, falling back to bisection, so it converges whatever
-    the conditioning (a graze is a double root).
+    ``low`` and ``high`` are the bracket's ends as (t, f) pairs, f = x - target (or v -
+    target) there; the caller guarantees a sign change (or f = 0 at ``high``).  A NaN f
+    at ``low`` means t = 0, f = x0 (or v0) - target.  The iteration starts from the
+    secant and takes Newton steps (the derivative of x is v, that of v is a) kept
+    inside the bracket, falling back to bisection, so it converges whatever the
+    conditioning (a graze is a double root).
     """
+    lo, f_lo = low
+    hi, f_hi = high
     if math.isnan(f_lo):
         f_lo = (v0 if velocity else x0) - target
     if f_lo == 0.0:
@@ -193,16 +200,17 @@ def forced_velocity_zero(method, r, x0, v0, horizon):
                 t_c *= 0.5
                 x_c, v_c = propagate(method, r, x0, v0, t_c)
                 if s * v_c > 0.0:
-                    return find_root(method, r, x0, v0, True, 0.0, t_b, v_b, t_c, v_c)[0]
+                    return find_root(method, r, x0, v0, True, 0.0, (t_c, v_c),
+                                     (t_b, v_b))[0]
             return t_b
         if f_b <= 0.0:
-            return find_root(method, r, x0, v0, True, 0.0, t_b, v_b, t_a, s * f_a)[0]
+            return find_root(method, r, x0, v0, True, 0.0, (t_a, s * f_a), (t_b, v_b))[0]
         a_b = s * acceleration(r, x_b, v_b, t_b)
         if a_a < 0.0 < a_b:
             t_m, f_m = _velocity_minimum(method, r, x0, v0, t_a, t_b)
             if f_m <= 0.0:  # f_a > 0 here: at entry a_a >= 0
-                return find_root(method, r, x0, v0, True, 0.0, t_m, s * f_m, t_a,
-                                 s * f_a)[0]
+                return find_root(method, r, x0, v0, True, 0.0, (t_a, s * f_a),
+                                 (t_m, s * f_m))[0]
         t_a, f_a, a_a = t_b, f_b, a_b
     return math.inf
 
@@ -263,7 +271,8 @@ def locate(method, r, region, l, x0, v0, horizon):
             x_h, v_h = propagate(method, r, x0, v0, horizon)
             have_h = True
             if s * v0 > 0.0 and s * v_h <= 0.0:
-                t_v = find_root(method, r, x0, v0, True, 0.0, horizon, v_h)[0]
+                t_v = find_root(method, r, x0, v0, True, 0.0, _ENTRY,
+                                (horizon, v_h))[0]
     t_hi = min(t_v, horizon)
     x_hi = math.nan
     if t_hi < math.inf:
@@ -287,8 +296,8 @@ def locate(method, r, region, l, x0, v0, horizon):
                 tau = (edge - x0) / v0  # uniform motion: exact
                 v_e = v0
             else:
-                tau, _, v_e = find_root(method, r, x0, v0, False, edge, t_hi,
-                                        x_hi - edge)
+                tau, _, v_e = find_root(method, r, x0, v0, False, edge, _ENTRY,
+                                        (t_hi, x_hi - edge))
             return tau, crossing_kind(edge, s), edge, v_e
     if t_v < math.inf and t_v <= horizon:
         return t_v, TURN, x_hi, 0.0
@@ -303,31 +312,32 @@ def locate(method, r, region, l, x0, v0, horizon):
 
 
 @njit(cache=True)
-def at_velocity_zero(x, f_ext, k1, k2, l, ffmax):
+def at_velocity_zero(model, x, f_ext):
     """The stick rule at a velocity zero at x under the external force f_ext [N]:
     (stuck, direction the mass slides off)."""
-    force = spring_force(x, k1, k2, l) + f_ext
-    if sticks(force, ffmax):
+    force = spring_force(x, model.k1, model.k2, model.l) + f_ext
+    if sticks(force, model.ffmax):
         return True, 0.0
     return False, slide_direction(force)
 
 
 @njit(cache=True)
-def start(x0, v0, f_ext, k1, k2, l, ffmax):
-    """Event kind, sliding direction and stuck flag at t = 0 (f_ext [N]: the forcing)."""
+def start(model, x0, v0):
+    """Event kind, sliding direction and stuck flag at t = 0 (the forcing is f0 then)."""
     if v0 != 0.0:
         return START, (1.0 if v0 > 0.0 else -1.0), False
-    stuck, s = at_velocity_zero(x0, f_ext, k1, k2, l, ffmax)
+    stuck, s = at_velocity_zero(model, x0, model.f0)
     if stuck:
         return START_STICK, 0.0, True
     return START_TURN, s, False
 
 
 @njit(cache=True)
-def settle(kind, x, v, s, f_ext, k1, k2, l, ffmax):
-    """Apply an event found by ``locate``: (recorded kind, v, new direction, stuck)."""
+def settle(model, kind, x, v, s, f_ext):
+    """Apply an event found by ``locate`` under the external force f_ext [N]:
+    (recorded kind, v, new direction, stuck)."""
     if kind == TURN:
-        stuck, s_new = at_velocity_zero(x, f_ext, k1, k2, l, ffmax)
+        stuck, s_new = at_velocity_zero(model, x, f_ext)
         return (STICK if stuck else TURN), 0.0, s_new, stuck
     return kind, v, s, False
 
@@ -338,7 +348,7 @@ _PHASE_RESOLUTION = 1e-12
 
 
 @njit(cache=True)
-def release(x, phase, k1, k2, l, ffmax, f0):
+def release(model, x, phase):
     """When a stick at x, begun at forcing phase ``phase`` [rad], ends: (phase advance
     [rad] to the release, direction), or (inf, 0) when it never does.
 
@@ -346,7 +356,8 @@ def release(x, phase, k1, k2, l, ffmax, f0):
     >= phase where f0 cos(theta) enters (ffmax - Fs, f0] (upward) or [-f0, -ffmax - Fs)
     (downward), found in closed form by arccos.
     """
-    fs = spring_force(x, k1, k2, l)
+    ffmax, f0 = model.ffmax, model.f0
+    fs = spring_force(x, model.k1, model.k2, model.l)
     two_pi = 2.0 * math.pi
     theta = phase % two_pi
     best, direction = math.inf, 0.0
@@ -384,5 +395,6 @@ def event_direction(kind, s_before, s_after):
 
 @njit(cache=True)
 def is_turning_point(kind):
-    """Whether an event kind is a turning point of the cycle metrics (GUIDE 3)."""
+    """Whether an event kind is a turning point of the cycle metrics
+    (``sweep._names.TURNING_POINTS``)."""
     return kind == START_TURN or kind == TURN or kind == STICK

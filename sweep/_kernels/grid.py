@@ -9,43 +9,38 @@ number of threads or on how cases are cut into chunks.
 import numpy as np
 from numba import njit, prange
 
-from .drive import run_exact, run_rk4
-from .events import RK4, event_bound
+from .._names import N_CYCLE_SHAPE, RUN_SUMMARY
+from .drive import run
+from .events import event_bound
 from .metrics import cycle_metrics, spring_metrics
+from .record import X0, V0, model_of
 
-#: Columns of the case table, in order.
-CASE_COLUMNS = ("m", "k1", "k2", "l", "c", "ffmax", "f0", "omega", "x0", "v0")
-#: Number of per-cycle outputs (``sweep.metrics.PER_CYCLE``).
-N_PER_CYCLE = 8
+# Rows of the per-case summary: positions in ``sweep._names.RUN_SUMMARY``.
+N_CYCLES, REST_TIME, REST_POSITION, STATUS, EVENT_LIMIT_HIT = (
+    tuple(RUN_SUMMARY).index(name) for name in
+    ("n_cycles", "rest_time", "rest_position", "status", "event_limit_hit"))
 
 
 @njit(cache=True, parallel=True)
-def run_cases(cases, t_end, dt, n_regular, n_out, method, max_cycles, per_cycle, n_cycles,
-              rest_time, rest_position, status, event_limit_hit):
-    """Run every row of ``cases`` (columns ``CASE_COLUMNS``) and fill the summaries.
+def run_cases(cases, grid, method, max_cycles, per_cycle, summary):
+    """Run every row of ``cases`` (columns ``sweep._names.CASE_COLUMNS``) on the time
+    grid ``grid`` by the stepper ``method`` and fill the summaries.
 
-    per_cycle has shape (N_PER_CYCLE, n_cases, max_cycles); the others one value per
-    case.  Cycles are counted up to ``max_cycles`` complete ones.
+    per_cycle has shape (len(PER_CYCLE), n_cases, max_cycles), ``summary``
+    (len(RUN_SUMMARY), n_cases): the number of cycles, rest time [s], rest position [m],
+    status code and event-limit flag of each case, as floats (one array: numba's
+    parallel loops do not write through a tuple of arrays).  Cycles are counted up to
+    ``max_cycles`` complete ones.
     """
     empty = np.empty(0)
     for i in prange(cases.shape[0]):
-        m, k1, k2, l, c, ffmax = (cases[i, 0], cases[i, 1], cases[i, 2], cases[i, 3],
-                                  cases[i, 4], cases[i, 5])
-        f0, omega, x0, v0 = cases[i, 6], cases[i, 7], cases[i, 8], cases[i, 9]
-        bound = event_bound(m, k1, k2, t_end, omega)
-        if method == RK4:
-            out = run_rk4(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt, n_regular,
-                          n_out, empty, empty, empty, bound, max_cycles)
-        else:
-            out = run_exact(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, dt,
-                            n_regular, empty, empty, empty, bound, max_cycles)
-        log, n_ev, st, r_t, r_x, hit = out
-        ev_t, ev_kind, ev_x, ev_v, ev_dir = log[0], log[1], log[2], log[3], log[4]
-        n_cycles[i] = cycle_metrics(ev_t, ev_kind, ev_x, ev_dir, n_ev, per_cycle[0, i],
-                                    per_cycle[1, i], per_cycle[2, i], per_cycle[3, i])
-        spring_metrics(ev_kind, ev_x, ev_v, ev_dir, n_ev, l, per_cycle[4, i],
-                       per_cycle[5, i], per_cycle[6, i], per_cycle[7, i])
-        rest_time[i] = r_t
-        rest_position[i] = r_x
-        status[i] = st
-        event_limit_hit[i] = hit
+        model = model_of(cases[i])
+        limits = (event_bound(model, grid.t_end), max_cycles)
+        log, n_ev, st, r_t, r_x, hit = run(method, model, cases[i, X0], cases[i, V0], grid,
+                                           (empty, empty, empty), limits)
+        summary[N_CYCLES, i] = cycle_metrics(log, n_ev, per_cycle[:N_CYCLE_SHAPE, i])
+        spring_metrics(log, n_ev, model.l, per_cycle[N_CYCLE_SHAPE:, i])
+        summary[REST_TIME, i] = r_t
+        summary[REST_POSITION, i] = r_x
+        summary[STATUS, i] = st
+        summary[EVENT_LIMIT_HIT, i] = 1.0 if hit else 0.0

@@ -1,4 +1,4 @@
-"""Closed-form motion inside one region (NUMERICS.md, "One region, one linear equation").
+"""Closed-form motion inside one region (``docs/numerics.md``, "One region").
 
 In a region the active spring (k, xo) and the sliding direction s are fixed, so
 
@@ -61,9 +61,11 @@ lam : the eigenvalue -g + i b (DUHAMEL).
 
 
 @njit(cache=True)
-def make_region(k, xo, s, m, c, ffmax, f0=0.0, omega=0.0, phase=0.0):
-    """Region constants for spring (k [N/m], origin xo [m]) and sliding direction s,
-    with the forcing f0 [N] cos(phase + omega t) [rad/s, rad] from the region's entry."""
+def make_region(model, k, xo, s, phase):
+    """Region constants of ``model`` with the spring (k [N/m], origin xo [m]) active,
+    sliding direction s and the forcing f0 cos(phase + omega t) [N] from the region's
+    entry (phase [rad]; f0 = 0: unforced)."""
+    m, c, ffmax, f0, omega = model.m, model.c, model.ffmax, model.f0, model.omega
     g = 0.5 * c / m
     vt = -s * ffmax / c if c > 0.0 else 0.0
     a0 = -s * ffmax / m
@@ -209,7 +211,8 @@ def step_map(r, h):
 
     Returns (shift, d11, d12, d21, d22, b1, b2).  D = M - I is formed from expm1 and
     sin so that applying it for millions of steps keeps the closed form's accuracy
-    (NUMERICS.md: M z + b itself loses 2.5e-8 over 1e6 steps, this form 4e-11).
+    (``docs/numerics.md``: M z + b itself loses 2.5e-8 over 1e6 steps, this form
+    4e-11).
     """
     if r.regime == FREE:
         if r.c > 0.0:

@@ -1,7 +1,7 @@
 """Periodic steady states under harmonic forcing, period by period (stroboscopic map).
 
 The forcing f0 cos(omega t) is periodic with T = 2 pi / omega, so each period is a run of
-``drive.run_exact`` from the stroboscopic state (x, v) at phase 0: the phase never
+the exact stepper (``drive.run``) from the stroboscopic state (x, v) at phase 0: the phase never
 drifts however many periods are run.  A steady state of order p is found when the state
 at the end of a period repeats the one p periods earlier to a tolerance; its metrics are
 taken over those p periods.
@@ -12,22 +12,30 @@ import math
 import numpy as np
 from numba import njit, prange
 
-from .drive import LOG_KIND, LOG_T, LOG_V, LOG_X, run_exact
-from .events import RELEASE, START_STICK, STICK, TURN, event_bound
+from .._names import STEADY_OUTPUTS
+from .drive import LOG_KIND, LOG_T, LOG_V, LOG_X, run
+from .events import EXACT, RELEASE, START_STICK, STICK, TURN, event_bound
+from .record import Model, TimeGrid, model_of
 
-#: Outputs of one steady state, in order (names in ``sweep.response.STEADY_OUTPUTS``).
-AMPLITUDE, X_MAX, X_MIN, PENETRATION_1, PENETRATION_2, PERIOD_RATIO, STICK_FRACTION, \
-    TURNS, PERIODS_RUN = range(9)
-N_STEADY = 9
+#: Outputs of one steady state: positions in ``sweep._names.STEADY_OUTPUTS``.
+AMPLITUDE = tuple(STEADY_OUTPUTS).index("amplitude")
+X_MAX = tuple(STEADY_OUTPUTS).index("x_max")
+X_MIN = tuple(STEADY_OUTPUTS).index("x_min")
+PENETRATION_1 = tuple(STEADY_OUTPUTS).index("penetration_1")
+PENETRATION_2 = tuple(STEADY_OUTPUTS).index("penetration_2")
+PERIOD_RATIO = tuple(STEADY_OUTPUTS).index("period_ratio")
+STICK_FRACTION = tuple(STEADY_OUTPUTS).index("stick_fraction")
+TURNS = tuple(STEADY_OUTPUTS).index("turns_per_period")
+PERIODS_RUN = tuple(STEADY_OUTPUTS).index("periods_run")
 
 
 @njit(cache=True)
-def one_period(m, k1, k2, l, c, ffmax, f0, omega, x, v, period, bound):
+def one_period(model, x, v, period, bound):
     """One forcing period from (x, v) at phase 0: (x_end, v_end, x_max, x_min,
     time stuck [s], velocity zeros (turns and sticks))."""
     empty = np.empty(0)
-    log, n_ev, _, _, _, _ = run_exact(m, k1, k2, l, c, ffmax, f0, omega, x, v, period,
-                                      period, 2, empty, empty, empty, bound, 2**62)
+    log, n_ev, _, _, _, _ = run(EXACT, model, x, v, TimeGrid(period, period, 2, 2),
+                                (empty, empty, empty), (bound, 2**62))
     x_max, x_min = -math.inf, math.inf
     stuck_time, stick_from = 0.0, math.nan
     turns = 0
@@ -73,22 +81,25 @@ def _reduces(xs, vs, n, p, size, radius, omega):
 
 
 @njit(cache=True)
-def steady_state(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, transient, max_periods, tol,
-                 max_order, out, strobe):
-    """Run from (x0, v0) until a periodic steady state of order <= max_order is found.
+def steady_state(model, x0, v0, settings, out, strobe):
+    """Run ``model`` from (x0, v0) until a periodic steady state of order <= max_order is
+    found; ``settings`` is (transient, max_periods, tol, max_order).
 
     After ``transient`` periods, the stroboscopic state after period n is compared with
     the one after period n - p, p = 1 .. max_order: it repeats when |dx| <= tol A and
     |dv| <= tol omega A, A the half range of x over those p periods, and the orbit does
     not repeat with a divisor of p to within ``_SPREAD`` tol A.  ``out`` (length
-    ``N_STEADY``) receives the metrics over the p periods (over the last max_order
+    ``len(STEADY_OUTPUTS)``) receives the metrics over the p periods (over the last max_order
     periods, and PERIOD_RATIO NaN, when none is found within ``max_periods``);
     ``strobe`` (shape (2, n)) n stroboscopic states x, v (the Poincare section) after
     the transient, oldest first: the p points of the orbit repeated when one is found.
     Returns (x, v, found): the final state, from which a continuation goes on.
     """
+    transient, max_periods, tol, max_order = settings
+    omega = model.omega
+    l = model.l
     period = 2.0 * math.pi / omega
-    bound = event_bound(m, k1, k2, period, omega)
+    bound = event_bound(model, period)
     size = max_order + 1
     xs = np.empty(size)
     vs = np.empty(size)
@@ -103,8 +114,7 @@ def steady_state(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, transient, max_perio
     order = 0
     n = 0
     while n < max_periods and order == 0:
-        x, v, high, low, st, nt = one_period(m, k1, k2, l, c, ffmax, f0, omega, x, v,
-                                             period, bound)
+        x, v, high, low, st, nt = one_period(model, x, v, period, bound)
         n += 1
         j = n % size
         xs[j], vs[j], highs[j], lows[j], stuck[j], turns[j] = x, v, high, low, st, nt
@@ -152,23 +162,28 @@ def steady_state(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, transient, max_perio
     return x, v, order > 0
 
 
+@njit(cache=True)
+def _with_forcing(model, f0, omega):
+    """The model with the forcing of one continuation step (NaN: the model's own)."""
+    return Model(model.m, model.k1, model.k2, model.l, model.c, model.ffmax,
+                 model.f0 if math.isnan(f0) else f0,
+                 model.omega if math.isnan(omega) else omega)
+
+
 @njit(cache=True, parallel=True)
-def continue_chains(cases, omegas, f0s, x_state, v_state, transient, max_periods, tol,
-                    max_order, out, strobe):
-    """Continuation steps of every chain: the steady states at (omegas[j] [rad/s],
-    f0s[j] [N]), j = 0, 1, ... in turn, each started from the last, for each row of
-    ``cases`` (columns ``grid.CASE_COLUMNS``; NaN in omegas or f0s takes the row's
-    value), from (x_state, v_state), which are updated to the states reached.
+def continue_chains(cases, steps, state, settings, out, strobe):
+    """Continuation steps of every chain: the steady states at (steps[0, j] = omega
+    [rad/s], steps[1, j] = f0 [N]), j = 0, 1, ... in turn, each started from the last,
+    for each row of ``cases`` (columns ``sweep._names.CASE_COLUMNS``; NaN in ``steps``
+    takes the row's value), from the states ``state`` (shape (2, chains): x, v), which
+    are updated to the states reached.  ``settings`` as in ``steady_state``.
     out[j, i] and strobe[j, i] receive step j of chain i.  Chains are spread over the
     threads whole, so a slow step in one chain does not hold the others up."""
     for i in prange(cases.shape[0]):
-        m, k1, k2, l, c, ffmax = (cases[i, 0], cases[i, 1], cases[i, 2], cases[i, 3],
-                                  cases[i, 4], cases[i, 5])
-        x, v = x_state[i], v_state[i]
-        for j in range(omegas.shape[0]):
-            f0 = cases[i, 6] if math.isnan(f0s[j]) else f0s[j]
-            omega = cases[i, 7] if math.isnan(omegas[j]) else omegas[j]
-            x, v, _ = steady_state(m, k1, k2, l, c, ffmax, f0, omega, x, v, transient,
-                                   max_periods, tol, max_order, out[j, i], strobe[j, i])
-        x_state[i] = x
-        v_state[i] = v
+        model = model_of(cases[i])
+        x, v = state[0, i], state[1, i]
+        for j in range(steps.shape[1]):
+            x, v, _ = steady_state(_with_forcing(model, steps[1, j], steps[0, j]), x, v,
+                                   settings, out[j, i], strobe[j, i])
+        state[0, i] = x
+        state[1, i] = v

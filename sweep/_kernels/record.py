@@ -1,0 +1,40 @@
+"""The records the kernels take: the model, the time grid and a row of the case table.
+
+Kernels receive the model as one ``Model`` record (numba compiles named tuples), built
+here from a row of the case table (columns ``sweep._names.CASE_COLUMNS``) and nowhere
+else, so no kernel unpacks a row by index of its own.
+"""
+
+from collections import namedtuple
+
+from numba import njit
+
+from .._names import CASE_COLUMNS, MODEL_FIELDS
+
+#: The oscillator and its forcing: m [kg], k1, k2 [N/m], l [m], c [N s/m], ffmax [N],
+#: f0 [N], omega [rad/s].
+Model = namedtuple("Model", MODEL_FIELDS)
+Model.__doc__ = "The oscillator's parameters, as the kernels take them."
+
+#: The output grid: samples at k dt for k < n_regular, then t_end when dt does not
+#: divide it; n_out samples in all.
+TimeGrid = namedtuple("TimeGrid", ("t_end", "dt", "n_regular", "n_out"))
+TimeGrid.__doc__ = "Output grid of a run: t_end [s], dt [s], n_regular, n_out."
+
+#: Columns of the initial state in a case row.
+X0 = CASE_COLUMNS.index("x0")
+V0 = CASE_COLUMNS.index("v0")
+# the model's fields are the first columns of a row, in the same order
+assert CASE_COLUMNS[:len(MODEL_FIELDS)] == MODEL_FIELDS
+
+
+@njit(cache=True)
+def model_of(row):
+    """The ``Model`` of a case row (a float64 array in ``CASE_COLUMNS`` order)."""
+    return Model(row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7])
+
+
+@njit(cache=True)
+def sample_time(k, grid):
+    """Time [s] of output sample k."""
+    return k * grid.dt if k < grid.n_regular else grid.t_end

@@ -1,0 +1,113 @@
+"""Blocks of cases through the parallel sweep kernel: the unit of work of a local run
+and of a Dask task alike."""
+
+from __future__ import annotations
+
+import contextlib
+import time
+from collections.abc import Callable, Sequence
+
+import numba
+import numpy as np
+
+from ._kernels.grid import run_cases
+from ._names import PER_CYCLE, RUN_SUMMARY
+
+#: Locally, blocks adapt to about ``CHUNK_SECONDS`` of work each (the unit of progress
+#: reports and of interruption).
+CHUNK_SECONDS = 0.25
+_FIRST_CHUNK = 16
+_MAX_CHUNK = 4096  # bounds the reused per-cycle work buffer (and its page faults)
+#: dtypes of the per-case summaries, in ``RUN_SUMMARY`` order.
+SUMMARY_DTYPES = {"n_cycles": np.int32, "rest_time": np.float64,
+                  "rest_position": np.float64, "status": np.int8,
+                  "event_limit_hit": np.int8}
+assert tuple(SUMMARY_DTYPES) == tuple(RUN_SUMMARY)
+
+Progress = Callable[[int, int], None]
+
+
+def compute_chunk(cases: np.ndarray, settings: tuple,
+                  work: np.ndarray | None = None) -> dict[str, np.ndarray]:
+    """Run a block of cases through the parallel kernel; returns its summaries.
+
+    ``settings`` is (time grid, method code, max_cycles).  The per-cycle outputs are
+    filled in ``work`` (reused between blocks, so its pages are touched once) and
+    returned trimmed to the cycles this block has: memory grows with cases times the
+    cycles they have, never with the cycle limit or the steps.
+    """
+    grid, method, max_cycles = settings
+    n = cases.shape[0]
+    if work is None or work.shape[1] < n or work.shape[2] != max_cycles:
+        work = np.empty((len(PER_CYCLE), n, max_cycles))
+    per_cycle = work[:, :n]
+    summary = np.empty((len(RUN_SUMMARY), n))
+    run_cases(cases, grid, method, max_cycles, per_cycle, summary)
+    out = {name: summary[j].astype(dtype) for j, (name, dtype) in
+           enumerate(SUMMARY_DTYPES.items())}
+    n_maxima = np.sum(~np.isnan(per_cycle[tuple(PER_CYCLE).index("x_max")]), axis=-1)
+    out["per_cycle"] = per_cycle[:, :, : int(n_maxima.max(initial=0))].copy()
+    return out
+
+
+def concatenate(parts: Sequence[dict[str, np.ndarray]]) -> dict[str, np.ndarray]:
+    """Join blocks in order, padding their per-cycle outputs with NaN to a common width."""
+    width = max(1, max(p["per_cycle"].shape[2] for p in parts))
+    joined = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]
+              if key != "per_cycle"}
+    per_cycle = np.full((len(PER_CYCLE), len(joined["n_cycles"]), width), np.nan)
+    start = 0
+    for p in parts:
+        block = p["per_cycle"]
+        per_cycle[:, start:start + block.shape[1], : block.shape[2]] = block
+        start += block.shape[1]
+    joined["per_cycle"] = per_cycle
+    return joined
+
+
+@contextlib.contextmanager
+def threads(n: int | None):
+    """numba's thread count set to n inside the block (all cores when None)."""
+    if n is None:
+        yield
+        return
+    if not 1 <= int(n) <= numba.config.NUMBA_NUM_THREADS:
+        raise ValueError(f"threads must be between 1 and {numba.config.NUMBA_NUM_THREADS}, "
+                         f"got {n}")
+    previous = numba.get_num_threads()
+    numba.set_num_threads(int(n))
+    try:
+        yield
+    finally:
+        numba.set_num_threads(previous)
+
+
+def run_local(cases, settings, *, threads_: int | None = None, chunk: int | None = None,
+              progress: Progress | None = None):
+    """All cases in this process, block by block (interruptible between blocks).
+
+    With ``chunk`` None, a block holds about ``CHUNK_SECONDS`` of work: the first is
+    small, the next ones are sized from the measured rate.
+    """
+    parts = []
+    n = cases.shape[0]
+    with threads(threads_):
+        size = _FIRST_CHUNK * numba.get_num_threads() if chunk is None else chunk
+        # one buffer for every block: blocks never exceed it (adaptive ones stop at
+        # _MAX_CHUNK); only the part a block uses is ever touched
+        largest = size if chunk is not None else max(size, _MAX_CHUNK)
+        work = np.empty((len(PER_CYCLE), min(n, largest), settings[2]))
+        start = 0
+        if progress is not None:
+            progress(0, n)
+        while start < n:
+            t0 = time.perf_counter()
+            parts.append(compute_chunk(cases[start:start + size], settings, work))
+            start += size
+            if progress is not None:
+                progress(min(start, n), n)
+            if chunk is None:
+                rate = size / max(time.perf_counter() - t0, 1e-6)
+                # never shrink: the first block's time includes compiling the kernel
+                size = int(min(max(rate * CHUNK_SECONDS, size), 4 * size, _MAX_CHUNK))
+    return concatenate(parts)
