@@ -48,6 +48,12 @@ def _add_model_flags(parser: argparse.ArgumentParser, *, with_defaults: bool = T
             else f"{long_name} [{unit}]: overrides [params] {name}")
 
 
+def _add_overrides(parser: argparse.ArgumentParser, flags) -> None:
+    """Flags that override a key of the TOML file: (flag, type, metavar, the key)."""
+    for flag, kind, metavar, key in flags:
+        parser.add_argument(flag, type=kind, metavar=metavar, help=f"overrides {key}")
+
+
 def _add_run_flags(parser: argparse.ArgumentParser) -> None:
     """Where a sweep runs (threads, or Dask), its progress bar and its output file."""
     parser.add_argument("--threads", type=int, metavar="N",
@@ -117,13 +123,14 @@ def _build_parser() -> argparse.ArgumentParser:
     smap.add_argument("config", nargs="?", metavar="CONFIG.toml",
                       help="sweep definition ([params], [sweep] or [cases], [run])")
     _add_model_flags(smap, with_defaults=False)
-    smap.add_argument("--x0", type=float, metavar="VALUE", help="overrides [params] x0 [m]")
-    smap.add_argument("--v0", type=float, metavar="VALUE", help="overrides [params] v0 [m/s]")
-    smap.add_argument("--t-end", type=float, metavar="S", help="overrides [run] t_end [s]")
-    smap.add_argument("--dt", type=float, metavar="S", help="overrides [run] dt [s]")
+    _add_overrides(smap, [
+        ("--x0", float, "VALUE", "[params] x0 [m]"),
+        ("--v0", float, "VALUE", "[params] v0 [m/s]"),
+        ("--t-end", float, "S", "[run] t_end [s]"),
+        ("--dt", float, "S", "[run] dt [s]"),
+        ("--max-cycles", int, "N", f"[run] max_cycles (default {DEFAULT_MAX_CYCLES})"),
+    ])
     smap.add_argument("--method", choices=sorted(METHODS), help="overrides [run] method")
-    smap.add_argument("--max-cycles", type=int, metavar="N",
-                      help=f"overrides [run] max_cycles (default {DEFAULT_MAX_CYCLES})")
     _add_run_flags(smap)
     smap.set_defaults(handler=_map)
 
@@ -141,20 +148,16 @@ def _build_parser() -> argparse.ArgumentParser:
                        help="response definition ([params], [sweep] with omega or f0 "
                             "first, [run])")
     _add_model_flags(sresp, with_defaults=False, skip=("omega",))  # omega is the axis
-    sresp.add_argument("--x0", type=float, metavar="VALUE",
-                       help="overrides [params] x0 [m] (start of each chain, default "
-                            f"{_RESPONSE_X0})")
-    sresp.add_argument("--v0", type=float, metavar="VALUE", help="overrides [params] v0 [m/s]")
-    sresp.add_argument("--transient", type=int, metavar="N",
-                       help="overrides [run] transient: forcing periods discarded per step")
-    sresp.add_argument("--tolerance", type=float, metavar="TOL",
-                       help="overrides [run] tolerance of the steady-state test")
-    sresp.add_argument("--max-periods", type=int, metavar="N",
-                       help="overrides [run] max_periods per step")
-    sresp.add_argument("--max-order", type=int, metavar="N",
-                       help="overrides [run] max_order: longest response period sought")
-    sresp.add_argument("--poincare", type=int, metavar="N",
-                       help="overrides [run] poincare: stroboscopic samples kept per step")
+    _add_overrides(sresp, [
+        ("--x0", float, "VALUE", f"[params] x0 [m] (start of each chain, default "
+                                 f"{_RESPONSE_X0})"),
+        ("--v0", float, "VALUE", "[params] v0 [m/s]"),
+        ("--transient", int, "N", "[run] transient: forcing periods discarded per step"),
+        ("--tolerance", float, "TOL", "[run] tolerance of the steady-state test"),
+        ("--max-periods", int, "N", "[run] max_periods per step"),
+        ("--max-order", int, "N", "[run] max_order: longest response period sought"),
+        ("--poincare", int, "N", "[run] poincare: stroboscopic samples kept per step"),
+    ])
     _add_run_flags(sresp)
     sresp.set_defaults(handler=_response)
 

@@ -9,7 +9,7 @@ import numpy as np
 from ._kernels.events import EXACT, RK4
 from ._kernels.events import event_bound as _event_bound
 from ._kernels.record import Model, TimeGrid, model_of
-from ._names import CASE_COLUMNS, INITIAL_STATE
+from ._names import MODEL_FIELDS
 from .model import Params
 
 #: Steppers by name: kernel code and a one-line description.
@@ -87,9 +87,9 @@ def sample_count(t_end: float, dt: float, n_regular: int) -> int:
 
 
 def case_row(params: Params, x0: float = 0.0, v0: float = 0.0) -> np.ndarray:
-    """One row of the case table (columns ``sweep._names.CASE_COLUMNS``)."""
-    values = params.as_dict() | dict(zip(INITIAL_STATE, (x0, v0)))
-    return np.array([values[name] for name in CASE_COLUMNS], dtype=float)
+    """One row of the case table (columns ``sweep._names.CASE_COLUMNS``: the model's
+    fields, then x0 and v0)."""
+    return np.array([getattr(params, name) for name in MODEL_FIELDS] + [x0, v0], dtype=float)
 
 
 def model_record(params: Params) -> Model:
@@ -98,6 +98,7 @@ def model_record(params: Params) -> Model:
     return model_of(case_row(params))
 
 
-def event_bound(params: Params, t_end: float) -> int:
+def event_bound(params: Params | Model, t_end: float) -> int:
     """Most events a run may log before it is stopped and flagged (``events.event_bound``)."""
-    return int(_event_bound(model_record(params), float(t_end)))
+    model = params if isinstance(params, Model) else model_record(params)
+    return int(_event_bound(model, float(t_end)))

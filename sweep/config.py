@@ -1,16 +1,8 @@
 """Sweep definitions in TOML (stdlib ``tomllib``) -> validated arguments of ``sweep.run``.
 
-    [params]                # fixed values; defaults are the paper's first case
-    c = 0.3
-    [sweep]                 # swept axes, in this order: a list, or {start, stop, num}
-    x0 = {start = 1.5, stop = 5.0, num = 200}
-    l = [0.0, 0.5, 1.0, 2.0]
-    [run]
-    t_end = 30.0
-    dt = 1e-3
-    method = "exact"
-    max_cycles = 100
-
+``DEFAULT_TOML`` below, the sweep ``sweep map`` runs without a file, shows the shape: a
+``[params]`` table of fixed values, a ``[sweep]`` table of axes (a list, or ``{start,
+stop, num}``) in the order the Dataset's dimensions take, a ``[run]`` table of settings.
 A ``[cases]`` table of equal-length lists replaces ``[sweep]`` for a list of cases.
 
 A frequency response (``sweep response``, kind ``"response"``) has the same shape, with
@@ -57,10 +49,10 @@ class SweepDefinition:
 
 #: The built-in sweep of ``sweep map`` with no file: the paper's parameters, x0 and l.
 DEFAULT_TOML = """
-[params]
+[params]                # fixed values; the paper's first case where not given
 c = 0.3
 
-[sweep]
+[sweep]                 # swept axes, in this order: a list, or {start, stop, num}
 x0 = {start = 1.5, stop = 5.0, num = 200}
 l = [0.0, 0.5, 1.0, 2.0]
 

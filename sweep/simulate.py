@@ -7,7 +7,7 @@ import warnings
 import numpy as np
 import xarray as xr
 
-from ._kernels.drive import LOG_KIND, LOG_T, LOG_V, LOG_X, run
+from ._kernels.drive import DRIVERS, LOG_KIND, LOG_T, LOG_V, LOG_X
 from ._kernels.record import TimeGrid
 from ._names import EVENT_KINDS, HISTORY, PARAMETERS, RUN_DEFAULTS, TIME_UNITS, attrs, units_summary
 from .common import METHODS, check_time_grid, event_bound, finite_float, model_record
@@ -27,9 +27,10 @@ def run_kernel(params: Params, x0: float, v0: float, grid: TimeGrid, method_code
     rest position, event limit hit)."""
     size = grid.n_out if store else 0
     samples = (np.empty(size), np.empty(size), np.empty(size))
-    limits = (event_bound(params, grid.t_end), max_maxima)
-    log, n_ev, status, rest_t, rest_x, limit_hit = run(
-        method_code, model_record(params), float(x0), float(v0), grid, samples, limits)
+    model = model_record(params)
+    limits = (event_bound(model, grid.t_end), max_maxima)
+    log, n_ev, status, rest_t, rest_x, limit_hit = DRIVERS[method_code](
+        model, float(x0), float(v0), grid, samples, limits)
     return (samples if store else None, log[:, :n_ev].copy(), int(status), float(rest_t),
             float(rest_x), bool(limit_hit))
 

@@ -13,7 +13,7 @@ import pytest
 
 from baselines import scipy_events
 from sweep import Params, simulate
-from sweep._kernels.drive import _REANCHOR, LOG_KIND, run
+from sweep._kernels.drive import _REANCHOR, DRIVERS, LOG_KIND
 from sweep._kernels.events import END, EXACT, RK4
 from sweep._names import EVENT_KINDS
 from sweep.common import check_time_grid, model_record
@@ -247,8 +247,8 @@ def test_the_event_bound_stops_both_steppers_alike_and_says_so(stored):
     for method in (EXACT, RK4):
         size = grid.n_out if stored else 0
         samples = (np.empty(size), np.empty(size), np.empty(size))
-        log, n_ev, status, _, _, limit_hit = run(method, model_record(p), 3.0, 0.0, grid,
-                                                 samples, (10, 2**62))
+        log, n_ev, status, _, _, limit_hit = DRIVERS[method](model_record(p), 3.0, 0.0, grid,
+                                                             samples, (10, 2**62))
         assert limit_hit and n_ev == 11 and log[LOG_KIND, n_ev - 1] == END
         logs[method] = log[:, :n_ev]
         if stored:  # samples up to the stop, none after it

@@ -108,3 +108,29 @@ def test_the_package_imports_form_no_cycle():
     for start in sorted(set(graph) - inits):
         if start not in state:
             visit(start, [start])
+
+
+def test_no_code_is_repeated_in_the_packages():
+    # pylint's similarity checker at 6 lines, as docs/design.md promises
+    lint = pytest.importorskip("pylint.lint")
+    import io
+    from contextlib import redirect_stdout
+
+    out = io.StringIO()
+    with redirect_stdout(out):
+        run = lint.Run(["--disable=all", "--enable=duplicate-code",
+                        "--min-similarity-lines=6", "--score=n",
+                        str(ROOT / "sweep"), str(ROOT / "identify")], exit=False)
+    assert run.linter.msg_status == 0, out.getvalue()
+
+
+def test_no_kernel_takes_more_than_eight_arguments():
+    # the model travels as one record, the grid and the limits as tuples
+    kernels = [p for n, p in MODULES.items()
+               if n.startswith("sweep._kernels.") or n == "identify._nnls"]
+    assert len(kernels) >= 7
+    for path in kernels:
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.FunctionDef):
+                n_args = len(node.args.args) + len(node.args.kwonlyargs)
+                assert n_args <= 8, (path.name, node.name, n_args)

@@ -84,3 +84,22 @@ def test_largest_rate():
     assert Params(k1=400.0, k2=4.0, c=50.0).largest_rate() == pytest.approx(50.0)
     # the gap's rate c/m can be the largest
     assert Params(k1=4.0, k2=4.0, c=10.0).largest_rate() == pytest.approx(10.0)
+
+
+def test_the_turning_point_rule_is_one_list_for_kernels_and_arrays():
+    from sweep._kernels.events import is_turning_point as kernel_rule
+    from sweep._names import EVENT_KINDS, TURNING_POINTS
+    from sweep.model import is_turning_point
+
+    by_kernel = [name for code, name in enumerate(EVENT_KINDS) if kernel_rule(code)]
+    assert by_kernel == list(TURNING_POINTS)
+    assert is_turning_point(np.array(EVENT_KINDS)).tolist() == [
+        name in TURNING_POINTS for name in EVENT_KINDS]
+
+
+def test_eq8_is_the_undamped_period_of_case_a():
+    from sweep.model import undamped_period
+
+    # case A from x0 = 3: turning points 3 and -2, amplitude 2.5, T = pi + 2 / 4
+    assert undamped_period(2.5, 1.0, 4.0, 4.0, 1.0) == pytest.approx(math.pi + 0.5, rel=1e-15)
+    assert np.isnan(undamped_period(0.4, 1.0, 4.0, 4.0, 1.0))  # inside the gap

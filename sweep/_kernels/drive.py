@@ -23,7 +23,7 @@ compensated sum, so thousands of event times do not drift (``docs/numerics.md``)
 import math
 
 import numpy as np
-from numba import njit
+from numba import literally, njit
 
 from ..model import active_spring, region_of
 from .events import (
@@ -115,17 +115,6 @@ def _fill_nan(k, samples):
 
 
 @njit(cache=True)
-def _write(samples, k, x, v, a):
-    """Store sample k (when samples are stored); returns k + 1."""
-    xs, vs, acc = samples
-    if xs.shape[0] > 0:
-        xs[k] = x
-        vs[k] = v
-        acc[k] = a
-    return k + 1
-
-
-@njit(cache=True)
 def _fill_segment(r, x0, v0, t0, t_stop, k, grid, samples):
     """Write the samples with t_k < t_stop of the segment entered at (x0, v0) at time
     t0 (a compensated pair), for the exact stepper.
@@ -141,26 +130,33 @@ def _fill_segment(r, x0, v0, t0, t_stop, k, grid, samples):
     if k >= n_out or not sample_time(k, grid) < t_stop:
         return k
     forced = r.forced != UNFORCED
+    dt, n_regular = grid.dt, grid.n_regular
     shift, d11, d12, d21, d22, b1, b2 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if not forced:  # with forcing every sample is the closed form
-        shift, d11, d12, d21, d22, b1, b2 = step_map(r, grid.dt)
+        shift, d11, d12, d21, d22, b1, b2 = step_map(r, dt)
     while k < n_out:
         t_k = sample_time(k, grid)
         if not t_k < t_stop:
             break
         tau = (t_k - t0_hi) - t0_lo
         x, v = closed_form(r, x0, v0, tau)
-        k = _write(samples, k, x, v, acceleration(r, x, v, tau))
+        xs[k] = x
+        vs[k] = v
+        acc[k] = acceleration(r, x, v, tau)
+        k += 1
         if forced:
             continue
         u = x - shift
-        stop = min(grid.n_regular, k + _REANCHOR)
-        while k < stop and k * grid.dt < t_stop:
+        stop = min(n_regular, k + _REANCHOR)
+        while k < stop and k * dt < t_stop:
             u, v = u + (d11 * u + d12 * v + b1), v + (d21 * u + d22 * v + b2)
             if abs(v) < _TINY:
                 v = 0.0
             x = u + shift
-            k = _write(samples, k, x, v, acceleration(r, x, v, 0.0))
+            xs[k] = x
+            vs[k] = v
+            acc[k] = acceleration(r, x, v, 0.0)
+            k += 1
     return k
 
 
@@ -222,7 +218,12 @@ def run(method, model, x0, v0, grid, samples, limits):
     NaN) or when more than max_maxima maxima are passed (status cycle_limit).
     Returns (log, n_events, status, rest_time, rest_position, event_limit_hit).
     """
+    # compiled once per stepper (callers pass a constant: ``run_exact``, ``run_rk4``):
+    # the other stepper's branches fold away in every function it reaches
+    literally(method)
     max_events, max_maxima = limits
+    xs, vs, acc = samples
+    store = xs.shape[0] > 0
     forced = model.f0 > 0.0
     kind, s, stuck = start(model, x0, v0)
     log = _push(new_log(64), 0, 0.0, kind, x0, v0, event_direction(kind, s, s))
@@ -235,7 +236,9 @@ def run(method, model, x0, v0, grid, samples, limits):
     region, r = _region(model, x, s, t)
     k = 0
     if method == RK4 and not stuck:  # rk4 writes the state at the start of each step
-        k = _write(samples, 0, x0, v0, acceleration(r, x0, v0, 0.0))
+        if store:
+            xs[0], vs[0], acc[0] = x0, v0, acceleration(r, x0, v0, 0.0)
+        k = 1
     fresh = False
     while True:
         if stuck:
@@ -264,7 +267,9 @@ def run(method, model, x0, v0, grid, samples, limits):
         if kind == NO_EVENT and method == RK4:  # a step of rk4 ends on sample k
             x, v = x_e, (v_e if abs(v_e) >= _TINY else 0.0)
             t = (sample_time(k, grid), 0.0)
-            k = _write(samples, k, x, v, acceleration(r, x, v, tau))
+            if store:
+                xs[k], vs[k], acc[k] = x, v, acceleration(r, x, v, tau)
+            k += 1
             continue
         t_e = _two_sum(t[0], t[1], tau)
         if kind == NO_EVENT or tau == math.inf or t_e[0] > grid.t_end:
@@ -297,8 +302,24 @@ def run(method, model, x0, v0, grid, samples, limits):
                 status, rest_x = CREEPING, x_limit
             elif kind == ESCAPE:
                 status = ESCAPED
-        if limit_hit and samples[0].shape[0] > 0:
+        if limit_hit and store:
             _fill_nan(k, samples)
         log = _push(log, n_ev, t_stop, END, x_end, v_end, s)
         n_ev += 1
     return log, n_ev, status, rest_t, rest_x, limit_hit
+
+
+@njit(cache=True)
+def run_exact(model, x0, v0, grid, samples, limits):
+    """``run`` by the exact stepper (the entry point from Python)."""
+    return run(EXACT, model, x0, v0, grid, samples, limits)
+
+
+@njit(cache=True)
+def run_rk4(model, x0, v0, grid, samples, limits):
+    """``run`` by the rk4 stepper (the entry point from Python)."""
+    return run(RK4, model, x0, v0, grid, samples, limits)
+
+
+#: The driver of each stepper code.
+DRIVERS = {EXACT: run_exact, RK4: run_rk4}

@@ -11,7 +11,7 @@ from numba import njit, prange
 
 from .._names import N_CYCLE_SHAPE, RUN_SUMMARY
 from .drive import run
-from .events import event_bound
+from .events import EXACT, RK4, event_bound
 from .metrics import cycle_metrics, spring_metrics
 from .record import X0, V0, model_of
 
@@ -36,8 +36,12 @@ def run_cases(cases, grid, method, max_cycles, per_cycle, summary):
     for i in prange(cases.shape[0]):
         model = model_of(cases[i])
         limits = (event_bound(model, grid.t_end), max_cycles)
-        log, n_ev, st, r_t, r_x, hit = run(method, model, cases[i, X0], cases[i, V0], grid,
-                                           (empty, empty, empty), limits)
+        samples = (empty, empty, empty)
+        if method == RK4:  # the stepper as a constant: one specialised driver each
+            out = run(RK4, model, cases[i, X0], cases[i, V0], grid, samples, limits)
+        else:
+            out = run(EXACT, model, cases[i, X0], cases[i, V0], grid, samples, limits)
+        log, n_ev, st, r_t, r_x, hit = out
         summary[N_CYCLES, i] = cycle_metrics(log, n_ev, per_cycle[:N_CYCLE_SHAPE, i])
         spring_metrics(log, n_ev, model.l, per_cycle[N_CYCLE_SHAPE:, i])
         summary[REST_TIME, i] = r_t
