@@ -12,13 +12,19 @@ from .result import Estimate, FitResult
 
 def fit_dataset(ds, **kwargs) -> FitResult:
     """Fit a Dataset written by ``sweep simulate`` (time, x, a and v; m from its
-    attributes unless given)."""
+    attribute m unless given)."""
     for name in ("time", "x", "a"):
         if name not in ds.variables:
             raise ValueError(f"the Dataset has no variable {name!r}: not a simulation")
-    kwargs.setdefault("m", float(ds.attrs.get("m", 1.0)))
+    source = "given"
+    if "m" not in kwargs:
+        if "m" not in ds.attrs:
+            raise ValueError("the Dataset has no attribute m: give the mass, m=...")
+        kwargs["m"], source = float(ds.attrs["m"]), "the Dataset's attribute m"
     v = ds["v"].values if "v" in ds.variables and kwargs.pop("use_v", True) else None
-    return fit(ds["time"].values, ds["x"].values, ds["a"].values, v, **kwargs)
+    result = fit(ds["time"].values, ds["x"].values, ds["a"].values, v, **kwargs)
+    result.m_source = source
+    return result
 
 
 __all__ = ["Estimate", "FitResult", "__version__", "fit", "fit_dataset", "load"]

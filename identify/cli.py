@@ -7,14 +7,11 @@ import sys
 from collections.abc import Sequence
 
 from sweep._version import __version__
+from sweep.cliutil import OneLineParser as _Parser
+from sweep.cliutil import join_negative_values
 
-from .data import load
+from .data import NETCDF_SUFFIXES, load
 from .fit import DEFAULT_BOOT, INTERVALS, fit
-
-
-class _Parser(argparse.ArgumentParser):
-    def error(self, message: str) -> None:  # noqa: D102 - argparse's hook
-        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -26,7 +23,8 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="FIT.json",
                    help="JSON file for the estimates")
     p.add_argument("--m", type=float, default=None, metavar="KG",
-                   help="mass [kg] (default: the file's attribute m, else 1)")
+                   help="mass [kg]; needed for CSV, taken from the attribute m of a netCDF "
+                        "file written by sweep simulate when not given")
     p.add_argument("--time-col", default="t", help="name of the time column (default t)")
     p.add_argument("--x-col", default="x", help="name of the displacement column (default x)")
     p.add_argument("--a-col", default="a", help="name of the acceleration column (default a)")
@@ -45,26 +43,32 @@ def _build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _mass(path, given):
+def _mass(path, given) -> tuple[float, str]:
+    """The mass [kg] and where it came from: the flag, or the file's attribute m."""
     if given is not None:
-        return given
-    if str(path).lower().endswith((".nc", ".nc4", ".cdf")):
+        return given, "given by --m"
+    if str(path).lower().endswith(NETCDF_SUFFIXES):
         from sweep.io import open_file
 
         with open_file(path) as ds:
-            return float(ds.attrs.get("m", 1.0))
-    return 1.0
+            if "m" in ds.attrs:
+                return float(ds.attrs["m"]), f"the attribute m of {path}"
+        raise ValueError(f"{path} has no attribute m: give the mass with --m KG")
+    raise ValueError("the mass is needed: give --m KG (a CSV file does not carry it; a "
+                     "netCDF file written by sweep simulate does)")
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``identify`` console command; returns the exit status."""
-    args = _build_parser().parse_args(argv)
+    args = _build_parser().parse_args(join_negative_values(sys.argv[1:] if argv is None
+                                                           else argv))
     try:
         sig = load(args.data, time=args.time_col, x=args.x_col, a=args.a_col,
                    v=None if args.no_v else args.v_col)
-        result = fit(sig.t, sig.x, sig.a, sig.v, m=_mass(args.data, args.m),
-                     intervals=args.intervals, n_boot=args.n_boot, seed=args.seed,
-                     output_error=args.output_error)
+        m, source = _mass(args.data, args.m)
+        result = fit(sig.t, sig.x, sig.a, sig.v, m=m, intervals=args.intervals,
+                     n_boot=args.n_boot, seed=args.seed, output_error=args.output_error)
+        result.m_source = source
         result.to_json(args.output)
         print(result.table())
         if args.plot:

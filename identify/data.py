@@ -7,6 +7,8 @@ from pathlib import Path
 
 import numpy as np
 
+#: File endings read as netCDF (anything else as CSV).
+NETCDF_SUFFIXES = (".nc", ".nc4", ".netcdf", ".cdf")
 #: Relative spread of the time steps above which sampling counts as non-uniform.
 UNIFORM_TOLERANCE = 1e-6
 
@@ -75,7 +77,7 @@ def load(path: str | Path, *, time: str = "t", x: str = "x", a: str = "a",
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"no such file: {str(path)!r}")
-    if path.suffix.lower() in (".nc", ".nc4", ".netcdf", ".cdf"):
+    if path.suffix.lower() in NETCDF_SUFFIXES:
         return _load_netcdf(path, time, x, a, v)
     return _load_csv(path, time, x, a, v)
 
@@ -111,6 +113,11 @@ def _load_netcdf(path, time, x, a, v):
     except Exception as err:  # netCDF4 raises its own errors
         raise ValueError(f"{str(path)!r} is not a readable netCDF file ({err})") from None
     with ds:
+        kind = ds.attrs.get("kind")
+        if kind in ("sweep", "response"):
+            raise ValueError(f"{str(path)!r} is a {kind} file (summaries per case, no time "
+                             "history): identify needs time, x and a, as `sweep simulate` "
+                             "writes them")
         time_name = "time" if time == "t" and "t" not in ds.variables else time
         for name in (time_name, x, a):
             if name not in ds.variables:

@@ -57,6 +57,8 @@ class FitResult:
     model_selection: dict[str, dict] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     output_error: dict[str, float] | None = None
+    #: Where the mass came from (the caller, a flag, a file's attribute).
+    m_source: str = "given"
     #: The velocity the fit used [m/s] and the mask of samples in the residual.
     v_used: Any = field(default=None, repr=False)
     used: Any = field(default=None, repr=False)
@@ -70,7 +72,8 @@ class FitResult:
     def to_dict(self) -> dict[str, Any]:
         out = {name: self.params[name].to_dict() for name in PARAMETERS if name in self.params}
         out |= {
-            "m": self.m, "rms_a": _num(self.rms_a), "r2": _num(self.r2),
+            "m": self.m, "m_source": self.m_source, "rms_a": _num(self.rms_a),
+            "r2": _num(self.r2),
             "samples": dict(self.samples), "velocity": self.velocity,
             "intervals": self.intervals,
             "model_selection": {k: {"supported": v["supported"],
@@ -90,19 +93,33 @@ class FitResult:
         return text
 
     def table(self) -> str:
-        lines = [f"{'parameter':<10}{'estimate':>14}{'stderr':>12}   95 % interval",
-                 "-" * 62]
+        """The estimates as a text table.  After an output-error refinement its values
+        are the result, with the equation-error estimates and their intervals beside."""
+        refined = self.output_error is not None
+        head = (f"{'parameter':<10}{'output error':>14}{'equation error':>16}"
+                if refined else f"{'parameter':<10}{'estimate':>14}")
+        lines = [f"mass m = {self.m:g} kg ({self.m_source})",
+                 f"{head}{'stderr':>12}   95 % interval", "-" * (62 + 16 * refined)]
         for name, unit in PARAMETERS.items():
             est = self.params.get(name)
             if est is None:
                 continue
+            first = f"{name:<10}"
+            if refined:
+                value = self.output_error.get(name)
+                first += f"{value:>14.6g}" if value is not None else f"{'-':>14}"
             if not est.identifiable:
-                lines.append(f"{name:<10}{'undetermined':>14}   ({unit})")
+                lines.append(f"{first}{'undetermined':>{16 if refined else 14}}   ({unit})")
                 continue
             lo, hi = est.ci95
-            lines.append(f"{name:<10}{est.value:>14.6g}{est.stderr:>12.3g}   "
-                         f"[{lo:.6g}, {hi:.6g}] {unit}")
-        lines.append("-" * 62)
+            lines.append(f"{first}{est.value:>{16 if refined else 14}.6g}{est.stderr:>12.3g}"
+                         f"   [{lo:.6g}, {hi:.6g}] {unit}")
+        lines.append("-" * (62 + 16 * refined))
+        if refined:
+            lines.append(f"output error: rms of x {self.output_error['rms_x']:.4g} m "
+                         f"(equation-error fit simulated: "
+                         f"{self.output_error['rms_x_equation_error_fit']:.4g} m); "
+                         "stderr and intervals are those of the equation-error fit")
         lines.append(f"rms of a residual {self.rms_a:.4g} m/s2, variance explained "
                      f"{self.r2:.6f}, samples used {self.samples.get('used', 0)} of "
                      f"{self.samples.get('total', 0)}")

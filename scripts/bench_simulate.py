@@ -27,7 +27,7 @@ from sweep import Params, simulate
 from sweep._kernels.events import EXACT, RK4
 from sweep.common import check_time_grid
 from sweep.model import is_turning_point
-from sweep.simulate import run_kernel
+from sweep.simulation import run_kernel
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = {"A": Params(), "B": Params(c=0.3), "C": Params(ffmax=0.9)}

@@ -34,7 +34,7 @@ from bench_simulate import machine
 from sweep import METHODS, Params, simulate
 from sweep.common import check_time_grid
 from sweep.model import is_turning_point
-from sweep.simulate import run_kernel
+from sweep.simulation import run_kernel
 
 ROOT = Path(__file__).resolve().parents[1]
 _F_STAR = math.sqrt(112.0 / 3.0) - 4.0  # |Fs| at case A's first minimum

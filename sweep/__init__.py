@@ -3,16 +3,36 @@
 Public API: :class:`Params`, :func:`simulate` (one run), :func:`run` (a sweep),
 :func:`period_map` (amplitude-period map of a sweep), :func:`steady_state` (a forced
 run to its periodic steady state), :func:`frequency_response` (forced steady states,
-omega swept up and down), :data:`METHODS` (the steppers).
+omega swept up and down), :data:`METHODS` (the steppers), and ``sweep.plot``
+(pictures from Datasets).
+
+Each name is imported on first use, so that ``import sweep`` (and the ``sweep``
+command's ``--help``) loads neither numba nor xarray nor matplotlib until they are
+needed.
 """
 
-from ._version import __version__
-from .common import METHODS
-from .grid import run
-from .maps import period_map
-from .model import Params
-from .response import frequency_response, steady_state
-from .simulate import simulate
+import importlib
 
-__all__ = ["METHODS", "Params", "__version__", "frequency_response", "period_map", "run",
-           "simulate", "steady_state"]
+from ._version import __version__
+
+#: Public names and the modules that define them.
+_EXPORTS = {
+    "METHODS": "common", "Params": "model", "frequency_response": "response",
+    "period_map": "maps", "run": "grid", "simulate": "simulation",
+    "steady_state": "response", "plot": None,
+}
+
+__all__ = ["__version__", *_EXPORTS]
+
+
+def __getattr__(name: str):
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'sweep' has no attribute {name!r}")
+    module = importlib.import_module(f".{_EXPORTS[name] or name}", __name__)
+    value = module if _EXPORTS[name] is None else getattr(module, name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(__all__)

@@ -18,6 +18,17 @@ PARAMETERS: dict[str, tuple[str, str]] = {
     "omega": ("rad/s", "forcing angular frequency"),
 }
 
+#: Default values of the parameters: the paper's first case.
+PARAMETER_DEFAULTS: dict[str, float] = {"m": 1.0, "k1": 4.0, "k2": 4.0, "l": 1.0, "c": 0.0,
+                                        "ffmax": 0.0, "f0": 0.0, "omega": 0.0}
+assert tuple(PARAMETER_DEFAULTS) == tuple(PARAMETERS)
+
+#: The steppers, by name (``sweep.METHODS`` gives their kernel codes).
+METHOD_NAMES: tuple[str, ...] = ("exact", "rk4")
+
+#: Package (distribution) name recorded in the ``source`` attribute of every file.
+DISTRIBUTION = "gapvib"
+
 #: The initial state of a run.
 INITIAL_STATE: dict[str, tuple[str, str]] = {
     "x0": ("m", "initial displacement"),
@@ -142,6 +153,8 @@ def units_summary(names) -> str:
 RUN_DEFAULTS = {"x0": 3.0, "v0": 0.0, "t_end": 30.0, "dt": 1e-3, "method": "exact"}
 #: Default cycle limit of a sweep (``[run] max_cycles``).
 DEFAULT_MAX_CYCLES = 100
+#: Where each chain of a frequency response starts by default.
+RESPONSE_START = {"x0": 0.0, "v0": 0.0}
 #: Defaults of the ``[run]`` keys of a frequency response.
 RESPONSE_DEFAULTS = {"transient": 20, "tolerance": 1e-8, "max_periods": 2000,
                      "max_order": 8, "poincare": 32}

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import contextlib
 import time
+import warnings
 from collections.abc import Callable, Sequence
 
 import numba
@@ -67,13 +68,18 @@ def concatenate(parts: Sequence[dict[str, np.ndarray]]) -> dict[str, np.ndarray]
 
 @contextlib.contextmanager
 def threads(n: int | None):
-    """numba's thread count set to n inside the block (all cores when None)."""
+    """numba's thread count set to n inside the block (all cores when None; more than
+    the cores is capped at the cores, with a warning)."""
     if n is None:
         yield
         return
-    if not 1 <= int(n) <= numba.config.NUMBA_NUM_THREADS:
-        raise ValueError(f"threads must be between 1 and {numba.config.NUMBA_NUM_THREADS}, "
-                         f"got {n}")
+    cores = numba.config.NUMBA_NUM_THREADS
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise ValueError(f"threads must be a whole number >= 1, got {n!r}")
+    if n > cores:
+        warnings.warn(f"threads = {n} is more than the {cores} cores numba can use here: "
+                      f"running on {cores}", RuntimeWarning, stacklevel=3)
+        n = cores
     previous = numba.get_num_threads()
     numba.set_num_threads(int(n))
     try:

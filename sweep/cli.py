@@ -1,46 +1,35 @@
-"""The ``sweep`` command: argument parsing only, over the package's API."""
+"""The ``sweep`` command: argument parsing only, over the package's API.
+
+The API (numpy, numba, xarray) is imported by each sub-command when it runs, after the
+signal handlers are set: ``sweep --help`` loads none of it, and a Ctrl-C while it loads
+ends like any other interrupt.
+"""
 
 from __future__ import annotations
 
 import argparse
-import inspect
 import signal
 import sys
+import warnings
 from collections.abc import Sequence
 
-import numpy as np
-
-from . import config
-from ._names import DEFAULT_MAX_CYCLES, PARAMETERS, RESPONSE_DEFAULTS, RUN_DEFAULTS
+from ._names import (
+    DEFAULT_MAX_CYCLES, DISTRIBUTION, METHOD_NAMES, PARAMETER_DEFAULTS, PARAMETERS,
+    RESPONSE_DEFAULTS, RESPONSE_START, RUN_DEFAULTS,
+)
 from ._version import __version__
-from .common import METHODS
-from .grid import run
-from .maps import with_period_map
-from .io import DISTRIBUTION, write_netcdf
-from .model import Params
-from .progress import ProgressBar
-from .response import frequency_response, steady_state
-from .simulate import simulate
+from .cliutil import OneLineParser as _Parser
+from .cliutil import join_negative_values
 
-
-class _Parser(argparse.ArgumentParser):
-    """An argument parser whose errors are one line on stderr and exit status 2."""
-
-    def error(self, message: str) -> None:  # noqa: D102 - argparse's hook
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
-#: Where each chain of a response starts by default.
-_RESPONSE_X0 = inspect.signature(frequency_response).parameters["x0"].default
+_RESPONSE_X0 = RESPONSE_START["x0"]
 
 
 def _add_model_flags(parser: argparse.ArgumentParser, *, with_defaults: bool = True,
                      skip: tuple[str, ...] = ()) -> None:
-    defaults = Params()
     for name, (unit, long_name) in PARAMETERS.items():
         if name in skip:
             continue
-        default = getattr(defaults, name)
+        default = PARAMETER_DEFAULTS[name]
         parser.add_argument(
             f"--{name}", type=float, default=default if with_defaults else None,
             metavar="VALUE",
@@ -91,7 +80,7 @@ def _build_parser() -> argparse.ArgumentParser:
                      help="end time [s] (default %(default)s)")
     sim.add_argument("--dt", type=float, default=RUN_DEFAULTS["dt"], metavar="S",
                      help="output step [s] (default %(default)s)")
-    sim.add_argument("--method", default=RUN_DEFAULTS["method"], choices=sorted(METHODS),
+    sim.add_argument("--method", default=RUN_DEFAULTS["method"], choices=METHOD_NAMES,
                      help="stepper (default %(default)s)")
     sim.add_argument("--events-only", action="store_true",
                      help="store only the located events and the cycle metrics, not the "
@@ -130,7 +119,7 @@ def _build_parser() -> argparse.ArgumentParser:
         ("--dt", float, "S", "[run] dt [s]"),
         ("--max-cycles", int, "N", f"[run] max_cycles (default {DEFAULT_MAX_CYCLES})"),
     ])
-    smap.add_argument("--method", choices=sorted(METHODS), help="overrides [run] method")
+    smap.add_argument("--method", choices=METHOD_NAMES, help="overrides [run] method")
     _add_run_flags(smap)
     smap.set_defaults(handler=_map)
 
@@ -176,10 +165,16 @@ def _build_parser() -> argparse.ArgumentParser:
                             "resonance for a response)")
     splot.add_argument("--along", metavar="PARAM",
                        help="for a sweep or a response: the swept parameter that labels "
-                            "the lines")
+                            "the lines (or colours the points)")
     splot.add_argument("--against", metavar="PARAM",
-                       help="with --kind bifurcation: the swept parameter on the x axis "
-                            "(default: the continued one, omega or f0)")
+                       help="the swept parameter on the x axis: with --kind bifurcation "
+                            "(default: the continued one, omega or f0), or with --kind map "
+                            "(each cycle's period against that input)")
+    splot.add_argument("--sel", action="append", default=[], metavar="NAME=VALUE",
+                       help="for a sweep or a response: draw the slice at this value (the "
+                            "nearest) of a swept parameter the picture does not show; "
+                            "repeatable (the others are taken at their first value, and the "
+                            "title says so)")
     splot.add_argument("--surface", action="store_true",
                        help="with --kind 3d or trajectories: draw the force surface too")
     splot.add_argument("--frames", type=int, default=120, metavar="N",
@@ -189,6 +184,11 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _simulate(args: argparse.Namespace) -> None:
+    from .io import write_netcdf
+    from .model import Params
+    from .response import steady_state
+    from .simulation import simulate
+
     params = Params(**{name: getattr(args, name) for name in PARAMETERS})
     if args.steady_state:
         if args.method != "exact" or args.events_only:
@@ -211,6 +211,9 @@ def _simulate(args: argparse.Namespace) -> None:
 
 def _definition_kwargs(args: argparse.Namespace, kind: str, overrides: dict) -> dict:
     """The API's keyword arguments: the TOML file's, then the command line's overrides."""
+    from . import config
+    from .progress import ProgressBar
+
     kwargs = config.load(args.config, kind).run_kwargs()
     params = dict(kwargs.pop("params"))
     for name in PARAMETERS:
@@ -219,7 +222,7 @@ def _definition_kwargs(args: argparse.Namespace, kind: str, overrides: dict) -> 
     kwargs["params"] = params
     kwargs |= {k: v for k, v in overrides.items() if v is not None}
     bar = None if args.quiet else ProgressBar(
-        f"sweep {kind}", unit="cases" if kind == "map" else "steps", disable=None)
+        f"sweep {kind}", unit="cases" if kind == "map" else "steady states", disable=None)
 
     def progress(done: int, total: int) -> None:
         if bar is not None:
@@ -235,24 +238,35 @@ def _definition_kwargs(args: argparse.Namespace, kind: str, overrides: dict) -> 
 
 
 def _map(args: argparse.Namespace) -> None:
+    from .grid import run
+    from .io import write_netcdf
+    from .maps import with_period_map
+
     kwargs = _definition_kwargs(args, "map", {
         "x0": args.x0, "v0": args.v0, "t_end": args.t_end, "dt": args.dt,
         "method": args.method, "max_cycles": args.max_cycles, "threads": args.threads})
     ds = with_period_map(run(**kwargs))
+    _unless_interrupted()
     write_netcdf(ds, args.output)
     print(f"wrote {args.output}: {dict(ds.sizes)}", file=sys.stderr)
 
 
 def _response(args: argparse.Namespace) -> None:
+    import numpy as np
+
+    from .io import write_netcdf
+    from .response import frequency_response
+
     kwargs = _definition_kwargs(args, "response", {
         "x0": args.x0, "v0": args.v0, "transient": args.transient,
         "tolerance": args.tolerance, "max_periods": args.max_periods,
         "max_order": args.max_order, "poincare": args.poincare, "threads": args.threads})
     ds = frequency_response(**kwargs)
+    _unless_interrupted()
     write_netcdf(ds, args.output)
     found = int(np.isfinite(ds.period_ratio.values).sum())
-    print(f"wrote {args.output}: {dict(ds.sizes)}, steady state found at {found} of "
-          f"{ds.period_ratio.size} steps", file=sys.stderr)
+    print(f"wrote {args.output}: {dict(ds.sizes)}, steady state found for {found} of "
+          f"{ds.period_ratio.size} steady states sought", file=sys.stderr)
 
 
 SIMULATION_PLOTS = ("history", "trajectories", "3d", "spectrum", "animation")
@@ -278,6 +292,9 @@ def _plot(args: argparse.Namespace) -> None:
     if kind not in allowed:
         raise ValueError(f"--kind {kind} does not apply to a file of kind {file_kind!r}; "
                          f"allowed: {', '.join(allowed) or 'none yet'}")
+    sel = _selection(args.sel)
+    if sel and file_kind == "simulation":
+        raise ValueError("--sel applies to sweep and response files (a run has no axes)")
     if kind == "animation":
         if args.frames < 2:
             raise ValueError(f"--frames must be >= 2, got {args.frames}")
@@ -292,19 +309,43 @@ def _plot(args: argparse.Namespace) -> None:
         elif kind == "spectrum":
             fig = plot.spectrum(ds)
         elif kind == "map":
-            fig = plot.period_amplitude(ds, along=args.along).figure
+            fig = plot.period_amplitude(ds, along=args.along, against=args.against,
+                                        sel=sel).figure
         elif kind == "resonance":
-            fig = plot.resonance_curves(ds, along=args.along).figure
+            fig = plot.resonance_curves(ds, along=args.along, sel=sel).figure
         elif kind == "bifurcation":
-            fig = plot.bifurcation(ds, against=args.against).figure
+            fig = plot.bifurcation(ds, against=args.against, along=args.along,
+                                   sel=sel).figure
         else:
-            fig = plot.period_image(ds, along=args.along).figure
+            fig = plot.period_image(ds, along=args.along, sel=sel).figure
+        fig.tight_layout()
         fig.savefig(args.output, dpi=120)
         plt.close(fig)
     print(f"wrote {args.output}", file=sys.stderr)
 
 
+def _selection(items) -> dict[str, float]:
+    """``--sel NAME=VALUE`` flags as {name: value}."""
+    sel = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            sel[name.strip()] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep or not name.strip():
+            raise ValueError(f"--sel takes NAME=VALUE with a number, got {item!r}")
+    return sel
+
+
 _INTERRUPTED = False
+
+
+def _unless_interrupted() -> None:
+    """Raise KeyboardInterrupt for an interrupt that a library swallowed (numba's
+    compiler, Dask's shutdown): an interrupted run writes no file."""
+    if _INTERRUPTED:
+        raise KeyboardInterrupt
 
 
 def _interrupt(signum, frame):
@@ -319,12 +360,16 @@ def _interrupt(signum, frame):
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sweep`` console command; returns the exit status."""
     parser = _build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(join_negative_values(sys.argv[1:] if argv is None else argv))
     if args.command is None:
         parser.print_help(sys.stderr)
         return 2
     for sig in (signal.SIGINT, signal.SIGTERM):  # both end a run, leaving no file
         signal.signal(sig, _interrupt)
+    global _INTERRUPTED
+    _INTERRUPTED = False
+    # warnings of the API (a capped thread count, the event bound) as one-line notes
+    warnings.formatwarning = lambda message, *_, **__: f"sweep {args.command}: note: {message}\n"
     try:
         args.handler(args)
     except ValueError as err:

@@ -9,7 +9,7 @@ import numpy as np
 from ._kernels.events import EXACT, RK4
 from ._kernels.events import event_bound as _event_bound
 from ._kernels.record import Model, TimeGrid, model_of
-from ._names import MODEL_FIELDS
+from ._names import METHOD_NAMES, MODEL_FIELDS
 from .model import Params
 
 #: Steppers by name: kernel code and a one-line description.
@@ -17,6 +17,7 @@ METHODS: dict[str, tuple[int, str]] = {
     "exact": (EXACT, "closed-form solution of each region, events in closed form"),
     "rk4": (RK4, "classical Runge-Kutta 4 with located events"),
 }
+assert tuple(METHODS) == METHOD_NAMES
 
 #: RK4's stability interval on the negative real axis is [-2.785, 0] and on the
 #: imaginary axis [-2.828i, 2.828i]: dt times the largest rate must stay below both.

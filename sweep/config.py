@@ -131,6 +131,11 @@ def parse(text: str, where: str = "<string>", kind: str = "map") -> SweepDefinit
         table = "sweep" if definition.mode == "grid" else "cases"
         _check_name(name, where, table)
         definition.axes[name] = _axis(value, f"[{table}] {name}", where)
+    both = [name for name in definition.params if name in definition.axes]
+    if both:
+        table = "sweep" if definition.mode == "grid" else "cases"
+        raise ValueError(f"{where}: {both[0]} is set in both [params] and [{table}]; give it "
+                         "in one of them (fixed, or swept)")
     for key, value in doc.get("run", {}).items():
         if key not in run_keys:
             raise ValueError(f"{where}: unknown key [run] {key}; allowed: "

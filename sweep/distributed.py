@@ -8,6 +8,10 @@ are put back in order, so the Dataset equals the local run bit for bit.
 from __future__ import annotations
 
 import contextlib
+import logging
+import signal
+import threading
+import warnings
 from typing import Any
 
 import numpy as np
@@ -26,10 +30,13 @@ def _client(scheduler: Any, stack: contextlib.ExitStack):
     if isinstance(scheduler, Client):
         return scheduler
     if scheduler == "local":
-        cluster = stack.enter_context(LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-            dashboard_address=None))
-        return stack.enter_context(Client(cluster))
+        # an interrupt while the cluster starts would leave it half made (its own exit
+        # hook then fails): signals wait until it is up and owned by ``stack``
+        with _signals_held():
+            cluster = stack.enter_context(LocalCluster(
+                n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
+                dashboard_address=None, silence_logs=logging.ERROR))
+            return stack.enter_context(Client(cluster))
     if isinstance(scheduler, str):
         try:
             return stack.enter_context(Client(scheduler, timeout=CONNECT_TIMEOUT))
@@ -38,27 +45,53 @@ def _client(scheduler: Any, stack: contextlib.ExitStack):
     raise ValueError(f"scheduler must be an address, 'local' or a Client, got {scheduler!r}")
 
 
+@contextlib.contextmanager
+def _signals_held():
+    """SIGINT and SIGTERM held back (delivered when the block ends), in the main thread."""
+    held = {signal.SIGINT, signal.SIGTERM}
+    main = threading.current_thread() is threading.main_thread()
+    if main:
+        signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        if main:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
+
+
 def map_blocks(function, cases: np.ndarray, args: tuple, scheduler: Any, *, chunk: int,
                progress=None) -> list:
     """``function(block, *args)`` for the blocks of ``chunk`` rows of ``cases``, as Dask
-    tasks; the results in the blocks' order.  ``progress(rows done, rows)``."""
+    tasks; the results in the blocks' order.  ``progress(rows done, rows)``.
+
+    On an interrupt the tasks are cancelled and the cluster closed quietly (Dask's own
+    warnings about the cancelled tasks are not shown), and the KeyboardInterrupt goes on.
+    """
     from dask.distributed import as_completed
 
     with contextlib.ExitStack() as stack:
         client = _client(scheduler, stack)
-        starts = list(range(0, cases.shape[0], chunk))
-        futures = [client.submit(function, cases[s:s + chunk], *args, pure=False)
-                   for s in starts]
-        index = {f.key: i for i, f in enumerate(futures)}
-        parts: list = [None] * len(futures)
-        done = 0
-        for future in as_completed(futures):
-            i = index[future.key]
-            parts[i] = future.result()
-            done += min(chunk, cases.shape[0] - starts[i])
-            if progress is not None:
-                progress(done, cases.shape[0])
-        return parts
+        try:
+            starts = list(range(0, cases.shape[0], chunk))
+            futures = [client.submit(function, cases[s:s + chunk], *args, pure=False)
+                       for s in starts]
+            index = {f.key: i for i, f in enumerate(futures)}
+            parts: list = [None] * len(futures)
+            done = 0
+            for future in as_completed(futures):
+                i = index[future.key]
+                parts[i] = future.result()
+                done += min(chunk, cases.shape[0] - starts[i])
+                if progress is not None:
+                    progress(done, cases.shape[0])
+            return parts
+        except KeyboardInterrupt:
+            logging.getLogger("distributed").setLevel(logging.CRITICAL)
+            warnings.simplefilter("ignore")
+            with _signals_held():
+                client.cancel(futures)
+                stack.close()
+            raise
 
 
 def run_dask(cases: np.ndarray, settings: tuple, scheduler: Any, *, chunk: int,

@@ -12,11 +12,8 @@ from pathlib import Path
 
 import xarray as xr
 
-from ._names import FILE_KINDS
+from ._names import DISTRIBUTION, FILE_KINDS
 from ._version import __version__
-
-#: Package (distribution) name recorded in the ``source`` attribute.
-DISTRIBUTION = "gapvib"
 #: The ``title`` of each file kind.
 TITLES = {
     "simulation": "one run of an oscillator with clearance, viscous damping and dry "

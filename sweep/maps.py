@@ -119,5 +119,9 @@ def _one_curve(amp: np.ndarray, per: np.ndarray, axis: np.ndarray, interpolation
 
 def with_period_map(ds: xr.Dataset, amplitude: np.ndarray | None = None) -> xr.Dataset:
     """The sweep with its amplitude-period map added (``map_period`` on ``map_amplitude``),
-    so that a file holds what its plot needs."""
+    so that a file holds what its plot needs.  A list of cases (dimension ``case``) is
+    returned as it is: its cases share no axis to pool along, and their per-cycle pairs
+    are the map (``sweep.plot.period_amplitude`` draws them)."""
+    if "case" in ds.dims:
+        return ds
     return ds.assign({MAP_VAR: period_map(ds, amplitude)})

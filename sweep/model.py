@@ -21,7 +21,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 from numba import njit, vectorize
 
-from ._names import PARAMETERS, TURNING_POINTS
+from ._names import PARAMETER_DEFAULTS, PARAMETERS, TURNING_POINTS
 
 
 @dataclass(frozen=True)
@@ -52,14 +52,14 @@ class Params:
     ``ValueError`` naming the parameter and the allowed range.
     """
 
-    m: float = 1.0
-    k1: float = 4.0
-    k2: float = 4.0
-    l: float = 1.0
-    c: float = 0.0
-    ffmax: float = 0.0
-    f0: float = 0.0
-    omega: float = 0.0
+    m: float = PARAMETER_DEFAULTS["m"]
+    k1: float = PARAMETER_DEFAULTS["k1"]
+    k2: float = PARAMETER_DEFAULTS["k2"]
+    l: float = PARAMETER_DEFAULTS["l"]
+    c: float = PARAMETER_DEFAULTS["c"]
+    ffmax: float = PARAMETER_DEFAULTS["ffmax"]
+    f0: float = PARAMETER_DEFAULTS["f0"]
+    omega: float = PARAMETER_DEFAULTS["omega"]
 
     def __post_init__(self) -> None:
         for f in fields(self):

@@ -12,6 +12,8 @@ and down) and ``bifurcation`` (the stroboscopic samples against omega or f0).
 from __future__ import annotations
 
 import string
+import textwrap
+from collections.abc import Mapping
 
 import numpy as np
 import xarray as xr
@@ -34,62 +36,179 @@ def _axes(ax=None, **subplot_kw):
     return ax
 
 
-def period_amplitude(ds: xr.Dataset, ax=None, *, along: str | None = None, eq8: bool = True):
+def period_amplitude(ds: xr.Dataset, ax=None, *, along: str | None = None, eq8: bool = True,
+                     against: str | None = None, sel: Mapping[str, float] | None = None):
     """Period against amplitude, one line per value of ``along`` (a swept parameter).
 
-    Uses the file's ``map_period`` when present (otherwise ``sweep.period_map``), and
-    draws the paper's eq. 8 dashed for the undamped, frictionless lines.
+    A product grid uses the file's ``map_period`` when present (otherwise
+    ``sweep.period_map``) and draws the paper's eq. 8 dashed for the undamped,
+    frictionless lines; many lines get a colour bar instead of a legend.  A list of cases
+    (``case`` dimension), ``along`` x0 (which the map pools) or ``against`` an input (the
+    x axis an input instead of the amplitude) draws every cycle of every case as a point,
+    coloured by ``along``.  ``sel`` picks one value (the nearest) of dimensions the
+    picture does not show; the others are taken at their first value, and the title
+    says which.
     """
     ax = _axes(ax)
-    pm = ds[MAP_VAR] if MAP_VAR in ds else period_map(ds)
+    swept = _swept(ds)
+    if along is not None and along not in swept:
+        raise ValueError(f"along must be one of the swept inputs {swept}, got {along!r}")
+    if against is not None and against not in swept:
+        raise ValueError(f"against must be one of the swept inputs {swept}, got {against!r}")
+    pm = ds[MAP_VAR] if MAP_VAR in ds else None
+    if "case" in ds.dims or against is not None or (along is not None and (
+            pm is None or along not in pm.dims) and along in ds.dims and along == "x0"):
+        return _cycle_points(ds, ax, colour=along or swept[0], x=against, sel=sel)
+    pm = period_map(ds) if pm is None else pm
     others = [d for d in pm.dims if d != MAP_DIM]
-    if along is None:
-        along = others[0] if others else None
-    if along is not None and along not in others:
-        raise ValueError(f"along must be one of the swept dimensions {others}, got {along!r}")
-    rest = [d for d in others if d != along]
-    if rest:
-        pm = pm.isel({d: 0 for d in rest})
+    along = along if along is not None else (others[0] if others else None)
+    pm, notes = _slice(pm, [MAP_DIM, along], sel)
     amp = pm[MAP_DIM].values
     values = pm[along].values if along is not None else [None]
-    colours = _colours(len(values))
+    colours, keyed = _line_colours(ax, along, values)
+    drew_eq8 = False
     for value, colour in zip(values, colours):
         line = pm.sel({along: value}) if along is not None else pm
-        label = f"{along} = {value:g} {_unit(along)}" if along is not None else None
+        label = f"{along} = {value:g} {_unit(along)}" if along is not None and keyed else None
         ax.plot(amp, line.values, color=colour, lw=1.8, label=label)
         if eq8:
-            _draw_eq8(ax, ds, along, value, amp, colour)
+            drew_eq8 |= _draw_eq8(ax, ds, along, value, amp, colour)
     ax.set_xlabel("amplitude (x_max - x_min) / 2 [m]")
     ax.set_ylabel("period [s]")
-    _log_period_axis(ax)
+    _log_period_axis(ax, pm.values)
     ax.grid(True, alpha=0.3)
-    if along is not None:
-        ax.legend(fontsize=8, title="solid: sweep; dashed: eq. 8" if eq8 else None,
+    if keyed and along is not None:
+        ax.legend(fontsize=8, title="solid: sweep; dashed: eq. 8" if drew_eq8 else None,
                   title_fontsize=8)
+    elif drew_eq8:
+        ax.plot([], [], "k--", lw=1.0, label="eq. 8")
+        ax.legend(fontsize=8)
+    _title(ax, "Period against amplitude (pooled over x0)", ds, notes)
     return ax
+
+
+def _cycle_points(ds, ax, *, colour, x, sel):
+    """Every complete cycle of every case as a point: (amplitude or the input ``x``,
+    period), coloured by the input ``colour``."""
+    import matplotlib
+
+    keep = [d for d in ds["period"].dims if d not in (sel or {})]
+    pairs, notes = _slice(ds[["period", "amplitude"]], keep, sel)
+    per, amp = pairs["period"], pairs["amplitude"]
+    colour_values = np.broadcast_to(_input_values(per, colour, ds), per.shape)
+    xs = (amp.values if x is None else
+          np.broadcast_to(_input_values(per, x, ds), per.shape))
+    ok = np.isfinite(per.values) & np.isfinite(xs)
+    norm = matplotlib.colors.Normalize(*_range(colour_values))
+    points = ax.scatter(xs[ok], per.values[ok], c=colour_values[ok], cmap="viridis",
+                        norm=norm, s=9, lw=0)
+    ax.figure.colorbar(points, ax=ax, label=_label(colour))
+    ax.set_xlabel("amplitude (x_max - x_min) / 2 [m]" if x is None else _label(x))
+    ax.set_ylabel("period [s]")
+    _log_period_axis(ax, per.values[ok])
+    ax.grid(True, alpha=0.3)
+    what = "each complete cycle of each case"
+    _title(ax, f"Period against {'amplitude' if x is None else x}: {what}", ds, notes)
+    return ax
+
+
+def _input_values(da, name, ds):
+    """The values of the input ``name`` at each point of ``da``: its coordinate, a
+    coordinate on ``case``, or the fixed value of the file."""
+    if name in da.coords:
+        return da[name].broadcast_like(da).values
+    if name in ds.attrs:
+        return np.full(da.shape, float(ds.attrs[name]))
+    raise ValueError(f"{name!r} is neither swept nor fixed in this file")
+
+
+def _range(values):
+    finite = np.asarray(values, float)
+    finite = finite[np.isfinite(finite)]
+    if finite.size == 0:
+        return 0.0, 1.0
+    lo, hi = float(finite.min()), float(finite.max())
+    return (lo, hi) if hi > lo else (lo - 0.5, hi + 0.5)
+
+
+def _swept(ds: xr.Dataset) -> list[str]:
+    """The swept inputs of a sweep or response file, in order."""
+    return [n for n in str(ds.attrs.get("swept", "")).split() if n in ds.coords]
+
+
+def _slice(obj, keep, sel):
+    """``obj`` at the ``sel`` values (nearest) and every other dimension not in ``keep``
+    at its first value: (the slice, notes saying which values were used)."""
+    sel = dict(sel or {})
+    notes = []
+    for name, value in sel.items():
+        if name not in obj.dims:
+            raise ValueError(f"--sel {name}: not a dimension of this picture's data "
+                             f"(dimensions: {', '.join(map(str, obj.dims))})")
+        chosen = float(obj[name].sel({name: value}, method="nearest"))
+        notes.append(f"{name} = {chosen:.4g} {_unit(name)}"
+                     + ("" if chosen == value else f" (nearest to {value:g})"))
+        obj = obj.sel({name: chosen})
+    rest = [d for d in obj.dims if d not in keep and d not in sel]
+    for name in rest:
+        if name in ("cycle", "strobe", "direction", "case"):
+            continue
+        notes.append(f"{name} = {float(obj[name][0]):.4g} {_unit(name)} (first of "
+                     f"{obj.sizes[name]}; --sel {name}=VALUE picks another)")
+        obj = obj.isel({name: 0})
+    return obj, notes
+
+
+#: Most lines that get a legend entry each; more get a colour bar.
+MAX_LEGEND = 8
+
+
+def _line_colours(ax, name, values):
+    """Colours for the lines of ``values`` of ``name``, and whether they get legend
+    entries: up to ``MAX_LEGEND`` do, more get a colour bar of their values."""
+    import matplotlib
+
+    if name is None or len(values) <= MAX_LEGEND:
+        return _colours(len(values)), True
+    values = np.asarray(values, float)
+    norm = matplotlib.colors.Normalize(*_range(values))
+    cmap = matplotlib.colormaps["viridis"]
+    ax.figure.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax,
+                       label=_label(name))
+    return [cmap(norm(v)) for v in values], False
 
 
 def _param(ds, name, along, value):
     return value if name == along else float(ds.attrs.get(name, np.nan))
 
 
-def _draw_eq8(ax, ds, along, value, amp, colour):
+def _draw_eq8(ax, ds, along, value, amp, colour) -> bool:
+    """The paper's eq. 8 under an undamped, frictionless line; whether it was drawn."""
     p = {n: _param(ds, n, along, value) for n in ("m", "k1", "k2", "l", "c", "ffmax")}
     if not (p["c"] == 0 and p["ffmax"] == 0):
-        return
+        return False
     period = undamped_period(amp, p["m"], p["k1"], p["k2"], p["l"])
+    if not np.isfinite(period).any():
+        return False
     ax.plot(amp, period, ls="--", color=colour, lw=1.0, alpha=0.9)
+    return True
 
 
-def _log_period_axis(ax):
-    """Log scale (the period diverges as the amplitude falls to l / 2), plain numbers."""
-    from matplotlib.ticker import FuncFormatter
+def _log_period_axis(ax, values=None):
+    """Log scale (the period diverges as the amplitude falls to l / 2), plain numbers;
+    within one decade the ticks are spread as on a linear axis, so several are labelled."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
     ax.set_yscale("log")
     plain = FuncFormatter(lambda y, _: f"{y:g}")
+    lo, hi = _range(values if values is not None else [])
+    if values is not None and 0 < lo and hi / lo < 10:
+        ax.yaxis.set_major_locator(MaxNLocator(nbins=6))
+        ax.yaxis.set_minor_formatter(NullFormatter())
+    else:
+        ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
+        ax.yaxis.set_minor_formatter(NullFormatter())
     ax.yaxis.set_major_formatter(plain)
-    ax.yaxis.set_minor_formatter(plain)
-    ax.tick_params(axis="y", which="minor", labelsize=7)
 
 
 def _colours(n):
@@ -99,15 +218,36 @@ def _colours(n):
     return [cmap(x) for x in np.linspace(0.0, 0.85, max(n, 1))]
 
 
+def _wrap(text: str, where, fontsize: float) -> str:
+    """``text`` wrapped to the width of ``where`` (a Figure, or Axes for their own
+    title): a title is never cut at the figure's edge."""
+    fig = getattr(where, "figure", where)
+    share = where.get_position().width if where is not fig else 0.95
+    chars = max(30, int(share * fig.get_figwidth() * 72 / (0.62 * fontsize)))
+    return "\n".join(textwrap.fill(line, chars) for line in text.split("\n"))
+
+
+def _title(ax, heading: str, ds, notes=(), fontsize: float = 9):
+    """A wrapped title: the heading, the fixed parameters and the slices chosen."""
+    text = heading + "\n" + "; ".join([_fixed_title(ds), *notes]).strip("; ")
+    ax.set_title(_wrap(text, ax, fontsize), fontsize=fontsize)
+
+
 # ------------------------------------------------------------------ simulations
 def _event_letters(ds):
-    """(time, x, letter) of the events: S for the start, then A, B, C, ... in order."""
+    """(time, x, kind, letter) of the events: S for the start, then A, B, C, ... in
+    order (the first ``LETTERED``; the later ones have no letter)."""
     kinds = ds.event_kind.values
     keep = [i for i, k in enumerate(kinds) if k != "end"]
     letters = ["S"] + list(string.ascii_uppercase.replace("S", ""))
     return [(float(ds.event_time[i]), float(ds.event_x[i]), str(kinds[i]),
              letters[j] if j < min(LETTERED, len(letters)) else "")
             for j, i in enumerate(keep)]
+
+
+#: On a trajectory plane, an event closer than this fraction of the axes' ranges to one
+#: already lettered gets only a mark (a periodic orbit returns to the same points).
+LETTER_SPACING = 0.03
 
 
 def _need_history(ds):
@@ -143,7 +283,7 @@ def time_history(ds: xr.Dataset, fig=None, *, title: str | None = None):
     axes[0].margins(y=0.15)  # room for the letters under the title
     axes[0].legend(loc="upper right", fontsize=8)
     axes[-1].set_xlabel(LABELS["time"])
-    axes[0].set_title(_titled(title, ds), fontsize=9)
+    axes[0].set_title(_wrap(_titled(title, ds), axes[0], 9), fontsize=9)
     fig.tight_layout()
     return fig
 
@@ -167,12 +307,19 @@ def phase_plane(ds: xr.Dataset, ax=None, x: str = "x", y: str = "v"):
     ax = _axes(ax)
     ax.plot(ds[x].values, ds[y].values, color="C0", lw=1.1)
     times = ds.time.values
+    span = np.array([np.ptp(ds[x].values) or 1.0, np.ptp(ds[y].values) or 1.0])
+    lettered = []
     for te, _, _, letter in _event_letters(ds):
-        if letter:
-            i = min(int(np.searchsorted(times, te)), len(times) - 1)
-            ax.plot(ds[x].values[i], ds[y].values[i], "o", ms=3, color="C3")
-            ax.annotate(letter, (ds[x].values[i], ds[y].values[i]), fontsize=7,
-                        textcoords="offset points", xytext=(3, 3), color="C3")
+        i = min(int(np.searchsorted(times, te)), len(times) - 1)
+        point = np.array([ds[x].values[i], ds[y].values[i]])
+        crowded = any(np.all(np.abs(point - q) < LETTER_SPACING * span) for q in lettered)
+        if letter and not crowded:
+            lettered.append(point)
+            ax.plot(*point, "o", ms=3, color="C3")
+            ax.annotate(letter, tuple(point), fontsize=7, textcoords="offset points",
+                        xytext=(3, 3), color="C3")
+        else:
+            ax.plot(*point, "o", ms=2, color="0.45")
     ax.set_xlabel(LABELS[x])
     ax.set_ylabel(LABELS[y])
     ax.grid(True, alpha=0.3)
@@ -208,6 +355,7 @@ def trajectory_3d(ds: xr.Dataset, ax=None, *, surface: bool = False):
     import matplotlib.pyplot as plt
 
     _need_history(ds)
+    standalone = ax is None
     if ax is None:
         ax = plt.figure(figsize=(6.4, 5.2)).add_subplot(projection="3d")
     x, v, acc = ds.x.values, ds.v.values, ds.a.values
@@ -224,6 +372,8 @@ def trajectory_3d(ds: xr.Dataset, ax=None, *, surface: bool = False):
     ax.set_ylabel(LABELS["v"])
     ax.set_zlabel(LABELS["a"])
     ax.legend(fontsize=7, loc="upper left")
+    if standalone:
+        ax.set_title(_wrap(_case_title(ds), ax, 8), fontsize=8)
     return ax
 
 
@@ -239,7 +389,7 @@ def trajectories(ds: xr.Dataset, fig=None, *, surface: bool = False,
         "(b) x-v-a", fontsize=9)
     x_a_with_energy(ds, fig.add_subplot(2, 2, 3)).set_title("(c) x-a", fontsize=9)
     phase_plane(ds, fig.add_subplot(2, 2, 4), "v", "a").set_title("(d) v-a", fontsize=9)
-    fig.suptitle(_titled(title, ds), fontsize=9)
+    fig.suptitle(_wrap(_titled(title, ds), fig, 9), fontsize=9)
     fig.tight_layout()
     return fig
 
@@ -265,7 +415,8 @@ def spectrum(ds: xr.Dataset, fig=None):
         peak = f[1:][np.argmax(amp[1:])]
         ax.set_xlim(0, max(12 * peak, 2.0))
         ax.set_ylim(bottom=max(amp[1:].max() * 1e-7, 1e-16))
-    axes[0].set_title("amplitude spectrum (Hann window)", fontsize=9)
+    axes[0].set_title(_wrap("Amplitude spectrum (Hann window)\n" + _case_title(ds), axes[0],
+                            9), fontsize=9)
     axes[-1].set_xlabel("frequency [Hz]")
     fig.tight_layout()
     return fig
@@ -280,6 +431,7 @@ def animate(ds: xr.Dataset, path, *, frames: int = 120, fps: int = 20, trail: fl
     from matplotlib import animation
 
     _need_history(ds)
+    writer = _video_writer(str(path), fps)
     n = ds.sizes["time"]
     if ds.status.item() == "stuck":  # nothing moves after the rest: stop soon after it
         n = min(n, int(np.searchsorted(ds.time.values, 1.1 * float(ds.rest_time))) + 1)
@@ -310,19 +462,38 @@ def animate(ds: xr.Dataset, path, *, frames: int = 120, fps: int = 20, trail: fl
 
     fig.tight_layout()
     anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
-    path = str(path)
-    if path.lower().endswith(".mp4") and animation.writers.is_available("ffmpeg"):
-        writer = animation.FFMpegWriter(fps=fps)
-    else:
-        writer = animation.PillowWriter(fps=fps)
-    anim.save(path, writer=writer)
+    anim.save(str(path), writer=writer)
     plt.close(fig)
     return path
 
 
-def period_image(ds: xr.Dataset, ax=None, *, along: str | None = None):
-    """Colour map of the period over (amplitude, a swept parameter)."""
+#: Video formats and the matplotlib writer each needs.
+VIDEO_WRITERS = {".gif": "pillow", ".mp4": "ffmpeg"}
+
+
+def _video_writer(path: str, fps: int):
+    """The writer for ``path``, refused before any frame is drawn when its format is not
+    a video one or its program is missing."""
+    from matplotlib import animation
+
+    suffix = path[path.rfind("."):].lower() if "." in path else ""
+    if suffix not in VIDEO_WRITERS:
+        raise ValueError(f"an animation is written as {' or '.join(VIDEO_WRITERS)}, got "
+                         f"{path!r}")
+    name = VIDEO_WRITERS[suffix]
+    if not animation.writers.is_available(name):
+        raise ValueError(f"writing {suffix} needs {name}, which is not installed here "
+                         f"(install it, e.g. apt-get install ffmpeg, or write a .gif)"
+                         if name == "ffmpeg" else f"writing {suffix} needs Pillow")
+    return animation.writers[name](fps=fps)
+
+
+def period_image(ds: xr.Dataset, ax=None, *, along: str | None = None,
+                 sel: Mapping[str, float] | None = None):
+    """Colour map of the period over (amplitude, a swept parameter), each value of the
+    parameter drawn at its own value (uneven values stay uneven)."""
     import matplotlib.colors as mcolors
+    from matplotlib.ticker import FuncFormatter
 
     ax = _axes(ax)
     pm = ds[MAP_VAR] if MAP_VAR in ds else period_map(ds)
@@ -330,111 +501,130 @@ def period_image(ds: xr.Dataset, ax=None, *, along: str | None = None):
     if not others:
         raise ValueError("a colour map needs a swept parameter besides x0")
     along = along or others[0]
-    pm = pm.isel({d: 0 for d in others if d != along}).transpose(along, MAP_DIM)
+    if along not in others:
+        raise ValueError(f"along must be one of {others} (x0 is pooled into the map), got "
+                         f"{along!r}")
+    pm, notes = _slice(pm, [MAP_DIM, along], sel)
+    pm = pm.sortby(along).transpose(along, MAP_DIM)
     values = pm.values
     finite = values[np.isfinite(values)]
     norm = mcolors.LogNorm(vmin=finite.min(), vmax=finite.max()) if finite.size else None
-    from matplotlib.ticker import FuncFormatter
-
-    # one row per swept value, equally tall and labelled (the values need not be even)
-    rows = np.arange(len(pm[along]))
+    rows = pm[along].values
     mesh = ax.pcolormesh(pm[MAP_DIM].values, rows, values, shading="nearest", norm=norm,
                          cmap="viridis")
-    ax.set_yticks(rows, [f"{v:g}" for v in pm[along].values])
+    if len(rows) <= 12:
+        ax.set_yticks(rows, [f"{v:g}" for v in rows])
     bar = ax.figure.colorbar(mesh, ax=ax, label="period [s]")
     bar.ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: f"{y:g}"))
     bar.ax.yaxis.set_minor_formatter(FuncFormatter(lambda y, _: f"{y:g}"))
-    ax.set_title("period over amplitude and " + along + " (white: not covered)", fontsize=9)
     ax.set_xlabel("amplitude (x_max - x_min) / 2 [m]")
     ax.set_ylabel(_label(along))
+    _title(ax, f"Period over amplitude and {along} (white: not covered)", ds, notes)
     return ax
 
 
 def _fixed_title(ds: xr.Dataset) -> str:
-    """The fixed model parameters of a response file, for a title."""
-    names = [n for n in ("m", "k1", "k2", "l", "c", "ffmax", "f0", "omega") if n in ds.attrs]
-    return ", ".join(f"{n} = {ds.attrs[n]:.4g} {_unit(n)}" for n in names)
+    """The fixed inputs of a file (those not swept), for a title."""
+    swept = set(_swept(ds)) | set(ds.dims)
+    names = [n for n in ("m", "k1", "k2", "l", "c", "ffmax", "f0", "omega", "x0", "v0")
+             if n in ds.attrs and n not in swept]
+    if float(ds.attrs.get("f0", 0.0)) == 0.0 and "f0" not in swept:
+        names = [n for n in names if n not in ("f0", "omega")]
+    return ", ".join(f"{n} = {float(ds.attrs[n]):.4g} {_unit(n)}" for n in names)
 
 
-def _response_lines(ds: xr.Dataset, along: str | None):
-    """The swept dimension that labels the lines (the others but the continued one at
-    their first value) and its values."""
-    lead = ds.amplitude.dims[0]
-    others = [d for d in ds.amplitude.dims if d not in (lead, "direction")]
-    if along is None:
-        along = others[0] if others else None
-    if along is not None and along not in others:
-        raise ValueError(f"along must be one of the swept dimensions {others}, got {along!r}")
-    rest = {d: 0 for d in others if d != along}
-    return ds.isel(rest), along, (ds[along].values if along is not None else [None])
-
-
-def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None):
+def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None,
+                     sel: Mapping[str, float] | None = None):
     """Steady-state amplitude against omega (the continued axis), one colour per value
     of ``along``: the up sweep solid with dots, the down sweep dashed with open circles,
     so the jumps and the hysteresis between them show.  Steps without a steady state
-    are crossed."""
+    are crossed.  ``sel`` as in ``period_amplitude``."""
+    from matplotlib.lines import Line2D
+
     ax = _axes(ax)
-    sub, along, values = _response_lines(ds, along)
     lead = ds.amplitude.dims[0]
+    others = [d for d in ds.amplitude.dims if d not in (lead, "direction")]
+    if along is not None and along not in others:
+        raise ValueError(f"along must be one of the swept dimensions {others}, got {along!r}")
+    along = along if along is not None else (others[0] if others and others[0] not in
+                                             (sel or {}) else None)
+    sub, notes = _slice(ds[["amplitude", "period_ratio"]], [lead, along, "direction"], sel)
     omega = sub[lead].values
-    for value, colour in zip(values, _colours(len(values))):
+    values = sub[along].values if along is not None else [None]
+    colours, keyed = _line_colours(ax, along, values)
+    for value, colour in zip(values, colours):
         line = sub.sel({along: value}) if along is not None else sub
-        label = (f"{along} = {value:.4g} {_unit(along)}" if along is not None
+        label = (f"{along} = {value:.4g} {_unit(along)}" if along is not None and keyed
                  else None)
         up, down = line.amplitude.sel(direction="up"), line.amplitude.sel(direction="down")
         ax.plot(omega, up.values, "-", color=colour, lw=1.6, marker=".", ms=4, label=label)
         ax.plot(omega, down.values, "--", color=colour, lw=1.2, marker="o", ms=3.5,
                 mfc="none")
         for direction in ("up", "down"):
-            ratio = line.period_ratio.sel(direction=direction).values
-            lost = ~np.isfinite(ratio)
+            lost = ~np.isfinite(line.period_ratio.sel(direction=direction).values)
             ax.plot(omega[lost], line.amplitude.sel(direction=direction).values[lost], "x",
                     color=colour, ms=5)
     ax.set_xlabel(_label(lead))
     ax.set_ylabel("amplitude (x_max - x_min) / 2 [m]")
-    ax.set_title(f"Resonance curves\n{_fixed_title(ds)}", fontsize=10)
+    _title(ax, "Resonance curves", ds, notes, fontsize=10)
     ax.grid(True, alpha=0.3)
-    from matplotlib.lines import Line2D
-
     styles = [Line2D([], [], color="k", ls="-", marker=".", label=f"{lead} up"),
               Line2D([], [], color="k", ls="--", marker="o", mfc="none",
                      label=f"{lead} down"),
               Line2D([], [], color="k", ls="", marker="x", label="no steady state")]
-    handles = ax.get_legend_handles_labels()[0]
-    ax.legend(handles=handles + styles, fontsize=8)
+    ax.legend(handles=ax.get_legend_handles_labels()[0] + styles, fontsize=8)
     return ax
 
 
 def bifurcation(ds: xr.Dataset, ax=None, *, against: str | None = None,
-                direction: str | None = None):
+                along: str | None = None, direction: str | None = None,
+                sel: Mapping[str, float] | None = None):
     """The stroboscopic samples of x (x at t = n 2 pi / omega after the transient)
     against ``against`` (by default the continued axis, omega or f0; or another swept
     input): one point per period-1 orbit, p points for a subharmonic of order p, a
     cloud where no steady state was found.  Both directions are drawn unless
-    ``direction`` picks one."""
+    ``direction`` picks one; with ``along``, one colour per value of that input.
+    ``sel`` as in ``period_amplitude``."""
     ax = _axes(ax)
     lead = ds.poincare_x.dims[0]
+    swept = [d for d in ds.poincare_x.dims if d not in ("direction", "strobe")]
     against = against or lead
-    if against not in ds.poincare_x.dims or against in ("direction", "strobe"):
-        swept = [d for d in ds.poincare_x.dims if d not in ("direction", "strobe")]
-        raise ValueError(f"against must be one of the swept dimensions {swept}, got "
-                         f"{against!r}")
-    rest = {d: 0 for d in ds.poincare_x.dims
-            if d not in (against, "direction", "strobe")}
-    sub = ds.poincare_x.isel(rest)
+    for name, value in (("against", against), ("along", along)):
+        if value is not None and value not in swept:
+            raise ValueError(f"{name} must be one of the swept dimensions {swept}, got "
+                             f"{value!r}")
+    if along == against:
+        raise ValueError(f"along and against are both {along!r}")
+    sub, notes = _slice(ds.poincare_x, [against, along, "direction", "strobe"], sel)
     directions = ("up", "down") if direction is None else (direction,)
-    for name, colour in zip(directions, ("tab:blue", "tab:red")):
-        points = sub.sel(direction=name).transpose(against, "strobe").values
-        xs = np.repeat(sub[against].values, points.shape[1])
-        ax.plot(xs, points.ravel(), ".", ms=1.5, color=colour, alpha=0.7, mew=0)
-        ax.plot([], [], "o", ms=3, color=colour,
-                label=f"{lead} {name}" if against == lead else f"{lead} {name} (continued)")
+    if along is None:
+        for name, colour in zip(directions, ("tab:blue", "tab:red")):
+            _strobe_points(ax, sub.sel(direction=name), against, colour)
+            ax.plot([], [], "o", ms=3, color=colour,
+                    label=f"{lead} {name}" if against == lead else f"{lead} {name} (continued)")
+        ax.legend(fontsize=8, markerscale=2)
+    else:
+        values = sub[along].values
+        colours, keyed = _line_colours(ax, along, values)
+        for value, colour in zip(values, colours):
+            for name in directions:
+                _strobe_points(ax, sub.sel({along: value, "direction": name}), against,
+                               colour)
+            if keyed:
+                ax.plot([], [], "o", ms=3, color=colour,
+                        label=f"{along} = {value:.4g} {_unit(along)}")
+        if keyed:
+            ax.legend(fontsize=8, markerscale=2)
+        notes.append(f"{lead} {' and '.join(directions)}")
     ax.set_xlabel(_label(against))
     ax.set_ylabel("x at t = n 2π/ω [m]")
-    chosen = "".join(f", {d} = {float(ds[d][i]):.4g}" for d, i in rest.items())
-    ax.set_title(f"Bifurcation diagram (stroboscopic samples)\n{_fixed_title(ds)}{chosen}",
-                 fontsize=10)
+    _title(ax, "Bifurcation diagram (stroboscopic samples)", ds, notes, fontsize=10)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8, markerscale=2)
     return ax
+
+
+def _strobe_points(ax, points, against, colour):
+    """The stroboscopic samples of one direction (dims: against, strobe) as dots."""
+    points = points.transpose(against, "strobe")
+    xs = np.repeat(points[against].values, points.sizes["strobe"])
+    ax.plot(xs, points.values.ravel(), ".", ms=1.5, color=colour, alpha=0.7, mew=0)

@@ -19,13 +19,13 @@ import xarray as xr
 from ._kernels.record import V0, X0
 from ._kernels.steady import PERIOD_RATIO, continue_chains
 from ._kernels.steady import steady_state as _steady_state
-from ._names import CASE_COLUMNS, INPUTS, RESPONSE_DEFAULTS, STEADY_OUTPUTS, attrs, units_summary
+from ._names import CASE_COLUMNS, INPUTS, RESPONSE_DEFAULTS, RESPONSE_START, STEADY_OUTPUTS, attrs, units_summary
 from .blocks import threads as _threads
 from .cases import axis_coord, case_table, check_axes, check_forcing, fixed_params
 from .common import finite_float, model_record
 from .io import global_attrs
 from .model import Params
-from .simulate import simulate
+from .simulation import simulate
 
 DIRECTIONS = ("up", "down")
 #: Axes that can be continued (the first axis of a response), in kernel order.
@@ -44,7 +44,7 @@ def _whole(name: str, value, least: int) -> int:
 
 def frequency_response(axes: Mapping[str, Sequence[float]],
                        params: Params | Mapping[str, float] | None = None, *,
-                       x0: float = 0.0, v0: float = 0.0,
+                       x0: float = RESPONSE_START["x0"], v0: float = RESPONSE_START["v0"],
                        transient: int = RESPONSE_DEFAULTS["transient"],
                        tolerance: float = RESPONSE_DEFAULTS["tolerance"],
                        max_periods: int = RESPONSE_DEFAULTS["max_periods"],
@@ -84,8 +84,9 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
         Threads of the parallel kernel (all cores by default); results do not depend
         on it.
     progress : callable(done, total), optional
-        Called after each block of continuation steps (``STEPS_PER_BLOCK``), with the
-        steps counted over both directions (on Dask: after each task, with chains).
+        Called after each block of continuation steps (``STEPS_PER_BLOCK``; on Dask
+        after each task), with the steady states counted over every chain and both
+        directions, as the Dataset holds them.
     scheduler : str or dask.distributed.Client, optional
         Run the chains on Dask (an address, ``"local"`` for a LocalCluster on loopback,
         or a Client), ``chunk`` chains per task; the Dataset equals the local run's.
@@ -121,6 +122,12 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
         checked = {}
         cases = np.array([[fixed[name] for name in CASE_COLUMNS]], dtype=float)
     check_forcing(cases)
+    if lead == "omega":
+        f0 = cases[:, CASE_COLUMNS.index("f0")]
+        if np.any(f0 <= 0.0):
+            raise ValueError(f"a frequency response needs forcing: f0 must be > 0 [N], got "
+                             f"f0 = {f0[np.argmax(f0 <= 0.0)]:g} (set f0 in [params], by "
+                             "--f0, or as an axis)")
     steps = np.full((2, values.size), np.nan)  # (omega, f0) per step; NaN: the case's
     steps[CONTINUED.index(lead)] = values
     settings = (transient, max_periods, tolerance, max_order)
@@ -129,8 +136,14 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
     else:
         from .distributed import map_blocks
 
+        per_chain = 2 * values.size  # steady states of one chain, up and down
+
+        def chains_done(done, total):
+            if progress is not None:
+                progress(done * per_chain, total * per_chain)
+
         parts = map_blocks(_continuation, cases, (steps, settings, poincare),
-                           scheduler, chunk=_whole("chunk", chunk, 1), progress=progress)
+                           scheduler, chunk=_whole("chunk", chunk, 1), progress=chains_done)
         results = tuple(np.concatenate([part[j] for part in parts], axis=2)
                         for j in range(2))
     settings = dict(transient=transient, tolerance=tolerance, max_periods=max_periods,
@@ -214,10 +227,9 @@ def _continued_axis(name: str, values) -> np.ndarray:
         raise ValueError(f"axis {name} is not numeric: {values!r}") from None
     if arr.ndim != 1 or arr.size == 0:
         raise ValueError(f"axis {name} must be a non-empty 1-D list, got shape {arr.shape}")
-    low = (arr <= 0.0) if name == "omega" else (arr < 0.0)
-    bad = np.flatnonzero(~np.isfinite(arr) | low)
+    bad = np.flatnonzero(~np.isfinite(arr) | (arr <= 0.0))
     if bad.size:
-        allowed = "> 0 [rad/s]" if name == "omega" else ">= 0 [N]"
+        allowed = "> 0 [rad/s]" if name == "omega" else "> 0 [N] (a response needs forcing)"
         raise ValueError(f"{name}[{bad[0]}] = {arr[bad[0]]:g}: {name} must be {allowed} "
                          "in a frequency response")
     if arr.size > 1 and np.any(np.diff(arr) <= 0.0):
@@ -233,7 +245,7 @@ def _continuation(cases, steps, settings, poincare, threads=None, progress=None)
     strobe = np.full((n_steps, 2, n_chains, 2, poincare), np.nan)
     state = np.ascontiguousarray(cases[:, [X0, V0]].T)
     with _threads(None if threads is None else _whole("threads", threads, 1)):
-        done, total = 0, 2 * n_steps
+        done, total = 0, 2 * n_steps * n_chains
         for d in range(2):
             order = np.arange(n_steps) if d == 0 else np.arange(n_steps - 1, -1, -1)
             for block in np.array_split(order, max(1, round(n_steps / STEPS_PER_BLOCK))):
@@ -243,7 +255,7 @@ def _continuation(cases, steps, settings, poincare, threads=None, progress=None)
                                 settings, block_out, block_strobe)
                 out[block, d] = block_out
                 strobe[block, d] = block_strobe
-                done += block.size
+                done += block.size * n_chains
                 if progress is not None:
                     progress(done, total)
     return out, strobe

@@ -20,7 +20,7 @@ ALLOWED = {
 #: Third-party modules only some layers may use.
 HEAVY = {"xarray": ("sweep._kernels", "sweep.model", "sweep._names"),
          "matplotlib": ("sweep._kernels", "sweep.model", "sweep._names", "sweep.grid",
-                        "sweep.simulate", "sweep.response", "sweep.blocks", "sweep.cases",
+                        "sweep.simulation", "sweep.response", "sweep.blocks", "sweep.cases",
                         "sweep.io", "sweep.config", "identify.fit", "identify.select",
                         "identify.design")}
 

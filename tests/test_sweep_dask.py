@@ -47,7 +47,12 @@ def test_a_frequency_response_on_dask_equals_the_local_one(client):
                                 scheduler=client, chunk=2,
                                 progress=lambda done, total: seen.append((done, total)))
     xr.testing.assert_identical(local, remote)
-    assert seen[-1] == (3, 3)
+    # the progress counts the steady states the Dataset holds, as the local run does
+    assert seen[-1] == (local.period_ratio.size,) * 2 == (42, 42)
+    steps = []
+    frequency_response(axes, params, transient=5, max_periods=200,
+                       progress=lambda done, total: steps.append((done, total)))
+    assert steps[-1] == seen[-1]
 
 
 def test_sweep_response_runs_on_a_local_cluster(tmp_path):

@@ -211,8 +211,8 @@ def step_map(r, h):
 
     Returns (shift, d11, d12, d21, d22, b1, b2).  D = M - I is formed from expm1 and
     sin so that applying it for millions of steps keeps the closed form's accuracy
-    (``docs/numerics.md``: M z + b itself loses 2.5e-8 over 1e6 steps, this form
-    4e-11).
+    (``docs/numerics.md``, "One region": M z + b itself loses accuracy over many
+    steps).
     """
     if r.regime == FREE:
         if r.c > 0.0:
