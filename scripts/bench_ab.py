@@ -13,7 +13,6 @@ rate (above 1: B faster) and the median of the rounds.  Make a tree of a commit 
 from __future__ import annotations
 
 import argparse
-import json
 import statistics
 import subprocess
 import sys

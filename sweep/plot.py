@@ -271,7 +271,7 @@ def time_history(ds: xr.Dataset, fig=None, *, title: str | None = None):
         ax.plot(t, ds[var].values, color=colour, lw=1.3)
         ax.fill_between(t, 0, 1, where=in_gap, transform=ax.get_xaxis_transform(),
                         color="0.85", alpha=0.6, lw=0, label="in the gap")
-        for te, _, kind, _ in events:
+        for te, _, _, _ in events:
             ax.axvline(te, color="0.5", lw=0.5, ls=":")
         ax.set_ylabel(LABELS[var])
         ax.grid(True, alpha=0.3)

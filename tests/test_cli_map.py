@@ -1,7 +1,6 @@
 """`sweep map`: TOML sweep files, overrides, progress, bad input, interruption."""
 
 import math
-import os
 import signal
 import subprocess
 import sys
