@@ -38,18 +38,13 @@ def check_axes(axes: Mapping[str, Any], fixed: dict[str, float], mode: str):
         if arr.ndim != 1 or arr.size == 0:
             raise ValueError(f"axis {name} must be a non-empty 1-D list of numbers, got "
                              f"shape {arr.shape}")
-        for i, value in enumerate(arr):
+        bad = np.flatnonzero(_violates(name, arr))
+        if bad.size:  # the message of the first bad value, as the scalar rules give it
+            i = int(bad[0])
             try:
-                if name in ("x0", "v0"):
-                    finite_float(name, value, INPUTS[name][0])
-                else:
-                    # f0 and omega are checked together once the cases are known
-                    alone = ({"omega": 1.0} if name == "f0" else
-                             {"f0": 0.0} if name == "omega" else {})
-                    Params(**{k: v for k, v in fixed.items() if k in MODEL_FIELDS}
-                           | alone | {name: value})
+                _check_value(name, arr[i], fixed)
             except ValueError as err:
-                raise ValueError(f"{name}[{i}] = {value:g}: {err}") from None
+                raise ValueError(f"{name}[{i}] = {arr[i]:g}: {err}") from None
         checked[name] = arr
     if mode == "zip":
         lengths = {len(a) for a in checked.values()}
@@ -57,6 +52,30 @@ def check_axes(axes: Mapping[str, Any], fixed: dict[str, float], mode: str):
             raise ValueError("cases must be lists of equal length, got lengths "
                              + ", ".join(f"{k}: {len(a)}" for k, a in checked.items()))
     return checked
+
+
+#: The lower bound of each parameter: (bound, whether the bound itself is allowed).
+_LOWER = {name: (0.0, name != "m") for name in MODEL_FIELDS}
+
+
+def _violates(name: str, arr: np.ndarray) -> np.ndarray:
+    """Where values of the input ``name`` break a rule of ``Params`` (or, for x0 and v0,
+    finiteness), on the whole axis at once."""
+    bad = ~np.isfinite(arr)
+    if name in _LOWER:
+        bound, closed = _LOWER[name]
+        bad |= (arr < bound) if closed else (arr <= bound)
+    return bad
+
+
+def _check_value(name: str, value: float, fixed: dict[str, float]) -> None:
+    """The scalar rules for one value of the input ``name`` (ValueError with their
+    message).  f0 and omega are checked together once the cases are known."""
+    if name not in _LOWER:
+        finite_float(name, value, INPUTS[name][0])
+        return
+    alone = {"omega": 1.0} if name == "f0" else {"f0": 0.0} if name == "omega" else {}
+    Params(**{k: v for k, v in fixed.items() if k in MODEL_FIELDS} | alone | {name: value})
 
 
 def fixed_params(params: Params | Mapping[str, float] | None, axes) -> Params:

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+import sweep
 from sweep import Params, period_map, run, simulate
 from sweep.io import open_file, read_netcdf, write_netcdf
 from sweep.maps import MAP_DIM, with_period_map
@@ -166,3 +167,45 @@ def test_progress_reports_reach_the_total():
     run({"x0": np.linspace(1.5, 5, 300)}, progress=lambda d, n: seen.append((d, n)))
     assert seen[0] == (0, 300) and seen[-1] == (300, 300)
     assert all(b[0] >= a[0] for a, b in zip(seen, seen[1:]))
+
+
+def _per_case_message(axes, fixed):
+    """The message of the first bad value by the rules of Params applied value by
+    value (how axes were checked before the check was vectorised)."""
+    from sweep import Params
+    from sweep.common import finite_float
+
+    for name, values in axes.items():
+        for i, value in enumerate(np.asarray(values, float)):
+            try:
+                if name in ("x0", "v0"):
+                    finite_float(name, value, {"x0": "m", "v0": "m/s"}[name])
+                else:
+                    alone = ({"omega": 1.0} if name == "f0" else
+                             {"f0": 0.0} if name == "omega" else {})
+                    Params(**(fixed | alone | {name: value}))
+            except ValueError as err:
+                return f"{name}[{i}] = {value:g}: {err}"
+    return None
+
+
+@pytest.mark.parametrize("mode", ["grid", "zip"])
+@pytest.mark.parametrize("seed", range(12))
+def test_vectorised_validation_gives_the_per_case_messages(mode, seed):
+    rng = np.random.default_rng(seed)
+    names = ["m", "k1", "k2", "l", "c", "ffmax", "f0", "omega", "x0", "v0"]
+    picked = list(rng.choice(names, size=3, replace=False))
+    n = 6
+    axes = {name: rng.uniform(0.5, 2.0, n) for name in picked}
+    # one or two bad values somewhere: negative, zero (the rule of m), inf or nan
+    for _ in range(int(rng.integers(1, 3))):
+        name = picked[int(rng.integers(len(picked)))]
+        axes[name][int(rng.integers(n))] = rng.choice([-1.5, 0.0, np.inf, np.nan, -0.0])
+    fixed = {"f0": 0.0, "omega": 0.0}
+    expected = _per_case_message(axes, sweep.Params(**fixed).as_dict())
+    if expected is None:
+        run(axes, fixed, mode=mode, t_end=0.5)
+        return
+    with pytest.raises(ValueError) as err:
+        run(axes, fixed, mode=mode, t_end=0.5)
+    assert str(err.value) == expected
