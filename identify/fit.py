@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import optimize, stats
 
-from sweep.model import net_force, sticks
+from sweep.model import net_force, stick_mask
 
 from .data import Signals, check_signals
 from .derivative import estimate_velocity, noise_level
@@ -294,7 +294,7 @@ def predict_acceleration(x, v, m, k1, k2, lo, hi, c, ffmax):
     springs = (k1 if math.isfinite(hi) else 0.0, k2 if math.isfinite(lo) else 0.0,
                hi_eff - lo_eff)
     force = net_force(x - lo_eff, v, *springs, c, ffmax)
-    stuck = (v == 0.0) & sticks(net_force(x - lo_eff, 0.0, *springs, 0.0, 0.0), ffmax)
+    stuck = (v == 0.0) & stick_mask(net_force(x - lo_eff, 0.0, *springs, 0.0, 0.0), ffmax)
     return np.where(stuck, 0.0, force / m)
 
 

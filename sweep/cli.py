@@ -184,6 +184,10 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _simulate(args: argparse.Namespace) -> None:
+    from ._kernels.drive import DRIVERS
+    from .common import METHODS
+
+    _say_if_compiling("simulate", DRIVERS[METHODS[args.method][0]])
     from .io import write_netcdf
     from .model import Params
     from .response import steady_state
@@ -238,10 +242,12 @@ def _definition_kwargs(args: argparse.Namespace, kind: str, overrides: dict) -> 
 
 
 def _map(args: argparse.Namespace) -> None:
+    from ._kernels.grid import run_cases
     from .grid import run
     from .io import write_netcdf
     from .maps import with_period_map
 
+    _say_if_compiling("map", run_cases)
     kwargs = _definition_kwargs(args, "map", {
         "x0": args.x0, "v0": args.v0, "t_end": args.t_end, "dt": args.dt,
         "method": args.method, "max_cycles": args.max_cycles, "threads": args.threads})
@@ -254,9 +260,11 @@ def _map(args: argparse.Namespace) -> None:
 def _response(args: argparse.Namespace) -> None:
     import numpy as np
 
+    from ._kernels.steady import continue_chains
     from .io import write_netcdf
     from .response import frequency_response
 
+    _say_if_compiling("response", continue_chains)
     kwargs = _definition_kwargs(args, "response", {
         "x0": args.x0, "v0": args.v0, "transient": args.transient,
         "tolerance": args.tolerance, "max_periods": args.max_periods,
@@ -339,6 +347,15 @@ def _selection(items) -> dict[str, float]:
 
 
 _INTERRUPTED = False
+
+
+def _say_if_compiling(command: str, *kernels) -> None:
+    """A line on stderr when the kernels this command needs are not compiled yet."""
+    from .common import cached_on_disk
+
+    if not cached_on_disk(*kernels):
+        print(f"sweep {command}: compiling the numba kernels (the first run after an "
+              "install; cached for later runs)", file=sys.stderr, flush=True)
 
 
 def _unless_interrupted() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 
 import numpy as np
 
@@ -103,3 +104,13 @@ def event_bound(params: Params | Model, t_end: float) -> int:
     """Most events a run may log before it is stopped and flagged (``events.event_bound``)."""
     model = params if isinstance(params, Model) else model_record(params)
     return int(_event_bound(model, float(t_end)))
+
+
+def cached_on_disk(*kernels) -> bool:
+    """Whether numba's cache on disk already holds compiled code of these jitted
+    functions (False on the first run after an install, which compiles them)."""
+    try:
+        return all(os.path.exists(kernel._cache._cache_file._index_path)
+                   for kernel in kernels)
+    except AttributeError:  # a numba that keeps its cache elsewhere: nothing to say
+        return True

@@ -19,7 +19,7 @@ import math
 from dataclasses import asdict, dataclass, fields
 
 import numpy as np
-from numba import njit, vectorize
+from numba import njit
 
 from ._names import PARAMETER_DEFAULTS, PARAMETERS, TURNING_POINTS
 
@@ -134,9 +134,9 @@ def active_spring(region, k1, k2, l):
     return 0.0, 0.0
 
 
-@vectorize(["float64(float64, float64, float64, float64)"], cache=True)
+@njit(cache=True)
 def spring_force(x, k1, k2, l):
-    """Fs(x) [N], paper eqs. 2-4 (a ufunc: scalars in kernels, arrays elsewhere)."""
+    """Fs(x) [N] at one x [m], paper eqs. 2-4 (``spring_forces`` for arrays)."""
     if x > l:
         return -k1 * (x - l)
     if x < 0.0:
@@ -154,10 +154,42 @@ def region_force(x, v, s, k, xo, c, ffmax):
     return -k * (x - xo) - c * v - s * ffmax
 
 
-@vectorize(["boolean(float64, float64)"], cache=True)
+@njit(cache=True)
 def sticks(force, ffmax):
-    """The stick rule at v = 0: True when |force| <= ffmax (eq. 9, with <=)."""
+    """The stick rule at v = 0: True when |force| <= ffmax (eq. 9, with <=); one force
+    [N] (``stick_mask`` for arrays)."""
     return abs(force) <= ffmax
+
+
+# The same two laws on whole arrays, by a jitted loop over the functions above (plain
+# jitted functions compile on first use, from the cache once it exists: nothing compiles
+# when the package is imported).
+@njit(cache=True)
+def _spring_force_loop(x, k1, k2, l, out):
+    for i in range(x.size):
+        out[i] = spring_force(x[i], k1, k2, l)
+
+
+@njit(cache=True)
+def _sticks_loop(force, ffmax, out):
+    for i in range(force.size):
+        out[i] = sticks(force[i], ffmax)
+
+
+def spring_forces(x, k1, k2, l):
+    """Fs(x) [N] for an array (or a number) of x [m]."""
+    x = np.asarray(x, dtype=float)
+    out = np.empty(x.size)
+    _spring_force_loop(np.ascontiguousarray(x).ravel(), float(k1), float(k2), float(l), out)
+    return out.reshape(x.shape)
+
+
+def stick_mask(force, ffmax):
+    """The stick rule for an array of forces [N]: where |force| <= ffmax."""
+    force = np.asarray(force, dtype=float)
+    out = np.empty(force.size, dtype=np.bool_)
+    _sticks_loop(np.ascontiguousarray(force).ravel(), float(ffmax), out)
+    return out.reshape(force.shape)
 
 
 @njit(cache=True)
@@ -175,7 +207,7 @@ def net_force(x, v, k1, k2, l, c, ffmax, f=0.0):
     predict motion apply it there.
     """
     v = np.asarray(v, float)
-    return spring_force(np.asarray(x, float), k1, k2, l) - c * v - ffmax * np.sign(v) + f
+    return spring_forces(x, k1, k2, l) - c * v - ffmax * np.sign(v) + f
 
 
 def potential_energy(x, k1, k2, l):

@@ -21,7 +21,7 @@ import xarray as xr
 from ._names import label as _label
 from ._names import unit as _unit
 from .maps import MAP_DIM, MAP_VAR, period_map
-from .model import is_turning_point, net_force, spring_force, undamped_period
+from .model import is_turning_point, net_force, spring_force, spring_forces, undamped_period
 
 LABELS = {"x": "x [m]", "v": "dx/dt [m/s]", "a": "d²x/dt² [m/s²]", "time": "t [s]"}
 #: How many events get a letter (the rest are marked without one).
@@ -339,7 +339,7 @@ def x_a_with_energy(ds: xr.Dataset, ax=None):
         if x_turn is None or k == 0:
             continue
         xs = np.linspace(edge, x_turn, 50)
-        ax.fill_between(xs, 0, spring_force(xs, k1, k2, l) / m, color="C2", alpha=0.35)
+        ax.fill_between(xs, 0, spring_forces(xs, k1, k2, l) / m, color="C2", alpha=0.35)
         energy = 0.5 * k * (x_turn - edge) ** 2
         # inside the triangle, near its right angle, on a white ground
         ax.annotate(f"{name} = {energy:.3g} J", (edge + 0.6 * (x_turn - edge),

@@ -17,7 +17,7 @@ import identify
 from identify.design import regressors
 from sweep import Params, simulate
 from sweep.io import open_file
-from sweep.model import spring_force
+from sweep.model import spring_forces
 
 # name: (params, x0 in the data's coordinates, gap position)
 CASES = {
@@ -66,7 +66,7 @@ def test_regressors_are_the_force_law_of_sweep_model():
     x, v = rng.uniform(-3, 3, 200), rng.uniform(-2, 2, 200)
     k1, k2, lo, hi, c, f = 9.0, 2.0, -0.4, 0.7, 0.1, 0.3
     phi = regressors(x, v, lo, hi)
-    model = spring_force(x - lo, k1, k2, hi - lo) - c * v - f * np.sign(v)
+    model = spring_forces(x - lo, k1, k2, hi - lo) - c * v - f * np.sign(v)
     np.testing.assert_allclose(phi @ [k1, k2, c, f], model, rtol=1e-13, atol=1e-13)
 
 

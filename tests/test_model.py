@@ -103,3 +103,45 @@ def test_eq8_is_the_undamped_period_of_case_a():
     # case A from x0 = 3: turning points 3 and -2, amplitude 2.5, T = pi + 2 / 4
     assert undamped_period(2.5, 1.0, 4.0, 4.0, 1.0) == pytest.approx(math.pi + 0.5, rel=1e-15)
     assert np.isnan(undamped_period(0.4, 1.0, 4.0, 4.0, 1.0))  # inside the gap
+
+
+def test_nothing_compiles_when_the_package_is_imported():
+    # jitted functions compile (or load from the cache) on first use, not at import
+    import subprocess
+    import sys
+
+    code = ("import numba.core.dispatcher as d, sweep.model, sweep.grid, sweep.simulation\n"
+            "import sweep.response, sweep.cli\n"
+            "compiled = [f for f in vars(sweep.model).values()\n"
+            "            if isinstance(f, d.Dispatcher) and f.signatures]\n"
+            "print(len(compiled))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True)
+    assert out.stdout.strip() == "0"
+
+
+def test_the_array_laws_are_the_scalar_ones_elementwise():
+    from sweep.model import stick_mask, spring_forces
+
+    x = np.linspace(-2.0, 3.0, 41).reshape(41, 1)
+    np.testing.assert_array_equal(spring_forces(x, 3.0, 5.0, 1.0)[:, 0],
+                                  [spring_force(v, 3.0, 5.0, 1.0) for v in x[:, 0]])
+    f = np.array([-1.0, -0.5, 0.5, 0.5000001])
+    assert stick_mask(f, 0.5).tolist() == [sticks(v, 0.5) for v in f] == [
+        False, True, True, False]
+
+
+def test_cached_on_disk_tells_a_first_run_from_a_later_one(tmp_path, monkeypatch):
+    import importlib
+    import sys
+
+    from sweep.common import cached_on_disk
+
+    (tmp_path / "fresh_kernel.py").write_text(
+        "from numba import njit\n@njit(cache=True)\ndef twice(x):\n    return 2.0 * x\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    module = importlib.import_module("fresh_kernel")
+    assert not cached_on_disk(module.twice)
+    assert module.twice(2.0) == 4.0
+    assert cached_on_disk(module.twice)
+    sys.modules.pop("fresh_kernel")
