@@ -89,14 +89,18 @@ def threads(n: int | None):
 
 
 def run_local(cases, settings, *, threads_: int | None = None, chunk: int | None = None,
-              progress: Progress | None = None):
-    """All cases in this process, block by block (interruptible between blocks).
+              progress: Progress | None = None, sink=None):
+    """All cases (a ``cases.CaseTable``, or an array of rows) in this process, block by
+    block (interruptible between blocks).
 
     With ``chunk`` None, a block holds about ``CHUNK_SECONDS`` of work: the first is
-    small, the next ones are sized from the measured rate.
+    small, the next ones are sized from the measured rate.  Each block's summaries go
+    to ``sink(first row, summaries)`` when given (and nothing is kept: None is
+    returned), else they are joined and returned.
     """
     parts = []
-    n = cases.shape[0]
+    table = as_table(cases)
+    n = table.n
     with threads(threads_):
         size = _FIRST_CHUNK * numba.get_num_threads() if chunk is None else chunk
         # one buffer for every block: blocks never exceed it (adaptive ones stop at
@@ -108,7 +112,11 @@ def run_local(cases, settings, *, threads_: int | None = None, chunk: int | None
             progress(0, n)
         while start < n:
             t0 = time.perf_counter()
-            parts.append(compute_chunk(cases[start:start + size], settings, work))
+            part = compute_chunk(table.rows(start, start + size), settings, work)
+            if sink is None:
+                parts.append(part)
+            else:
+                sink(start, part)
             start += size
             if progress is not None:
                 progress(min(start, n), n)
@@ -116,4 +124,19 @@ def run_local(cases, settings, *, threads_: int | None = None, chunk: int | None
                 rate = size / max(time.perf_counter() - t0, 1e-6)
                 # never shrink: the first block's time includes compiling the kernel
                 size = int(min(max(rate * CHUNK_SECONDS, size), 4 * size, _MAX_CHUNK))
-    return concatenate(parts)
+    return None if sink is not None else concatenate(parts)
+
+
+class _Rows:
+    """An array of rows seen as a table (``rows(start, stop)``, ``n``)."""
+
+    def __init__(self, cases: np.ndarray):
+        self.cases, self.n = cases, cases.shape[0]
+
+    def rows(self, start: int, stop: int) -> np.ndarray:
+        return self.cases[start:stop]
+
+
+def as_table(cases):
+    """A ``cases.CaseTable`` as it is, an array of rows wrapped to look like one."""
+    return cases if hasattr(cases, "rows") else _Rows(cases)

@@ -98,31 +98,72 @@ def fixed_params(params: Params | Mapping[str, float] | None, axes) -> Params:
     return params
 
 
-def check_forcing(cases: np.ndarray) -> None:
-    """Refuse a case table holding f0 > 0 with omega = 0 (a constant force)."""
-    f0, omega = cases[:, CASE_COLUMNS.index("f0")], cases[:, CASE_COLUMNS.index("omega")]
+def check_forcing(cases) -> None:
+    """Refuse cases (a row array or a ``CaseTable``) holding f0 > 0 with omega = 0 (a
+    constant force); the message names the first such case."""
+    table = cases if isinstance(cases, CaseTable) else None
+    rows = table.reduced(("f0", "omega")) if table is not None else cases
+    f0, omega = rows[:, CASE_COLUMNS.index("f0")], rows[:, CASE_COLUMNS.index("omega")]
     bad = np.flatnonzero((f0 > 0.0) & (omega == 0.0))
     if bad.size:
-        raise ValueError(f"omega must be > 0 [rad/s] where f0 > 0: case {bad[0]} has f0 = "
+        first = int(bad[0]) if table is None or table.mode == "zip" else _case_index(
+            table, rows[bad[0]])
+        raise ValueError(f"omega must be > 0 [rad/s] where f0 > 0: case {first} has f0 = "
                          f"{f0[bad[0]]:g}, omega = 0")
 
 
+def _case_index(table: "CaseTable", row: np.ndarray) -> int:
+    """The first case of a product grid with the f0 and omega of ``row``."""
+    index = [int(np.flatnonzero(values == row[CASE_COLUMNS.index(name)])[0])
+             if name in ("f0", "omega") else 0 for name, values in table.axes.items()]
+    return int(np.ravel_multi_index(index, table.shape))
+
+
+class CaseTable:
+    """The cases of a sweep, made block by block from its axes: the product of the axes
+    (``grid``, the last axis fastest) or the axes side by side (``zip``); inputs not swept
+    take their ``fixed`` value.  A product grid is never held whole."""
+
+    def __init__(self, fixed: dict[str, float], axes: dict[str, np.ndarray], mode: str):
+        self.fixed, self.axes, self.mode = fixed, axes, mode
+        lengths = [len(a) for a in axes.values()]
+        self.shape = tuple(lengths) if mode == "grid" else (lengths[0],)
+        self.n = int(np.prod(self.shape))
+
+    def rows(self, start: int, stop: int) -> np.ndarray:
+        """Rows ``start`` to ``stop`` (columns ``sweep._names.CASE_COLUMNS``)."""
+        stop = min(stop, self.n)
+        if self.mode == "zip":
+            swept = {name: values[start:stop] for name, values in self.axes.items()}
+        else:
+            index = np.unravel_index(np.arange(start, stop), self.shape)
+            swept = {name: values[i] for (name, values), i in zip(self.axes.items(), index)}
+        block = np.empty((stop - start, len(CASE_COLUMNS)))
+        for j, name in enumerate(CASE_COLUMNS):
+            block[:, j] = swept.get(name, self.fixed.get(name, 0.0))
+        return block
+
+    def reduced(self, names) -> np.ndarray:
+        """Every combination of the values ``names`` take in the table (the others at
+        their first values): what a check over those inputs alone needs to see."""
+        if self.mode == "zip":
+            return self.rows(0, self.n) if set(names) & set(self.axes) else self.rows(0, 1)
+        kept = {n: (a if n in names else a[:1]) for n, a in self.axes.items()}
+        return CaseTable(self.fixed, kept, "grid").rows(0, int(np.prod(
+            [len(a) for a in kept.values()])))
+
+
 def case_table(fixed: dict[str, float], axes: dict[str, np.ndarray], mode: str):
-    """Rows of every case: the product of the axes (``grid``, the last axis fastest) or
-    the axes side by side (``zip``); inputs not swept take their ``fixed`` value."""
-    if mode == "zip":
-        n = len(next(iter(axes.values())))
-        columns = {name: axes.get(name, np.full(n, fixed[name])) for name in CASE_COLUMNS}
-    else:
-        mesh = np.meshgrid(*axes.values(), indexing="ij")
-        n = mesh[0].size
-        swept = dict(zip(axes, (g.ravel() for g in mesh)))
-        columns = {name: swept.get(name, np.full(n, fixed[name])) for name in CASE_COLUMNS}
-    return np.ascontiguousarray(np.column_stack([columns[c] for c in CASE_COLUMNS]))
+    """All rows of the cases at once (``CaseTable`` makes them block by block)."""
+    table = CaseTable(fixed, axes, mode)
+    return table.rows(0, table.n)
 
 
-def worst_case(cases: np.ndarray) -> Params:
-    """The case with the largest rate |lambda| (it sets rk4's stability bound)."""
+def worst_case(cases) -> Params:
+    """The case with the largest rate |lambda| (it sets rk4's stability bound), of a
+    row array or a ``CaseTable``."""
+    if isinstance(cases, CaseTable):
+        cases = cases.reduced(("m", "k1", "k2", "c"))
     column = {name: cases[:, CASE_COLUMNS.index(name)] for name in ("m", "k1", "k2", "c")}
     rate = np.maximum(column["c"] / column["m"],
                       np.sqrt(np.maximum(column["k1"], column["k2"]) / column["m"]))

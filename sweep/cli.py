@@ -244,17 +244,16 @@ def _definition_kwargs(args: argparse.Namespace, kind: str, overrides: dict) -> 
 def _map(args: argparse.Namespace) -> None:
     from ._kernels.grid import run_cases
     from .grid import run
-    from .io import write_netcdf
-    from .maps import with_period_map
 
     _say_if_compiling("map", run_cases)
     kwargs = _definition_kwargs(args, "map", {
         "x0": args.x0, "v0": args.v0, "t_end": args.t_end, "dt": args.dt,
         "method": args.method, "max_cycles": args.max_cycles, "threads": args.threads})
-    ds = with_period_map(run(**kwargs))
-    _unless_interrupted()
-    write_netcdf(ds, args.output)
-    print(f"wrote {args.output}: {dict(ds.sizes)}", file=sys.stderr)
+    # written block by block as the sweep goes (memory does not grow with the cases),
+    # under a temporary name until complete
+    with run(**kwargs, output=args.output, period_map=True) as ds:
+        print(f"wrote {args.output}: {dict(ds.sizes)} ({int(ds.attrs['cycle_slots_used'])}"
+              f" of {ds.sizes['cycle']} cycle slots used)", file=sys.stderr)
 
 
 def _response(args: argparse.Namespace) -> None:
@@ -386,6 +385,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     global _INTERRUPTED
     _INTERRUPTED = False
     # warnings of the API (a capped thread count, the event bound) as one-line notes
+    formatwarning = warnings.formatwarning
     warnings.formatwarning = lambda message, *_, **__: f"sweep {args.command}: note: {message}\n"
     try:
         args.handler(args)
@@ -395,6 +395,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print(f"sweep {args.command}: interrupted", file=sys.stderr)
         return 130
+    finally:
+        warnings.formatwarning = formatwarning
     return 0
 
 

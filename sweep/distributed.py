@@ -59,32 +59,63 @@ def _signals_held():
             signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
 
 
-def map_blocks(function, cases: np.ndarray, args: tuple, scheduler: Any, *, chunk: int,
-               progress=None) -> list:
-    """``function(block, *args)`` for the blocks of ``chunk`` rows of ``cases``, as Dask
-    tasks; the results in the blocks' order.  ``progress(rows done, rows)``.
+#: Tasks in flight per worker thread: enough to keep the workers busy, few enough that
+#: the blocks waiting on the client stay a bounded amount of memory.
+IN_FLIGHT = 4
+
+
+def map_blocks(function, cases, args: tuple, scheduler: Any, *, chunk: int,
+               progress=None, sink=None) -> list | None:
+    """``function(block, *args)`` for the blocks of ``chunk`` rows of ``cases`` (an array
+    of rows or a ``cases.CaseTable``, made block by block), as Dask tasks, a bounded
+    number in flight; the results in the blocks' order, or each given to
+    ``sink(first row, result)`` as it arrives (then None is returned and nothing kept).
+    ``progress(rows done, rows)``.
 
     On an interrupt the tasks are cancelled and the cluster closed quietly (Dask's own
     warnings about the cancelled tasks are not shown), and the KeyboardInterrupt goes on.
     """
     from dask.distributed import as_completed
 
+    from .blocks import as_table
+
+    table = as_table(cases)
     with contextlib.ExitStack() as stack:
         client = _client(scheduler, stack)
+        futures = []
         try:
-            starts = list(range(0, cases.shape[0], chunk))
-            futures = [client.submit(function, cases[s:s + chunk], *args, pure=False)
-                       for s in starts]
-            index = {f.key: i for i, f in enumerate(futures)}
-            parts: list = [None] * len(futures)
+            starts = iter(range(0, table.n, chunk))
+            parts: dict[int, Any] = {}
+            first_row = {}
+            limit = IN_FLIGHT * max(1, sum(client.nthreads().values()))
+
+            def submit():
+                start = next(starts, None)
+                if start is None:
+                    return None
+                future = client.submit(function, table.rows(start, start + chunk), *args,
+                                       pure=False)
+                first_row[future.key] = start
+                futures.append(future)
+                return future
+
+            pending = as_completed([f for f in (submit() for _ in range(limit)) if f])
             done = 0
-            for future in as_completed(futures):
-                i = index[future.key]
-                parts[i] = future.result()
-                done += min(chunk, cases.shape[0] - starts[i])
+            for future in pending:
+                start = first_row.pop(future.key)
+                result = future.result()
+                future.release()
+                if sink is None:
+                    parts[start] = result
+                else:
+                    sink(start, result)
+                done += min(chunk, table.n - start)
                 if progress is not None:
-                    progress(done, cases.shape[0])
-            return parts
+                    progress(done, table.n)
+                following = submit()
+                if following is not None:
+                    pending.add(following)
+            return None if sink is not None else [parts[s] for s in sorted(parts)]
         except KeyboardInterrupt:
             logging.getLogger("distributed").setLevel(logging.CRITICAL)
             warnings.simplefilter("ignore")
@@ -94,8 +125,10 @@ def map_blocks(function, cases: np.ndarray, args: tuple, scheduler: Any, *, chun
             raise
 
 
-def run_dask(cases: np.ndarray, settings: tuple, scheduler: Any, *, chunk: int,
-             progress=None) -> dict[str, np.ndarray]:
-    """Run the blocks of ``cases`` as Dask tasks and gather them in order."""
-    return concatenate(map_blocks(compute_chunk, cases, (settings,), scheduler,
-                                   chunk=chunk, progress=progress))
+def run_dask(cases, settings: tuple, scheduler: Any, *, chunk: int, progress=None,
+             sink=None) -> dict[str, np.ndarray] | None:
+    """Run the blocks of ``cases`` as Dask tasks: gathered in order, or each given to
+    ``sink`` as it returns (``map_blocks``)."""
+    parts = map_blocks(compute_chunk, cases, (settings,), scheduler, chunk=chunk,
+                       progress=progress, sink=sink)
+    return None if sink is not None else concatenate(parts)

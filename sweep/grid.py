@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -12,7 +13,7 @@ import xarray as xr
 from ._kernels.events import EXACT
 from ._names import DEFAULT_MAX_CYCLES, INPUTS, RUN_DEFAULTS, PER_CYCLE, RUN_SUMMARY, STATUSES, attrs, units_summary
 from .blocks import Progress, run_local
-from .cases import axis_coord, case_table, check_axes, check_forcing, fixed_params, worst_case
+from .cases import CaseTable, axis_coord, check_axes, check_forcing, fixed_params, worst_case
 from .common import METHODS, check_time_grid, finite_float
 from .io import global_attrs
 from .model import Params
@@ -26,7 +27,9 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
         t_end: float = RUN_DEFAULTS["t_end"], dt: float = RUN_DEFAULTS["dt"],
         method: str = RUN_DEFAULTS["method"], max_cycles: int = DEFAULT_MAX_CYCLES, mode: str = "grid",
         threads: int | None = None, chunk: int | None = None,
-        progress: Progress | None = None, scheduler: Any = None) -> xr.Dataset:
+        progress: Progress | None = None, scheduler: Any = None,
+        output: str | os.PathLike | None = None, compression: bool = True,
+        period_map: bool = False) -> xr.Dataset:
     """Sweep the oscillator over a grid (or a list) of cases; keep cycle summaries only.
 
     Parameters
@@ -59,6 +62,16 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
     scheduler : str or dask.distributed.Client, optional
         Run the blocks on Dask: a scheduler address, ``"local"`` for a LocalCluster on
         loopback, or a Client.  The Dataset is identical to the local run.
+    output : path, optional
+        Write the sweep into this netCDF file block by block as the blocks finish (so
+        that memory does not grow with the cases; atomically: under a temporary name
+        until complete) and return it opened lazily from the file.  Its ``cycle``
+        dimension has ``max_cycles`` slots (attribute ``cycle_slots_used``).
+    compression : bool
+        With ``output``: zlib compression of the NaN-padded per-cycle variables.
+    period_map : bool
+        With ``output``: add the amplitude-period map (``map_period``), computed from
+        the file one slice at a time.
 
     Returns
     -------
@@ -79,22 +92,39 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
                               not isinstance(chunk, (int, np.integer)) or chunk < 1):
         raise ValueError(f"chunk must be a whole number >= 1, got {chunk!r}")
     checked = check_axes(axes, fixed, mode)
-    cases = case_table(fixed, checked, mode)
+    cases = CaseTable(fixed, checked, mode)
     check_forcing(cases)
     grid = check_time_grid(worst_case(cases), t_end, dt, method)
     settings = (grid, METHODS[method][0], int(max_cycles))
-    if scheduler is None:
-        results = run_local(cases, settings, threads_=threads, chunk=chunk,
-                            progress=progress)
-    else:
-        from .distributed import run_dask
+    layout = _layout(checked, fixed, mode, settings, method)
+    writer = None
+    if output is not None:
+        from .stream import SweepWriter
 
-        results = run_dask(cases, settings, scheduler, chunk=chunk or DEFAULT_CHUNK,
-                           progress=progress)
-    return _dataset(results, checked, fixed, mode, settings, method)
+        writer = SweepWriter(output, layout, int(max_cycles), compression=compression)
+    try:
+        if scheduler is None:
+            results = run_local(cases, settings, threads_=threads, chunk=chunk,
+                                progress=progress, sink=writer and writer.write)
+        else:
+            from .distributed import run_dask
+
+            results = run_dask(cases, settings, scheduler, chunk=chunk or DEFAULT_CHUNK,
+                               progress=progress, sink=writer and writer.write)
+        if writer is not None:
+            from .io import open_file
+
+            return open_file(writer.finish(period_map=period_map))
+    except BaseException:
+        if writer is not None:
+            writer.abandon()
+        raise
+    return _dataset(results, layout)
 
 
-def _dataset(results, axes, fixed, mode, settings, method) -> xr.Dataset:
+def _layout(axes, fixed, mode, settings, method):
+    """What a sweep's Dataset (or file) is made of besides its values: (dims, shape,
+    coordinates {name: (dim, values, attrs)}, global attributes)."""
     grid, code, max_cycles = settings
     if mode == "zip":
         dims = ["case"]
@@ -105,10 +135,26 @@ def _dataset(results, axes, fixed, mode, settings, method) -> xr.Dataset:
         dims = list(axes)
         shape = [len(v) for v in axes.values()]
         coords = {name: axis_coord(name, values) for name, values in axes.items()}
+    coords["cycle"] = ("cycle", None, attrs("cycle"))
+    meta = global_attrs("sweep") | {name: value for name, value in fixed.items()
+                                    if name not in axes}
+    meta |= dict(
+        t_end=grid.t_end, dt=grid.dt, method=method, max_cycles=max_cycles, mode=mode,
+        swept=" ".join(axes),
+        stepping=("event to event (exact closed forms; no samples, error independent of dt)"
+                  if code == EXACT else "fixed steps of dt with located events"),
+        units_of_parameters=units_summary(INPUTS),
+    )
+    return dims, shape, coords, meta
+
+
+def _dataset(results, layout) -> xr.Dataset:
+    dims, shape, coords, meta = layout
     per_cycle = results["per_cycle"]
     n_slots = per_cycle.shape[2]
     per_cycle = per_cycle.reshape(len(PER_CYCLE), *shape, n_slots)
-    coords["cycle"] = ("cycle", np.arange(n_slots, dtype=np.int32), attrs("cycle"))
+    coords = dict(coords, cycle=("cycle", np.arange(n_slots, dtype=np.int32),
+                                 coords["cycle"][2]))
     data = {name: ((*dims, "cycle"), per_cycle[j], attrs(name))
             for j, name in enumerate(PER_CYCLE)}
     for name in RUN_SUMMARY:
@@ -117,13 +163,5 @@ def _dataset(results, axes, fixed, mode, settings, method) -> xr.Dataset:
             values = np.array(STATUSES, dtype=object)[values]
         data[name] = (dims, values, attrs(name))
     ds = xr.Dataset(data, coords=coords)
-    ds.attrs.update(global_attrs("sweep"))
-    ds.attrs.update({name: value for name, value in fixed.items() if name not in axes})
-    ds.attrs.update(
-        t_end=grid.t_end, dt=grid.dt, method=method, max_cycles=max_cycles, mode=mode,
-        swept=" ".join(axes),
-        stepping=("event to event (exact closed forms; no samples, error independent of dt)"
-                  if code == EXACT else "fixed steps of dt with located events"),
-        units_of_parameters=units_summary(INPUTS),
-    )
+    ds.attrs.update(meta)
     return ds

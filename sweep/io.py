@@ -44,6 +44,13 @@ def command_line() -> str:
     return " ".join(shlex.quote(a) for a in argv)
 
 
+def history_attr(history: str | None = None) -> str:
+    """The ``history`` attribute: the UTC time and the command (by default the running
+    command line)."""
+    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    return f"{stamp}: {history or command_line()}"
+
+
 def write_netcdf(ds: xr.Dataset, path: str | os.PathLike, *,
                  history: str | None = None) -> Path:
     """Write ``ds`` to ``path`` (netCDF4) through a temporary file and a rename.
@@ -59,9 +66,8 @@ def write_netcdf(ds: xr.Dataset, path: str | os.PathLike, *,
     folder = path.resolve().parent
     if not folder.is_dir():
         raise ValueError(f"output folder {str(folder)!r} does not exist")
-    stamp = datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
     ds = ds.copy(deep=False)
-    ds.attrs["history"] = f"{stamp}: {history or command_line()}"
+    ds.attrs["history"] = history_attr(history)
     encoding = {name: {"_FillValue": None} for name in ds.coords
                 if ds[name].dtype.kind == "f"}
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=folder)

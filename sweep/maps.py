@@ -16,12 +16,35 @@ INTERPOLATIONS = ("pchip", "cubic", "linear")
 
 
 def default_amplitude_axis(ds: xr.Dataset, num: int = DEFAULT_POINTS) -> np.ndarray:
-    """A regular amplitude axis [m] over the range of the cycles that have a period."""
-    amp = ds["amplitude"].where(np.isfinite(ds["period"])).values
-    finite = amp[np.isfinite(amp)]
-    if finite.size == 0:
+    """A regular amplitude axis [m] over the range of the cycles that have a period
+    (read one slice of the sweep at a time)."""
+    low, high = np.inf, -np.inf
+    for amp, per in _slices(ds):
+        finite = amp[np.isfinite(amp) & np.isfinite(per)]
+        if finite.size:
+            low, high = min(low, finite.min()), max(high, finite.max())
+    if low > high:
         return np.zeros(0)
-    return np.linspace(finite.min(), finite.max(), num)
+    return np.linspace(low, high, num)
+
+
+def _pooled(ds: xr.Dataset):
+    pooled = [d for d in ("x0", "cycle") if d in ds["period"].dims]
+    others = [d for d in ds["period"].dims if d not in pooled]
+    return pooled, others
+
+
+def _slices(ds: xr.Dataset):
+    """(amplitude, period) of each combination of the swept inputs other than x0, as
+    (x0, cycle) arrays, read one at a time (a sweep opened from its file stays on disk)."""
+    pooled, others = _pooled(ds)
+    amp = ds["amplitude"].transpose(*others, *pooled)
+    per = ds["period"].transpose(*others, *pooled)
+    shape = tuple(ds.sizes[d] for d in others)
+    for index in np.ndindex(*shape):
+        sel = dict(zip(others, index))
+        a = amp.isel(sel).values.reshape(-1, ds.sizes["cycle"])
+        yield a, per.isel(sel).values.reshape(a.shape)
 
 
 def period_map(ds: xr.Dataset, amplitude: np.ndarray | None = None, *,
@@ -33,7 +56,9 @@ def period_map(ds: xr.Dataset, amplitude: np.ndarray | None = None, *,
     differ only in x0 lie on one curve.  They are pooled along ``x0`` (and over the
     cycles), sorted by amplitude and interpolated onto ``amplitude``, keeping every
     other swept dimension.  The result is NaN outside the amplitudes the cases cover:
-    the union over cycle index i of the range of amplitude[i] across x0.
+    the union over cycle index i of the range of amplitude[i] across x0.  The sweep is
+    read one combination of the other inputs at a time, so a sweep opened lazily from
+    its file is never loaded whole.
 
     Parameters
     ----------
@@ -62,27 +87,28 @@ def period_map(ds: xr.Dataset, amplitude: np.ndarray | None = None, *,
     for name in ("amplitude", "period"):
         if name not in ds or "cycle" not in ds[name].dims:
             raise ValueError(f"the Dataset has no per-cycle '{name}': not a sweep result")
+    if "case" in ds.dims:
+        raise ValueError("a list of cases (dimension 'case') has no axis to pool along: "
+                         "its per-cycle pairs are the map (sweep.plot.period_amplitude "
+                         "draws them)")
     axis = default_amplitude_axis(ds) if amplitude is None else np.asarray(amplitude, float)
     if axis.ndim != 1:
         raise ValueError("amplitude must be a 1-D array")
-    pooled = [d for d in ("x0", "cycle") if d in ds["period"].dims]
-    others = [d for d in ds["period"].dims if d not in pooled]
-    amp = ds["amplitude"].transpose(*others, *pooled).values
-    per = ds["period"].transpose(*others, *pooled).values
-    other_shape = amp.shape[: len(others)]
-    amp = amp.reshape(int(np.prod(other_shape)), -1, ds.sizes["cycle"])
-    per = per.reshape(amp.shape)
-    result = np.full((len(axis), amp.shape[0]), np.nan)
-    for j in range(amp.shape[0]):
-        result[:, j] = _one_curve(amp[j], per[j], axis, interpolation)
-    coords = {MAP_DIM: (MAP_DIM, axis, {"units": "m", "long_name":
-                                        "amplitude (x_max - following x_min) / 2"})}
+    _, others = _pooled(ds)
+    other_shape = tuple(ds.sizes[d] for d in others)
+    result = np.full((len(axis), int(np.prod(other_shape))), np.nan)
+    for j, (amp, per) in enumerate(_slices(ds)):
+        result[:, j] = _one_curve(amp, per, axis, interpolation)
+    coords = {MAP_DIM: (MAP_DIM, axis, MAP_AXIS_ATTRS)}
     coords |= {d: ds[d] for d in others if d in ds.coords}
     return xr.DataArray(
         result.reshape(len(axis), *other_shape), dims=(MAP_DIM, *others), coords=coords,
-        name=MAP_VAR,
-        attrs={"units": "s", "long_name": "period at a given amplitude, pooled over x0",
-               "interpolation": interpolation})
+        name=MAP_VAR, attrs=MAP_ATTRS | {"interpolation": interpolation})
+
+
+#: CF attributes of the map and its amplitude axis.
+MAP_ATTRS = {"units": "s", "long_name": "period at a given amplitude, pooled over x0"}
+MAP_AXIS_ATTRS = {"units": "m", "long_name": "amplitude (x_max - following x_min) / 2"}
 
 
 def _one_curve(amp: np.ndarray, per: np.ndarray, axis: np.ndarray, interpolation: str):
@@ -125,3 +151,22 @@ def with_period_map(ds: xr.Dataset, amplitude: np.ndarray | None = None) -> xr.D
     if "case" in ds.dims:
         return ds
     return ds.assign({MAP_VAR: period_map(ds, amplitude)})
+
+
+def append_period_map(path) -> None:
+    """Add the amplitude-period map to a sweep file, computed from the file one slice at
+    a time (``period_map``), with the encodings ``io.write_netcdf`` gives it."""
+    import netCDF4
+
+    with xr.open_dataset(path, engine="netcdf4", decode_times=False) as ds:
+        if "case" in ds.dims:
+            return
+        pm = period_map(ds)
+    with netCDF4.Dataset(path, "a") as nc:
+        nc.createDimension(MAP_DIM, pm.sizes[MAP_DIM])
+        axis = nc.createVariable(MAP_DIM, "f8", (MAP_DIM,))
+        axis[:] = pm[MAP_DIM].values
+        axis.setncatts(MAP_AXIS_ATTRS)
+        var = nc.createVariable(MAP_VAR, "f8", pm.dims, fill_value=np.nan)
+        var[:] = pm.values
+        var.setncatts(pm.attrs)

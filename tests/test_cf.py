@@ -26,6 +26,7 @@ def _files():
                                                       "l": [0.0, 1.0]}, {"c": 0.3}))
     yield "zip sweep", with_period_map(sweep.run({"x0": [1.5, 2.0, 3.0], "c": [0.1, 0.2, 0.3]},
                                                  mode="zip"))
+    yield "streamed sweep", "streamed"
     yield "response", sweep.frequency_response({"omega": np.linspace(1.0, 3.0, 6),
                                                 "l": [0.0, 0.5]},
                                                {"c": 0.2, "ffmax": 0.1, "f0": 1.0},
@@ -35,7 +36,12 @@ def _files():
 @pytest.mark.skipif(CHECKER is None, reason="compliance-checker is in the test extra")
 @pytest.mark.parametrize("name, ds", list(_files()), ids=lambda v: v if isinstance(v, str) else "")
 def test_every_file_kind_is_cf_clean(tmp_path, name, ds):
-    path = write_netcdf(ds, tmp_path / "file.nc")
+    if isinstance(ds, str):  # written block by block by the sweep itself
+        sweep.run({"x0": np.linspace(1.5, 5, 8), "l": [0.0, 1.0]}, {"c": 0.3},
+                  output=tmp_path / "file.nc", period_map=True).close()
+        path = tmp_path / "file.nc"
+    else:
+        path = write_netcdf(ds, tmp_path / "file.nc")
     report = tmp_path / "report.json"
     subprocess.run([CHECKER, "--test=cf:1.8", "--format=json", "-o", str(report),
                     str(path)], capture_output=True, text=True, timeout=300)
