@@ -88,6 +88,81 @@ def period_errors(x0s, cs, turning):
     return worst
 
 
+_SCALING_CHILD = """
+import json, resource, sys, tempfile, time
+import numpy as np
+from sweep import run
+n, mode, where, compression = int(sys.argv[1]), sys.argv[2], sys.argv[3], sys.argv[4] == "1"
+run({"x0": [3.0, 2.0], "c": [0.3]}, max_cycles=32)  # load the kernels
+rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+if mode == "grid":  # x0 times c, nearly square
+    side = int(round(n ** 0.5))
+    axes = {"x0": np.linspace(1.5, 5.0, side), "c": np.linspace(0.1, 0.5, n // side)}
+else:
+    rng = np.random.default_rng(0)
+    axes = {"x0": rng.uniform(1.5, 5.0, n), "c": rng.uniform(0.1, 0.5, n)}
+kwargs = dict(mode=mode, t_end=30.0, max_cycles=32)
+t0 = time.perf_counter()
+if where == "memory":
+    ds = run(axes, **kwargs)
+else:
+    with tempfile.TemporaryDirectory(dir=".") as folder:
+        ds = run(axes, output=folder + "/s.nc", compression=compression, **kwargs)
+        ds.close()
+wall = time.perf_counter() - t0
+cases = int(np.prod([len(a) for a in axes.values()])) if mode == "grid" else n
+print(json.dumps({"cases": cases, "wall": wall,
+                  "rss_kib": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
+                  "rss0_kib": rss0}))
+"""
+
+
+def scaling(figure):
+    """Wall time and peak memory against the number of cases, in memory and streamed."""
+    rows = []
+    plan = ([("grid", "memory", True, n) for n in (10**3, 10**4, 10**5, 10**6)]
+            + [("grid", "stream", c, n) for c in (True, False)
+               for n in (10**3, 10**4, 10**5, 10**6, 10**7)]
+            + [("zip", "memory", True, n) for n in (10**3, 10**4, 10**5, 10**6)]
+            + [("zip", "stream", True, n) for n in (10**3, 10**5, 10**6)])
+    for mode, where, compression, n in plan:
+        out = subprocess.run([sys.executable, "-c", _SCALING_CHILD, str(n), mode, where,
+                              "1" if compression else "0"], capture_output=True,
+                             text=True, check=True, cwd=ROOT)
+        r = json.loads(out.stdout.strip().splitlines()[-1])
+        r |= {"mode": mode, "where": where, "compression": compression}
+        rows.append(r)
+        print(f"| {mode} | {where}{' (zlib)' if where == 'stream' and compression else ''}"
+              f" | {r['cases']:,} | {r['wall']:.2f} s | {r['cases'] / r['wall']:,.0f} | "
+              f"{r['rss_kib'] / 1024:,.0f} MiB |", flush=True)
+    if figure:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(10, 4))
+        for key in sorted({(r["mode"], r["where"], r["compression"]) for r in rows}):
+            sel = [r for r in rows if (r["mode"], r["where"], r["compression"]) == key]
+            label = f"{key[0]}, {key[1]}" + (" (zlib)" if key[1] == "stream" and key[2]
+                                              else "")
+            n = [r["cases"] for r in sel]
+            ax1.loglog(n, [r["wall"] for r in sel], "o-", label=label)
+            ax2.loglog(n, [r["rss_kib"] / 1024 for r in sel], "o-", label=label)
+        ax1.set_xlabel("cases")
+        ax1.set_ylabel("wall time [s]")
+        ax2.set_xlabel("cases")
+        ax2.set_ylabel("peak resident memory [MiB]")
+        for ax in (ax1, ax2):
+            ax.grid(True, which="both", alpha=0.3)
+        ax2.legend(fontsize=8)
+        fig.suptitle("sweep.run: time and memory against cases (x0 x c, t_end = 30 s, "
+                     "max_cycles = 32, 2 threads)", fontsize=9)
+        fig.tight_layout()
+        fig.savefig(figure, dpi=120)
+        print(f"figure: {figure}")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--cases", type=int, default=10_000)
@@ -95,10 +170,17 @@ def main(argv=None):
     parser.add_argument("--figure", default=str(ROOT / "docs" / "bench-sweep.png"))
     parser.add_argument("--response-only", action="store_true",
                         help="only the frequency-response benchmark")
+    parser.add_argument("--scaling-only", action="store_true",
+                        help="only the table of time and memory against cases")
+    parser.add_argument("--scaling-figure", default=str(ROOT / "docs" / "bench-scaling.png"))
     parser.add_argument("--response-figure",
                         default=str(ROOT / "docs" / "bench-response.png"))
     args = parser.parse_args(argv)
     print(f"# bench_sweep: {machine()}")
+    if args.scaling_only:
+        print("\n| mode | where | cases | wall | cases/s | peak RSS |\n|---|---|---|---|---|---|")
+        scaling(args.scaling_figure)
+        return
     if not args.response_only:
         free_vibration(args)
     response(args)

@@ -21,9 +21,31 @@ import numpy as np
 from ._names import PER_CYCLE, RUN_SUMMARY, STATUSES
 from .io import history_attr
 
-#: netCDF types of the per-case summaries.
+#: netCDF types of the per-case summaries.  The status is a character array (xarray
+#: reads it back as strings): variable-length strings would pile up in HDF5's heap, one
+#: per case, until the file is closed.
 _SUMMARY_TYPES = {"n_cycles": "i4", "rest_time": "f8", "rest_position": "f8",
-                  "status": str, "event_limit_hit": "i1"}
+                  "status": "S1", "event_limit_hit": "i1"}
+#: Characters of the longest status.
+_STATUS_CHARS = max(len(s) for s in STATUSES)
+
+
+#: Cases per chunk of the file's variables: about one block of the sweep, so that a block
+#: writes whole chunks and HDF5 keeps few of them in its cache.
+CHUNK_CASES = 4096
+#: HDF5's chunk cache per variable [bytes]: bounds the memory a streamed file takes.
+CHUNK_CACHE = 4 * 1024**2
+
+
+def chunk_shape(shape: tuple[int, ...], target: int = CHUNK_CASES) -> tuple[int, ...]:
+    """Chunks of about ``target`` cases that follow the C order of the grid (the last
+    axes whole, a run of the axis before them)."""
+    chunk, left = [], target
+    for n in reversed(shape):
+        size = max(1, min(n, left))
+        chunk.append(size)
+        left = max(1, left // n) if size == n else 1
+    return tuple(reversed(chunk))
 
 
 def slabs(start: int, stop: int, shape: tuple[int, ...]):
@@ -63,6 +85,7 @@ class SweepWriter:
             for dim, size in zip(dims, shape):
                 self.nc.createDimension(dim, size)
             self.nc.createDimension("cycle", max_cycles)
+            self.nc.createDimension(f"string{_STATUS_CHARS}", _STATUS_CHARS)
             for name, (dim, values, var_attrs) in coords.items():
                 values = np.asarray(values if name != "cycle" else
                                     np.arange(max_cycles, dtype=np.int32))
@@ -70,21 +93,30 @@ class SweepWriter:
                 var[:] = values
                 var.setncatts(var_attrs)
             extra = [n for n in coords if n not in dims and n != "cycle"]
+            chunks = chunk_shape(self.shape)
             for name in PER_CYCLE:
-                self._variable(name, "f8", (*dims, "cycle"), extra, zlib=compression)
+                self._variable(name, "f8", (*dims, "cycle"), extra, zlib=compression,
+                               chunks=(*chunks, max_cycles))
             for name, kind in _SUMMARY_TYPES.items():
-                self._variable(name, kind, tuple(dims), extra)
+                if name == "status":
+                    self._variable(name, kind, (*dims, f"string{_STATUS_CHARS}"), extra,
+                                   chunks=(*chunks, _STATUS_CHARS))
+                    self.nc[name].setncattr("_Encoding", "utf-8")
+                    self.nc[name].set_auto_chartostring(False)
+                else:
+                    self._variable(name, kind, tuple(dims), extra, chunks=chunks)
             self.nc.setncatts(attrs | {"history": history_attr()})
         except BaseException:
             self.abandon()
             raise
 
-    def _variable(self, name, kind, dims, extra, zlib=False):
+    def _variable(self, name, kind, dims, extra, zlib=False, chunks=None):
         from ._names import attrs
 
         fill = np.nan if kind == "f8" else None
         var = self.nc.createVariable(name, kind, dims, fill_value=fill, zlib=zlib,
-                                     complevel=1)
+                                     complevel=1, chunksizes=chunks)
+        var.set_var_chunk_cache(size=CHUNK_CACHE)
         var.setncatts(attrs(name) | ({"coordinates": " ".join(extra)} if extra else {}))
 
     def write(self, start: int, part: dict) -> None:
@@ -92,7 +124,7 @@ class SweepWriter:
         per_cycle = part["per_cycle"]
         width = per_cycle.shape[2]
         self.used = max(self.used, width)
-        status = np.array(STATUSES, dtype=object)[part["status"]]
+        status = np.array(STATUSES, dtype=f"S{_STATUS_CHARS}")[part["status"]]
         for index, lo, hi in slabs(start, start + per_cycle.shape[1], self.shape):
             squeeze = tuple(len(range(*i.indices(n))) for i, n in zip(index, self.shape)
                             if isinstance(i, slice))
@@ -100,8 +132,12 @@ class SweepWriter:
                 self.nc[name][index + (slice(0, width),)] = per_cycle[j, lo:hi].reshape(
                     *squeeze, width)
             for name in RUN_SUMMARY:
-                values = status if name == "status" else part[name]
-                self.nc[name][index] = values[lo:hi].reshape(squeeze)
+                if name == "status":
+                    chars = netCDF4.stringtochar(status[lo:hi])
+                    self.nc[name][index + (slice(None),)] = chars.reshape(
+                        *squeeze, _STATUS_CHARS)
+                else:
+                    self.nc[name][index] = part[name][lo:hi].reshape(squeeze)
 
     def finish(self, period_map: bool = False) -> Path:
         """Close the file (with the amplitude-period map computed from it, in blocks, when

@@ -209,3 +209,20 @@ def test_vectorised_validation_gives_the_per_case_messages(mode, seed):
     with pytest.raises(ValueError) as err:
         run(axes, fixed, mode=mode, t_end=0.5)
     assert str(err.value) == expected
+
+
+@pytest.mark.parametrize("mode", ["grid", "zip"])
+@pytest.mark.parametrize("name", ["m", "k1", "k2", "l", "c", "ffmax", "f0", "omega",
+                                  "x0", "v0"])
+@pytest.mark.parametrize("bad", [-1.0, 0.0, np.inf, -np.inf, np.nan])
+def test_every_rule_of_the_vectorised_check_gives_the_per_case_message(mode, name, bad):
+    other = "c" if name != "c" else "l"
+    axes = {other: [0.1, 0.2, 0.3], name: [1.0, 2.0, bad]}
+    fixed = {"f0": 0.0, "omega": 0.0}
+    expected = _per_case_message(axes, sweep.Params(**fixed).as_dict())
+    if expected is None:  # 0 is allowed for all but m; -1 is allowed for x0 and v0
+        assert (bad == 0.0 and name != "m") or (bad == -1.0 and name in ("x0", "v0"))
+        return
+    with pytest.raises(ValueError) as err:
+        run(axes, fixed, mode=mode, t_end=0.1)
+    assert str(err.value) == expected
