@@ -106,7 +106,7 @@ t0 = time.perf_counter()
 if where == "memory":
     ds = run(axes, **kwargs)
 else:
-    with tempfile.TemporaryDirectory(dir=".") as folder:
+    with tempfile.TemporaryDirectory() as folder:  # outside the repository
         ds = run(axes, output=folder + "/s.nc", compression=compression, **kwargs)
         ds.close()
 wall = time.perf_counter() - t0
