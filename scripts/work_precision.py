@@ -223,24 +223,24 @@ SUMMARY = [
     "## What the figures show", "",
     "- The `exact` stepper is at the bottom left of every panel: its errors are "
     "rounding (0 to 1e-13 s; a zero is drawn at 1e-16) at every dt, and a case costs "
-    "7 to 16 microseconds, the same at every dt, because it goes from event to event.",
+    "11 to 24 microseconds, the same at every dt, because it goes from event to event.",
     "- `rk4` with located events keeps order 4 (16 times smaller errors per halving of dt) "
-    "down to 1e-12 s at dt = 1e-3 on the paper's cases, for 0.03 to 1.4 ms per case; on "
+    "down to 1e-12 s at dt = 1e-3 on the paper's cases, for 0.02 to 1.4 ms per case; on "
     "the stiff pair its stability bound (dt <= 2.8e-2 / sqrt(k1/m)) forces dt <= 2.5e-3 "
     "and it needs 5 ms for 3e-9 s.",
     "- The naive RK4 that steps over the switching surfaces falls to first order where "
     "friction switches; it finds the wrong number of turning points in the graze and "
     "threshold cases (those rows say so) and is drawn only where it finds them all.",
     "- scipy with event restarts is accurate (DOP853 at rtol 1e-10 reaches 1e-10 s) at 1 to "
-    "30 ms per case; without events, `np.sign` friction makes every scipy solver slow "
+    "80 ms per case; without events, `np.sign` friction makes every scipy solver slow "
     "(C, graze, threshold: most runs hit the 10 s cap) or wrong (a different number of "
     "turning points).",
     "- Where the project is not the best: these times exclude the first call, which "
-    "compiles or loads the numba kernels (about 0.2 s from the cache, about 16 s "
+    "compiles or loads the numba kernels (about 0.2 s from the cache, about 17 s "
     "without), "
     "and through `sweep.simulate` each call also pays about 1 ms to build its Dataset: "
-    "for a single run at loose accuracy, scipy with event restarts at rtol 1e-4 (0.8 to "
-    "1.5 ms on the graze and threshold cases) costs about as much end to end.  On the threshold case `rk4`'s error stops "
+    "for a single run at loose accuracy, scipy with event restarts at rtol 1e-4 (0.9 to "
+    "2.1 ms on the graze and threshold cases) costs about as much end to end.  On the threshold case `rk4`'s error stops "
     "falling near 4e-11 s (the last half-cycle's amplitude is 2e-6 of the motion, so its "
     "velocity zero is ill-conditioned), and scipy DOP853 at rtol = atol = 1e-13 differs "
     "from the reference there by 6e-9 s for the same reason.  The exact stepper serves "
