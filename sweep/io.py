@@ -63,19 +63,14 @@ def write_netcdf(ds: xr.Dataset, path: str | os.PathLike, *,
     complete, and is removed on any error (KeyboardInterrupt included).
     """
     path = Path(path)
-    folder = path.resolve().parent
-    if not folder.is_dir():
-        raise ValueError(f"output folder {str(folder)!r} does not exist")
     ds = ds.copy(deep=False)
     ds.attrs["history"] = history_attr(history)
     encoding = {name: {"_FillValue": None} for name in ds.coords
                 if ds[name].dtype.kind == "f"}
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".part", dir=folder)
-    os.close(fd)
+    tmp = temporary_path(path)
     try:
         ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp makes 0600; give the usual mode
-        os.replace(tmp, path)
+        publish(tmp, path)
     except BaseException:
         if os.path.exists(tmp):
             os.remove(tmp)
@@ -83,10 +78,25 @@ def write_netcdf(ds: xr.Dataset, path: str | os.PathLike, *,
     return path
 
 
-def _umask() -> int:
+def temporary_path(path: Path) -> str:
+    """A new temporary file beside ``path`` (in its folder, which must exist), where a
+    file is written before ``publish`` gives it its name; each call has its own, so a
+    stale one left by a killed run is never touched."""
+    folder = Path(path).resolve().parent
+    if not folder.is_dir():
+        raise ValueError(f"output folder {str(folder)!r} does not exist")
+    fd, tmp = tempfile.mkstemp(prefix=f".{Path(path).name}.", suffix=".part", dir=folder)
+    os.close(fd)
+    return tmp
+
+
+def publish(tmp: str, path: Path) -> None:
+    """Give the complete temporary file ``tmp`` the usual mode (mkstemp makes 0600) and
+    its name ``path``, in one rename."""
     current = os.umask(0)
     os.umask(current)
-    return current
+    os.chmod(tmp, 0o666 & ~current)
+    os.replace(tmp, path)
 
 
 def open_file(path: str | os.PathLike) -> xr.Dataset:

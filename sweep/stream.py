@@ -12,14 +12,13 @@ many hold a value).
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import netCDF4
 import numpy as np
 
 from ._names import PER_CYCLE, RUN_SUMMARY, STATUSES
-from .io import history_attr
+from .io import history_attr, publish, temporary_path
 
 #: netCDF types of the per-case summaries.  The status is a character array (xarray
 #: reads it back as strings): variable-length strings would pile up in HDF5's heap, one
@@ -73,12 +72,7 @@ class SweepWriter:
     def __init__(self, path, layout, max_cycles: int, *, compression: bool = True):
         dims, shape, coords, attrs = layout
         self.path = Path(path)
-        folder = self.path.resolve().parent
-        if not folder.is_dir():
-            raise ValueError(f"output folder {str(folder)!r} does not exist")
-        fd, self.tmp = tempfile.mkstemp(prefix=f".{self.path.name}.", suffix=".part",
-                                        dir=folder)
-        os.close(fd)
+        self.tmp = temporary_path(self.path)
         self.dims, self.shape, self.used = dims, tuple(shape), 0
         self.nc = netCDF4.Dataset(self.tmp, "w", format="NETCDF4")
         try:
@@ -149,8 +143,7 @@ class SweepWriter:
                 from .maps import append_period_map
 
                 append_period_map(self.tmp)
-            os.chmod(self.tmp, 0o666 & ~_umask())
-            os.replace(self.tmp, self.path)
+            publish(self.tmp, self.path)
         except BaseException:
             self.abandon()
             raise
@@ -165,9 +158,3 @@ class SweepWriter:
             pass
         if os.path.exists(self.tmp):
             os.remove(self.tmp)
-
-
-def _umask() -> int:
-    current = os.umask(0)
-    os.umask(current)
-    return current
