@@ -1,15 +1,19 @@
 """Jitted kernel of the separable least squares: normal equations from prefix sums and
-the exact non-negative solution of the (at most) 4 x 4 problem.
+the exact non-negative solution of the small linear problem at fixed edges.
 
+The columns are the two springs (k1: (hi - x) above hi, k2: (lo - x) below lo) and q
+global columns g_j (viscous, friction, constant force, mass: ``identify.design``).
 ``prefix`` rows are the running sums over samples sorted by (centred) x of
-1, x, x^2, y, x y, v, x v, s, x s with s = sgn(v); ``totals`` are sum y^2, sum v^2,
-sum |v|, sum v y, sum s y and n.
+1, x, x^2, y, x y, then g_j, x g_j for each j; ``cross`` is Z^T Z for Z = [g_1 .. g_q, y]
+(its last entry sum y^2); the sample count is ``xs.shape[0]``.
 """
 
 import numpy as np
 from numba import njit
 
-N, X, XX, Y, XY, V, XV, S, XS = range(9)
+N, X, XX, Y, XY, G0 = range(6)
+#: Most columns of the linear problem (two springs and four global columns).
+MAX_COLUMNS = 6
 
 
 @njit(cache=True)
@@ -25,30 +29,32 @@ def _search(xs, value, right):
 
 
 @njit(cache=True)
-def normal_equations(prefix, xs, totals, lo, hi):
-    """G (4 x 4) and b (4) at edges lo, hi (centred; +-inf: that spring absent)."""
+def _spring_block(G, b, r, col, edge, q):
+    """The rows of spring column ``col`` from the sums r over its region."""
+    G[col, col] = r[N] * edge * edge - 2.0 * edge * r[X] + r[XX]
+    for j in range(q):
+        G[col, 2 + j] = G[2 + j, col] = edge * r[G0 + 2 * j] - r[G0 + 2 * j + 1]
+    b[col] = edge * r[Y] - r[XY]
+
+
+@njit(cache=True)
+def normal_equations(prefix, xs, cross, lo, hi):
+    """G (K x K) and b (K), K = 2 + q, at edges lo, hi (centred; +-inf: that spring
+    absent, its column zero)."""
     n = xs.shape[0]
-    G = np.zeros((4, 4))
-    b = np.zeros(4)
+    q = cross.shape[0] - 1
+    G = np.zeros((2 + q, 2 + q))
+    b = np.zeros(2 + q)
     if hi < np.inf:
         j = _search(xs, hi, True)
-        r = prefix[:, n] - prefix[:, j]
-        G[0, 0] = r[N] * hi * hi - 2.0 * hi * r[X] + r[XX]
-        G[0, 2] = G[2, 0] = -(hi * r[V] - r[XV])
-        G[0, 3] = G[3, 0] = -(hi * r[S] - r[XS])
-        b[0] = hi * r[Y] - r[XY]
+        _spring_block(G, b, prefix[:, n] - prefix[:, j], 0, hi, q)
     if lo > -np.inf:
         j = _search(xs, lo, False)
-        r = prefix[:, j] - prefix[:, 0]
-        G[1, 1] = r[N] * lo * lo - 2.0 * lo * r[X] + r[XX]
-        G[1, 2] = G[2, 1] = -(lo * r[V] - r[XV])
-        G[1, 3] = G[3, 1] = -(lo * r[S] - r[XS])
-        b[1] = lo * r[Y] - r[XY]
-    G[2, 2] = totals[1]
-    G[2, 3] = G[3, 2] = totals[2]
-    G[3, 3] = totals[5]
-    b[2] = -totals[3]
-    b[3] = -totals[4]
+        _spring_block(G, b, prefix[:, j] - prefix[:, 0], 1, lo, q)
+    for i in range(q):
+        for j in range(q):
+            G[2 + i, 2 + j] = cross[i, j]
+        b[2 + i] = cross[i, q]
     return G, b
 
 
@@ -84,18 +90,20 @@ def _solve_subset(G, b, cols, k):
 
 
 @njit(cache=True)
-def nnls_at(prefix, xs, totals, lo, hi, allowed):
-    """Exact non-negative least squares at edges (lo, hi) over the allowed columns:
-    every subset is solved and the best feasible one kept.  Returns (theta, sse)."""
-    G, b = normal_equations(prefix, xs, totals, lo, hi)
-    yy = totals[0]
+def nnls_at(prefix, xs, cross, lo, hi, allowed, signed):
+    """Exact least squares at edges (lo, hi) over the allowed columns, non-negative
+    except where ``signed``: every subset is solved and the best feasible one kept.
+    Returns (theta, sse)."""
+    G, b = normal_equations(prefix, xs, cross, lo, hi)
+    n_cols = b.shape[0]
+    yy = cross[-1, -1]
     best_sse = yy
-    best = np.zeros(4)
-    cols = np.empty(4, np.int64)
-    for mask in range(1, 16):
+    best = np.zeros(n_cols)
+    cols = np.empty(n_cols, np.int64)
+    for mask in range(1, 1 << n_cols):
         k = 0
         ok = True
-        for j in range(4):
+        for j in range(n_cols):
             if mask & (1 << j):
                 if not allowed[j]:
                     ok = False
@@ -107,7 +115,7 @@ def nnls_at(prefix, xs, totals, lo, hi, allowed):
         feasible = True
         sse = yy
         for i in range(k):
-            if theta[i] < 0.0:
+            if theta[i] < 0.0 and not signed[cols[i]]:
                 feasible = False
             sse -= theta[i] * b[cols[i]]
         if feasible and sse < best_sse:
@@ -119,25 +127,27 @@ def nnls_at(prefix, xs, totals, lo, hi, allowed):
 
 
 @njit(cache=True)
-def sse_grid(prefix, xs, totals, los, his, allowed):
+def sse_grid(prefix, xs, cross, los, his, allowed, signed):
     """SSE at every pair (los[i], his[i])."""
     out = np.empty(los.shape[0])
     for i in range(los.shape[0]):
-        out[i] = nnls_at(prefix, xs, totals, los[i], his[i], allowed)[1]
+        out[i] = nnls_at(prefix, xs, cross, los[i], his[i], allowed, signed)[1]
     return out
 
 
 @njit(cache=True)
-def _profile(prefix, xs, totals, p, allowed):
+def _profile(prefix, xs, cross, p, allowed, signed):
     lo, hi = min(p[0], p[1]), max(p[0], p[1])
-    return nnls_at(prefix, xs, totals, lo, hi, allowed)[1]
+    return nnls_at(prefix, xs, cross, lo, hi, allowed, signed)[1]
 
 
 @njit(cache=True)
-def nelder_mead_edges(prefix, xs, totals, start, step, allowed, xatol, maxiter):
+def nelder_mead_edges(problem, start, step, xatol, maxiter):
     """Minimise the profile SSE over the two edges by Nelder-Mead (standard
     coefficients), from ``start`` with an initial simplex of side ``step``; stops when
-    the simplex is smaller than ``xatol`` in both edges.  Returns the best edges."""
+    the simplex is smaller than ``xatol`` in both edges.  ``problem`` is the tuple
+    (prefix, xs, cross, allowed, signed).  Returns the best edges."""
+    prefix, xs, cross, allowed, signed = problem
     simplex = np.empty((3, 2))
     simplex[0] = start
     simplex[1] = start
@@ -146,7 +156,7 @@ def nelder_mead_edges(prefix, xs, totals, start, step, allowed, xatol, maxiter):
     simplex[2, 1] += step
     f = np.empty(3)
     for i in range(3):
-        f[i] = _profile(prefix, xs, totals, simplex[i], allowed)
+        f[i] = _profile(prefix, xs, cross, simplex[i], allowed, signed)
     for _ in range(maxiter):
         order = np.argsort(f)
         simplex = simplex[order]
@@ -157,10 +167,10 @@ def nelder_mead_edges(prefix, xs, totals, start, step, allowed, xatol, maxiter):
             break
         centre = 0.5 * (simplex[0] + simplex[1])
         xr = centre + (centre - simplex[2])
-        fr = _profile(prefix, xs, totals, xr, allowed)
+        fr = _profile(prefix, xs, cross, xr, allowed, signed)
         if fr < f[0]:
             xe = centre + 2.0 * (centre - simplex[2])
-            fe = _profile(prefix, xs, totals, xe, allowed)
+            fe = _profile(prefix, xs, cross, xe, allowed, signed)
             if fe < fr:
                 simplex[2], f[2] = xe, fe
             else:
@@ -172,12 +182,12 @@ def nelder_mead_edges(prefix, xs, totals, start, step, allowed, xatol, maxiter):
                 xc = centre + 0.5 * (xr - centre)
             else:
                 xc = centre + 0.5 * (simplex[2] - centre)
-            fc = _profile(prefix, xs, totals, xc, allowed)
+            fc = _profile(prefix, xs, cross, xc, allowed, signed)
             if fc < min(fr, f[2]):
                 simplex[2], f[2] = xc, fc
             else:
                 for i in range(1, 3):
                     simplex[i] = simplex[0] + 0.5 * (simplex[i] - simplex[0])
-                    f[i] = _profile(prefix, xs, totals, simplex[i], allowed)
+                    f[i] = _profile(prefix, xs, cross, simplex[i], allowed, signed)
     best = np.argmin(f)
     return min(simplex[best, 0], simplex[best, 1]), max(simplex[best, 0], simplex[best, 1])

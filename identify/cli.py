@@ -10,8 +10,8 @@ from sweep._version import __version__
 from sweep.cliutil import OneLineParser as _Parser
 from sweep.cliutil import join_negative_values
 
-from .data import NETCDF_SUFFIXES, load
-from .fit import DEFAULT_BOOT, INTERVALS, fit
+from .data import load
+from .fit import DEFAULT_BOOT, INTERVALS, fit_records
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -19,17 +19,26 @@ def _build_parser() -> argparse.ArgumentParser:
                 description="Fit k1, k2, l, c, ffmax and the gap's position to measured or "
                             "simulated x-a data (CSV with a header row, or netCDF).")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__} (gapvib)")
-    p.add_argument("data", metavar="DATA", help="CSV (columns t,x,a[,v]) or netCDF file")
+    p.add_argument("data", metavar="DATA", nargs="+",
+                   help="CSV (columns t,x,a[,v][,f]) or netCDF files; several records of "
+                        "one rig are fitted together (one parameter set, one sensor frame)")
     p.add_argument("-o", "--output", required=True, metavar="FIT.json",
                    help="JSON file for the estimates")
     p.add_argument("--m", type=float, default=None, metavar="KG",
-                   help="mass [kg]; needed for CSV, taken from the attribute m of a netCDF "
-                        "file written by sweep simulate when not given")
+                   help="mass [kg]; needed for CSV (unless --fit-m), taken from the "
+                        "attribute m of a netCDF file written by sweep simulate when not "
+                        "given (a file whose m disagrees with --m is refused)")
     p.add_argument("--time-col", default="t", help="name of the time column (default t)")
     p.add_argument("--x-col", default="x", help="name of the displacement column (default x)")
     p.add_argument("--a-col", default="a", help="name of the acceleration column (default a)")
     p.add_argument("--v-col", default="v", help="name of the velocity column, used when "
                                                 "present (default v)")
+    p.add_argument("--f-col", default="f",
+                   help="name of the column of the measured force on the mass [N], used "
+                        "when present (default f); a netCDF file from sweep simulate with "
+                        "forcing gets its f0 cos(omega t)")
+    p.add_argument("--fit-m", action="store_true",
+                   help="estimate the mass too (needs a measured force)")
     p.add_argument("--no-v", action="store_true",
                    help="ignore a velocity column and estimate v from x")
     p.add_argument("--intervals", choices=INTERVALS, default="bootstrap",
@@ -43,32 +52,22 @@ def _build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _mass(path, given) -> tuple[float, str]:
-    """The mass [kg] and where it came from: the flag, or the file's attribute m."""
-    if given is not None:
-        return given, "given by --m"
-    if str(path).lower().endswith(NETCDF_SUFFIXES):
-        from sweep.io import open_file
-
-        with open_file(path) as ds:
-            if "m" in ds.attrs:
-                return float(ds.attrs["m"]), f"the attribute m of {path}"
-        raise ValueError(f"{path} has no attribute m: give the mass with --m KG")
-    raise ValueError("the mass is needed: give --m KG (a CSV file does not carry it; a "
-                     "netCDF file written by sweep simulate does)")
-
-
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``identify`` console command; returns the exit status."""
     args = _build_parser().parse_args(join_negative_values(sys.argv[1:] if argv is None
                                                            else argv))
     try:
-        sig = load(args.data, time=args.time_col, x=args.x_col, a=args.a_col,
-                   v=None if args.no_v else args.v_col)
-        m, source = _mass(args.data, args.m)
-        result = fit(sig.t, sig.x, sig.a, sig.v, m=m, intervals=args.intervals,
-                     n_boot=args.n_boot, seed=args.seed, output_error=args.output_error)
-        result.m_source = source
+        records = [load(path, time=args.time_col, x=args.x_col, a=args.a_col,
+                        v=None if args.no_v else args.v_col,
+                        f=None if args.f_col == "f" else args.f_col) for path in args.data]
+        if args.m is None and not args.fit_m and all(r.m is None for r in records):
+            raise ValueError("the mass is needed: give --m KG (a CSV file does not carry "
+                             "it; a netCDF file written by sweep simulate does)")
+        result = fit_records(records, args.m, fit_m=args.fit_m, intervals=args.intervals,
+                             n_boot=args.n_boot, seed=args.seed,
+                             output_error=args.output_error)
+        if args.m is not None and not args.fit_m:
+            result.m_source = "given by --m"
         result.to_json(args.output)
         print(result.table())
         if args.plot:
@@ -77,7 +76,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             matplotlib.use("Agg")
             from .plot import fit_diagnostics
 
-            fit_diagnostics(result, sig.t, sig.x, sig.a).savefig(args.plot, dpi=120)
+            first = records[0]
+            fit_diagnostics(result, first.t, first.x, first.a, first.f).savefig(
+                args.plot, dpi=120)
     except ValueError as err:
         print(f"identify: error: {err}", file=sys.stderr)
         return 2

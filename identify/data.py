@@ -1,4 +1,10 @@
-"""Measured or simulated signals in: CSV or netCDF, checked."""
+"""Measured or simulated signals in: CSV or netCDF, checked.
+
+A record is time t, displacement x, acceleration a and, optionally, velocity v and the
+force f(t) acting on the mass (a shaker, a hammer, a drive).  A netCDF file written by
+``sweep simulate`` with forcing carries it as the attributes f0 and omega: its force is
+then f0 cos(omega t), from the file's own time.
+"""
 
 from __future__ import annotations
 
@@ -16,12 +22,20 @@ UNIFORM_TOLERANCE = 1e-6
 @dataclass(frozen=True)
 class Signals:
     """Checked signals: time t [s], displacement x [m], acceleration a [m/s^2] and,
-    optionally, velocity v [m/s]; all 1-D float arrays of one length."""
+    optionally, velocity v [m/s] and external force f [N]; all 1-D float arrays of one
+    length.  ``m`` is the mass a file states [kg] (None when it states none) and
+    ``notes`` say what was read and assumed."""
 
     t: np.ndarray
     x: np.ndarray
     a: np.ndarray
     v: np.ndarray | None = None
+    f: np.ndarray | None = None
+    m: float | None = None
+    #: (f0 [N], omega [rad/s]) when f is a file's harmonic forcing f0 cos(omega t).
+    harmonic: tuple[float, float] | None = None
+    name: str = "the record"
+    notes: tuple[str, ...] = ()
 
     @property
     def dt(self) -> float:
@@ -29,9 +43,11 @@ class Signals:
         return float((self.t[-1] - self.t[0]) / (len(self.t) - 1))
 
 
-def check_signals(t, x, a, v=None, *, min_samples: int = 8) -> Signals:
-    """Validate arrays; ValueError names the problem (one line)."""
-    arrays = {"t": t, "x": x, "a": a} | ({} if v is None else {"v": v})
+def check_signals(t, x, a, v=None, f=None, *, min_samples: int = 8, **info) -> Signals:
+    """Validate arrays; ValueError names the problem (one line).  ``info``: the other
+    fields of ``Signals`` (m, name, notes)."""
+    arrays = ({"t": t, "x": x, "a": a} | ({} if v is None else {"v": v})
+              | ({} if f is None else {"f": f}))
     checked = {}
     for name, values in arrays.items():
         try:
@@ -64,25 +80,29 @@ def check_signals(t, x, a, v=None, *, min_samples: int = 8) -> Signals:
     if spread > UNIFORM_TOLERANCE:
         raise ValueError(f"time is not uniformly sampled (steps from {steps.min():g} to "
                          f"{steps.max():g} s); resample onto a uniform grid first")
-    return Signals(checked["t"], checked["x"], checked["a"], checked.get("v"))
+    return Signals(checked["t"], checked["x"], checked["a"], checked.get("v"),
+                   checked.get("f"), **info)
 
 
 def load(path: str | Path, *, time: str = "t", x: str = "x", a: str = "a",
-         v: str | None = "v") -> Signals:
+         v: str | None = "v", f: str | None = None) -> Signals:
     """Read signals from a CSV file (header row) or a netCDF file.
 
     In a netCDF file the time is the variable or coordinate ``time`` (as ``sweep
     simulate`` writes it) unless ``time`` names another; ``v`` is used when present.
+    The force is the column or variable ``f`` when present (``f`` names another, which
+    must then exist); a netCDF file without one whose attributes say it was forced
+    (f0 > 0, as ``sweep simulate`` writes) gets f0 cos(omega t).
     """
     path = Path(path)
     if not path.is_file():
         raise ValueError(f"no such file: {str(path)!r}")
     if path.suffix.lower() in NETCDF_SUFFIXES:
-        return _load_netcdf(path, time, x, a, v)
-    return _load_csv(path, time, x, a, v)
+        return _load_netcdf(path, time, x, a, v, f)
+    return _load_csv(path, time, x, a, v, f)
 
 
-def _load_csv(path, time, x, a, v):
+def _load_csv(path, time, x, a, v, f_col):
     try:
         with path.open(newline="") as f:
             header = [h.strip() for h in f.readline().strip().split(",")]
@@ -92,7 +112,7 @@ def _load_csv(path, time, x, a, v):
     except ValueError as err:
         raise ValueError(f"{str(path)!r} has a value that is not a number or a short row "
                          f"({err})") from None
-    wanted = {"time": time, "x": x, "a": a}
+    wanted = {"time": time, "x": x, "a": a} | ({} if f_col is None else {"f": f_col})
     missing = [col for col in wanted.values() if col not in header]
     if missing:
         raise ValueError(f"{str(path)!r} has no column {missing[0]!r} (columns: "
@@ -100,12 +120,16 @@ def _load_csv(path, time, x, a, v):
     if table.size and table.shape[1] != len(header):
         raise ValueError(f"{str(path)!r} has {table.shape[1]} values per row for "
                          f"{len(header)} columns in its header")
+    optional = [(key, col) for key, col in (("v", v), ("f", f_col or "f")) if col in header]
     columns = {key: table[:, header.index(col)] for key, col in
-               list(wanted.items()) + ([("v", v)] if v in header else [])}
-    return check_signals(columns["time"], columns["x"], columns["a"], columns.get("v"))
+               list(wanted.items()) + optional}
+    used_f = dict(optional).get("f")
+    notes = (f"{path.name}: force from its column {used_f!r}",) if used_f else ()
+    return check_signals(columns["time"], columns["x"], columns["a"], columns.get("v"),
+                         columns.get("f"), name=path.name, notes=notes)
 
 
-def _load_netcdf(path, time, x, a, v):
+def _load_netcdf(path, time, x, a, v, f):
     import xarray as xr
 
     try:
@@ -119,13 +143,26 @@ def _load_netcdf(path, time, x, a, v):
                              "history): identify needs time, x and a, as `sweep simulate` "
                              "writes them")
         time_name = "time" if time == "t" and "t" not in ds.variables else time
-        for name in (time_name, x, a):
+        for name in (time_name, x, a) + (() if f is None else (f,)):
             if name not in ds.variables:
                 raise ValueError(f"{str(path)!r} has no variable {name!r} (has: "
                                  f"{', '.join(map(str, ds.variables))})")
         has_v = v is not None and v in ds.variables
-        return check_signals(_seconds(ds[time_name]), ds[x].values, ds[a].values,
-                             ds[v].values if has_v else None)
+        t = _seconds(ds[time_name])
+        force, notes, harmonic = None, (), None
+        f_name = "f" if f is None else f
+        if f_name in ds.variables:
+            force = ds[f_name].values
+            notes = (f"{path.name}: force from its variable {f_name!r}",)
+        elif float(ds.attrs.get("f0", 0.0)) > 0.0:
+            f0, omega = float(ds.attrs["f0"]), float(ds.attrs.get("omega", 0.0))
+            force, harmonic = f0 * np.cos(omega * t), (f0, omega)
+            notes = (f"{path.name} was forced (its attributes f0 = {f0:g} N, omega = "
+                     f"{omega:g} rad/s): fitted with its force f0 cos(omega t)",)
+        m = float(ds.attrs["m"]) if "m" in ds.attrs else None
+        return check_signals(t, ds[x].values, ds[a].values,
+                             ds[v].values if has_v else None, force, m=m,
+                             harmonic=harmonic, name=path.name, notes=notes)
 
 
 #: Seconds in each unit a CF time coordinate may count in ("<unit> since <epoch>").

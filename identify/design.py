@@ -1,14 +1,17 @@
 """The linear structure of the force law, for the separable least squares.
 
-With the gap edges lo (the gap's position, ``x_gap``) and hi = lo + l fixed, the force
-law of ``sweep.model`` is linear in its four coefficients:
+With the gap edges lo (``x_gap``, where spring 2 begins) and hi (``x_upper``, where
+spring 1 begins) fixed, the equation of motion m a = Fs(x) + Fd(v) + Ff(v) + f_bias + f
+of ``sweep.model`` is linear in its coefficients:
 
-    m a = k1 phi1 + k2 phi2 + c phi3 + ffmax phi4
-    phi1 = (hi - x) [x > hi],  phi2 = (lo - x) [x < lo],  phi3 = -v,  phi4 = -sgn(v)
+    y = k1 phi1 + k2 phi2 + c g_c + ffmax g_f + f_bias g_b  [- m a, when m is fitted]
+    phi1 = (hi - x) [x > hi],  phi2 = (lo - x) [x < lo],
+    g_c = -v,  g_f = -sgn(v),  g_b = 1,  g_m = -a,
 
-(``test_identify`` checks this against ``sweep.model.spring_force``).  The normal
-equations at any edges come from prefix sums over the samples sorted by x, so each
-evaluation of the profile costs O(log n) whatever the number of samples.
+with y = m a - f for a known mass, or y = -f when m is fitted from a measured force f
+(``test_identify`` checks the columns against ``sweep.model.spring_forces``).  The
+normal equations at any edges come from prefix sums over the samples sorted by x, so
+each evaluation of the profile costs O(log n) whatever the number of samples.
 """
 
 from __future__ import annotations
@@ -17,50 +20,63 @@ import numpy as np
 
 from ._nnls import nelder_mead_edges, nnls_at, sse_grid
 
-#: The linear coefficients, in column order.
-COLUMNS = ("k1", "k2", "c", "ffmax")
+#: The linear coefficients, in column order: two springs, then the global columns.
+COLUMNS = ("k1", "k2", "c", "ffmax", "f_bias", "m")
+SPRINGS = ("k1", "k2")
+#: Coefficients of either sign (all others are >= 0).
+SIGNED = ("f_bias",)
 
 
-def regressors(x, v, lo, hi):
-    """The four columns phi1..phi4 at edges (lo, hi) [m], shape (n, 4)."""
+def global_columns(v, a=None):
+    """The global columns g_c, g_f, g_b and, when a is given (m fitted), g_m; (n, q)."""
+    v = np.asarray(v, float)
+    cols = [-v, -np.sign(v), np.ones_like(v)]
+    if a is not None:
+        cols.append(-np.asarray(a, float))
+    return np.column_stack(cols)
+
+
+def regressors(x, g, lo, hi):
+    """All columns at edges (lo, hi) [m]: phi1, phi2 and the global columns g."""
     x = np.asarray(x, float)
-    phi = np.zeros((x.size, 4))
+    phi = np.zeros((x.size, 2))
     above, below = x > hi, x < lo
     phi[above, 0] = hi - x[above]
     phi[below, 1] = lo - x[below]
-    phi[:, 2] = -v
-    phi[:, 3] = -np.sign(v)
-    return phi
+    return np.hstack([phi, g])
 
 
 class Design:
-    """Prefix sums of the sliding samples sorted by x, for the exact non-negative least
-    squares at any edges in O(log n) (``identify._nnls``).
+    """Prefix sums of the sliding samples sorted by x, for the exact least squares at
+    any edges in O(log n) (``identify._nnls``).
 
     Parameters
     ----------
-    x, v : arrays
-        Displacement [m] and velocity [m/s] of the samples used (v != 0).
+    x : array
+        Displacement [m] of the samples used.
+    g : array (n, q)
+        Their global columns (``global_columns``).
     y : array
-        m a [N].
+        The left-hand side [N].
     """
 
-    def __init__(self, x, v, y):
+    def __init__(self, x, g, y):
         self.shift = float(np.median(x))  # centred x keeps the prefix sums precise
         order = np.argsort(x, kind="stable")
         xs = np.ascontiguousarray(x[order] - self.shift)
-        vs, ys = v[order], y[order]
-        ss = np.sign(vs)
-        terms = np.vstack([np.ones_like(xs), xs, xs * xs, ys, xs * ys, vs, xs * vs, ss,
-                           xs * ss])
+        gs, ys = g[order], y[order]
+        rows = [np.ones_like(xs), xs, xs * xs, ys, xs * ys]
+        for j in range(g.shape[1]):
+            rows += [gs[:, j], xs * gs[:, j]]
         self.prefix = np.ascontiguousarray(
-            np.hstack([np.zeros((9, 1)), np.cumsum(terms, axis=1)]))
+            np.hstack([np.zeros((len(rows), 1)), np.cumsum(np.vstack(rows), axis=1)]))
+        z = np.column_stack([g, y])
+        self.cross = np.ascontiguousarray(z.T @ z)
         self.x_sorted = xs
         self.n = len(xs)
-        self.yy = float(np.dot(y, y))
-        self.totals = np.array([self.yy, float(np.dot(v, v)), float(np.sum(np.abs(v))),
-                                float(np.dot(v, y)), float(np.dot(np.sign(v), y)),
-                                float(self.n)])
+        self.n_columns = 2 + g.shape[1]
+        self.yy = float(self.cross[-1, -1])
+        self.signed = np.array([name in SIGNED for name in COLUMNS[:self.n_columns]])
 
     def counts(self, lo, hi):
         """Samples below lo and above hi [m]."""
@@ -69,21 +85,23 @@ class Design:
         return int(below), int(above)
 
     def solve(self, lo, hi, allowed):
-        """(theta, sse) of the exact non-negative least squares at edges lo, hi [m]."""
-        return nnls_at(self.prefix, self.x_sorted, self.totals, lo - self.shift,
-                       hi - self.shift, np.asarray(allowed, np.bool_))
+        """(theta, sse) of the exact least squares at edges lo, hi [m] over the allowed
+        columns."""
+        return nnls_at(self.prefix, self.x_sorted, self.cross, lo - self.shift,
+                       hi - self.shift, np.asarray(allowed, np.bool_), self.signed)
 
     def sse(self, los, his, allowed):
         """SSE at every pair of edges (arrays, [m])."""
         los = np.ascontiguousarray(np.broadcast_to(los, np.broadcast(los, his).shape),
                                    float) - self.shift
         his = np.ascontiguousarray(np.broadcast_to(his, los.shape), float) - self.shift
-        return sse_grid(self.prefix, self.x_sorted, self.totals, los.ravel(), his.ravel(),
-                        np.asarray(allowed, np.bool_)).reshape(los.shape)
+        return sse_grid(self.prefix, self.x_sorted, self.cross, los.ravel(), his.ravel(),
+                        np.asarray(allowed, np.bool_), self.signed).reshape(los.shape)
 
     def minimize_edges(self, start, step, allowed, xatol, maxiter=2000):
         """Edges (lo, hi) [m] minimising the profile SSE, by a jitted Nelder-Mead."""
-        lo, hi = nelder_mead_edges(self.prefix, self.x_sorted, self.totals,
-                                   np.array(start, float) - self.shift, float(step),
-                                   np.asarray(allowed, np.bool_), float(xatol), int(maxiter))
+        problem = (self.prefix, self.x_sorted, self.cross, np.asarray(allowed, np.bool_),
+                   self.signed)
+        lo, hi = nelder_mead_edges(problem, np.array(start, float) - self.shift,
+                                   float(step), float(xatol), int(maxiter))
         return lo + self.shift, hi + self.shift

@@ -1,15 +1,18 @@
-"""Fit k1, k2, l, c, ffmax and the gap's position to x-a data (``docs/design.md``,
-"Identification").
+"""Fit k1, k2, l, c, ffmax, the gap's two edges, a constant force and (with a measured
+force) the mass to x-a data (``docs/design.md``, "Identification").
 
-Method: separable least squares.  With both gap edges fixed, m a is linear in k1, k2,
-c and ffmax (``identify.design``); that inner problem is solved exactly with
-non-negativity, and the two edges are searched outside it (a grid, then Nelder-Mead on
-the profile).  Which springs the data reach, and whether viscous damping and dry
-friction are supported, is decided by BIC (``identify.select``).  All identifiable
-parameters are then refined jointly by ``scipy.optimize.least_squares``.
+Method: separable least squares.  With both gap edges fixed, m a - f is linear in k1,
+k2, c, ffmax and f_bias (``identify.design``); that inner problem is solved exactly
+with non-negativity, and the two edges are searched outside it (a grid, then
+Nelder-Mead on the profile).  Which springs the data reach, and which of viscous
+damping, dry friction and a constant force are supported, is decided by the reach rule
+and BIC (``identify.select``).  All fitted parameters are then refined jointly by
+``scipy.optimize.least_squares``.  Several records share one parameter set and one
+sensor frame: their samples enter one least squares.
 
-Samples excluded from the residual: stick samples (v = 0) and samples whose |v| is
-below three times the noise of the velocity, where friction is undetermined; with v
+Samples excluded from the residual: samples whose |v| is below three times the noise of
+the velocity (v = 0 when v is given), where friction is undetermined (the stick rule
+|Fs + f + f_bias| <= ffmax then tells stick samples from slow sliding ones); with v
 estimated from x also half a filter window around each zero of v (the filter smooths
 the kink friction puts there) and at each end of the record.
 
@@ -23,6 +26,7 @@ in play; ``intervals="wald"`` gives those for comparison.
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,39 +36,41 @@ from sweep.model import net_force, stick_mask
 
 from .data import Signals, check_signals
 from .derivative import estimate_velocity, noise_level
-from .design import COLUMNS, Design, regressors
+from .design import COLUMNS, SIGNED, Design, global_columns, regressors
 from .result import Estimate, FitResult
-from .select import Variant, fit_variant, select
+from .select import MIN_REGION_SAMPLES, REACH_SNR, ROUNDING, Variant, fit_variant, select
 
 #: Candidate edges of the grid search (quantiles of x).
 GRID_POINTS = 49
 INTERVALS = ("bootstrap", "wald")
 DEFAULT_BOOT = 100
+#: Noise standard deviations of x allowed for when bounding an edge no spring shows.
+EDGE_NOISE_SDS = 3.0
 _Z95 = float(stats.norm.ppf(0.975))
+_MIN_SAMPLES = 16
 
 
 @dataclass
 class Prepared:
-    """Signals ready for the regression: the samples used and how v was obtained."""
+    """One record ready for the regression: the samples used and how v was obtained."""
 
     t: np.ndarray
     x: np.ndarray
     v: np.ndarray
-    y: np.ndarray  # m a [N]
+    a: np.ndarray
+    f: np.ndarray  # external force [N], zeros when none was measured
     used: np.ndarray
-    stick: np.ndarray
+    slow: np.ndarray  # |v| within the velocity's noise: stick or slow sliding
     velocity: str
     window: int  # filter window [samples]; 1 when v was given
     noise_x: float
     noise_v: float
-    m: float
+    noise_f: float
     x_smooth: np.ndarray  # x through the velocity filter (the bootstrap's noise-free path)
-
-    def design(self) -> Design:
-        return Design(self.x[self.used], self.v[self.used], self.y[self.used])
+    has_force: bool
 
 
-def prepare(sig: Signals, m: float, window: int | None = None) -> Prepared:
+def prepare(sig: Signals, window: int | None = None) -> Prepared:
     """Velocity (given or estimated, with this filter window if given) and the mask of
     samples used."""
     n = len(sig.t)
@@ -86,14 +92,45 @@ def prepare(sig: Signals, m: float, window: int | None = None) -> Prepared:
         window, velocity = 1, "v given"
         excluded = np.zeros(n, bool)
         x_smooth, noise_x = sig.x, noise_level(sig.x)
-    stick = (v == 0.0) | (np.abs(v) <= 3.0 * noise_v)
+    slow = (v == 0.0) | (np.abs(v) <= 3.0 * noise_v)
+    f = np.zeros(n) if sig.f is None else sig.f
+    noise_f = 0.0 if sig.f is None or sig.harmonic else noise_level(sig.f)
     # x itself is used raw: smoothing it by the velocity filter biases it at the kinks
-    return Prepared(sig.t, sig.x, v, m * sig.a, ~stick & ~excluded, stick, velocity,
-                    window, noise_x, noise_v, m, x_smooth)
+    return Prepared(sig.t, sig.x, v, sig.a, f, ~slow & ~excluded, slow, velocity, window,
+                    noise_x, noise_v, noise_f, x_smooth, sig.f is not None)
 
 
-def fit(t, x, a, v=None, m: float = 1.0, *, intervals: str = "bootstrap",
-        n_boot: int = DEFAULT_BOOT, seed: int = 0, output_error: bool = False) -> FitResult:
+@dataclass
+class Problem:
+    """The records of one rig, prepared, with the mass (known, or fitted)."""
+
+    records: list[Prepared]
+    m: float
+    fit_m: bool
+
+    def stacked(self, name: str) -> np.ndarray:
+        """One array of every record's used samples."""
+        return np.concatenate([getattr(r, name)[r.used] for r in self.records])
+
+    def lhs(self) -> np.ndarray:
+        """y [N]: m a - f for a known mass, -f when m is fitted."""
+        f = self.stacked("f")
+        return -f if self.fit_m else self.m * self.stacked("a") - f
+
+    def columns(self) -> np.ndarray:
+        return global_columns(self.stacked("v"), self.stacked("a") if self.fit_m else None)
+
+    def design(self) -> Design:
+        return Design(self.stacked("x"), self.columns(), self.lhs())
+
+    @property
+    def n_used(self) -> int:
+        return int(sum(r.used.sum() for r in self.records))
+
+
+def fit(t, x, a, v=None, m: float = 1.0, *, f=None, fit_m: bool = False,
+        intervals: str = "bootstrap", n_boot: int = DEFAULT_BOOT, seed: int = 0,
+        output_error: bool = False) -> FitResult:
     """Fit the oscillator's parameters to a measured or simulated x-a trajectory.
 
     Parameters
@@ -108,7 +145,14 @@ def fit(t, x, a, v=None, m: float = 1.0, *, intervals: str = "bootstrap",
         Velocity [m/s]; estimated from x (Savitzky-Golay, ``identify.derivative``) when
         not given.
     m : float
-        Mass [kg], > 0 (known).
+        Mass [kg], > 0: known, or (``fit_m``) only a scale for the report.
+    f : array, optional
+        Measured external force on the mass [N] (a shaker, a hammer, a drive): the
+        model is then m a = Fs(x) + Fd(v) + Ff(v) + f_bias + f.
+    fit_m : bool
+        Estimate m too (needs f: without a force the equation only fixes the
+        parameters relative to m).  Without it, a record with f checks the given m and
+        a note says when the data disagree with it beyond its interval.
     intervals : {"bootstrap", "wald"}
         ``bootstrap`` (default): parametric bootstrap over noise, ``n_boot`` refits;
         standard errors are the bootstrap's, intervals the bias-corrected normal ones
@@ -124,30 +168,102 @@ def fit(t, x, a, v=None, m: float = 1.0, *, intervals: str = "bootstrap",
     -------
     FitResult
         Estimates with standard errors and 95 % intervals for k1 [N/m], k2 [N/m],
-        l [m], c [N s/m], ffmax [N] and x_gap [m] (the gap's lower edge; the paper puts
-        it at 0), NaN with a reason where the data cannot determine a parameter; the
-        residual RMS of a, the fraction of variance explained, the samples used per
-        region, the model selection and notes.
+        l [m], c [N s/m], ffmax [N], x_gap and x_upper [m] (the gap's lower and upper
+        edges; the paper puts them at 0 and l) and f_bias [N]; undetermined entries
+        carry the reason and the bounds the data give; the residual RMS of a, the
+        fraction of variance explained, the samples used per region, the model
+        selection and notes.
     """
-    m = _check_mass(m)
+    sig = check_signals(t, x, a, v, f, min_samples=_MIN_SAMPLES)
+    return fit_records([sig], m, fit_m=fit_m, intervals=intervals, n_boot=n_boot,
+                       seed=seed, output_error=output_error)
+
+
+def fit_records(records: Sequence[Signals | Mapping], m: float | None = None, *,
+                fit_m: bool = False, intervals: str = "bootstrap",
+                n_boot: int = DEFAULT_BOOT, seed: int = 0,
+                output_error: bool = False) -> FitResult:
+    """Fit one parameter set to several records of one rig (one sensor frame: the gap's
+    edges are shared).
+
+    Parameters
+    ----------
+    records : sequence of Signals or mappings
+        Each with t, x, a and optionally v and f (as ``identify.fit`` takes them), or
+        as ``identify.load`` reads them.  A record that states a mass (a file's
+        attribute m) must agree with ``m``.
+    m : float, optional
+        Mass [kg]; taken from the records when they state it and it is not given.
+    fit_m, intervals, n_boot, seed, output_error
+        As for ``identify.fit`` (output error takes one record).
+
+    Returns
+    -------
+    FitResult
+        As ``identify.fit``; ``samples`` counts over all records.
+    """
     if intervals not in INTERVALS:
         raise ValueError(f"intervals must be one of {INTERVALS}, got {intervals!r}")
     if intervals == "bootstrap" and (isinstance(n_boot, bool) or not isinstance(n_boot, int)
                                      or n_boot < 20):
         raise ValueError(f"n_boot must be a whole number >= 20, got {n_boot!r}")
-    sig = check_signals(t, x, a, v, min_samples=16)
-    prep = prepare(sig, m)
-    result, best = point_fit(prep)
+    signals = [_as_signals(r, i) for i, r in enumerate(records)]
+    if not signals:
+        raise ValueError("no records to fit")
+    m, m_source = _mass(signals, m, fit_m)
+    if fit_m and not any(s.f is not None for s in signals):
+        raise ValueError("fit_m needs a measured force f: without one the equation of "
+                         "motion fixes the parameters only relative to m")
+    if output_error and len(signals) > 1:
+        raise ValueError("the output-error refinement takes one record")
+    problem = Problem([prepare(s) for s in signals], m, fit_m)
+    result, best = point_fit(problem)
+    result.m_source = "estimated from the data with the measured force" if fit_m else m_source
+    result.notes[:0] = [note for s in signals for note in s.notes]
+    if any(s.f is not None for s in signals) and not fit_m:
+        _check_mass_against_data(result, problem, best)
     if intervals == "bootstrap":
-        _bootstrap(result, best, prep, n_boot, seed)
+        _bootstrap(result, best, problem, n_boot, seed)
     if output_error:
         from .output_error import refine
 
-        refine(result, sig)
+        refine(result, signals[0])
     return result
 
 
-def _check_mass(m) -> float:
+def _as_signals(record, i) -> Signals:
+    if isinstance(record, Signals):
+        return record
+    if not isinstance(record, Mapping):
+        raise ValueError(f"record {i} is neither Signals nor a mapping of t, x, a[, v, f]")
+    missing = [k for k in ("t", "x", "a") if k not in record]
+    if missing:
+        raise ValueError(f"record {i} has no {missing[0]!r}")
+    return check_signals(record["t"], record["x"], record["a"], record.get("v"),
+                         record.get("f"), min_samples=_MIN_SAMPLES, name=f"record {i}")
+
+
+def _mass(signals, m, fit_m) -> tuple[float, str]:
+    stated = {s.name: s.m for s in signals if s.m is not None}
+    if m is None and fit_m and not stated:
+        return 1.0, "a placeholder: m is fitted"
+    if m is None:
+        if not stated:
+            raise ValueError("the mass is needed: give m [kg] (no record states it)")
+        name, m = next(iter(stated.items()))
+        source = f"the attribute m of {name}"
+    else:
+        source = "given"
+    m = check_mass(m)
+    for name, value in stated.items():
+        if not math.isclose(value, m, rel_tol=1e-12):
+            raise ValueError(f"{name} states m = {value:g} kg, but the fit is for m = "
+                             f"{m:g} kg: one rig has one mass")
+    return m, source
+
+
+def check_mass(m) -> float:
+    """m as a float [kg], or ValueError."""
     try:
         m = float(m)
     except (TypeError, ValueError):
@@ -157,40 +273,46 @@ def _check_mass(m) -> float:
     return m
 
 
-def _candidates(prep: Prepared) -> np.ndarray:
-    return np.unique(np.quantile(prep.x[prep.used], np.linspace(0.0, 1.0, GRID_POINTS)))
+def _candidates(problem: Problem) -> np.ndarray:
+    return np.unique(np.quantile(problem.stacked("x"), np.linspace(0.0, 1.0, GRID_POINTS)))
 
 
-def point_fit(prep: Prepared) -> tuple[FitResult, Variant]:
+def point_fit(problem: Problem) -> tuple[FitResult, Variant]:
     """Model selection, the separable fit and the joint refinement; Wald errors."""
-    n_used = int(prep.used.sum())
+    n_used = problem.n_used
     if n_used < 8:
         raise ValueError(f"only {n_used} sliding samples remain after excluding stick and "
                          "slow samples: fewer than the fit needs")
-    design = prep.design()
-    best, support = select(design, _candidates(prep))
-    names, p, J, r = joint_refine(prep, best)
+    design = problem.design()
+    best, support = select(design, _candidates(problem), problem.stacked("x"),
+                           problem.stacked("v"), problem.fit_m)
+    names, p, J, r = joint_refine(problem, best)
+    values = dict(zip(names, p))
+    best.lo, best.hi = values.get("lo", best.lo), values.get("hi", best.hi)
+    best.theta = np.array([values.get(c, 0.0) for c in COLUMNS])
     sse = float(r @ r)
     cov = np.linalg.pinv(J.T @ J) * (sse / max(n_used - len(p), 1))
-    result = FitResult(m=prep.m, velocity=prep.velocity, v_used=prep.v, used=prep.used)
-    y = prep.y[prep.used]
-    result.rms_a = math.sqrt(sse / n_used) / prep.m
+    m = values["m"] if problem.fit_m else problem.m
+    records = problem.records
+    result = FitResult(m=m, velocity="; ".join(dict.fromkeys(r.velocity for r in records)),
+                       v_used=records[0].v, used=records[0].used)
+    y = problem.lhs()
+    result.rms_a = math.sqrt(sse / n_used) / m
     result.r2 = 1.0 - sse / float(np.sum((y - y.mean()) ** 2))
     result.model_selection = support
-    _fill_estimates(result, dict(zip(names, p)), names, cov, best, prep)
-    _count_samples(result, prep, dict(zip(names, p)))
+    _fill_estimates(result, values, names, cov, best, problem)
+    _count_samples(result, problem, best)
     result.intervals = "Wald, from the Jacobian of the joint least squares"
-    best.lo = dict(zip(names, p)).get("lo", best.lo)
-    best.hi = dict(zip(names, p)).get("hi", best.hi)
     return result, best
 
 
-def joint_refine(prep: Prepared, best: Variant):
+def joint_refine(problem: Problem, best: Variant):
     """Refine every fitted parameter jointly; returns (names, values, Jacobian, residuals)."""
     s1, s2 = best.springs
     names = [c for c, ok in zip(COLUMNS, best.allowed) if ok]
     names += (["lo"] if s2 else []) + (["hi"] if s1 else [])
-    x, v, y = prep.x[prep.used], prep.v[prep.used], prep.y[prep.used]
+    x, g, y = problem.stacked("x"), problem.columns(), problem.lhs()
+    n_cols = g.shape[1] + 2
 
     def unpack(p):
         d = dict(zip(names, p))
@@ -198,11 +320,12 @@ def joint_refine(prep: Prepared, best: Variant):
 
     def resid(p):
         d, lo, hi = unpack(p)
-        return regressors(x, v, lo, hi) @ np.array([d.get(c, 0.0) for c in COLUMNS]) - y
+        return regressors(x, g, lo, hi) @ np.array([d.get(c, 0.0) for c in
+                                                    COLUMNS[:n_cols]]) - y
 
     def jac(p):
         d, lo, hi = unpack(p)
-        phi = regressors(x, v, lo, hi)
+        phi = regressors(x, g, lo, hi)
         cols = [phi[:, COLUMNS.index(c)] for c in names if c in COLUMNS]
         if "lo" in names:
             cols.append(d["k2"] * (x < lo))
@@ -211,7 +334,8 @@ def joint_refine(prep: Prepared, best: Variant):
         return np.column_stack(cols)
 
     coef = dict(zip(COLUMNS, best.theta))
-    lower = np.array([0.0 if c in COLUMNS else -np.inf for c in names])
+    lower = np.array([(-np.inf if c in SIGNED else 0.0) if c in COLUMNS else -np.inf
+                      for c in names])
     p0 = np.maximum(np.array([coef[c] for c in names if c in COLUMNS] +
                              ([best.lo] if s2 else []) + ([best.hi] if s1 else [])), lower)
     res = optimize.least_squares(resid, p0, jac=jac, bounds=(lower, np.inf), method="trf",
@@ -226,105 +350,201 @@ def _std(cov, names, name):
     return math.sqrt(max(cov[i, i], 0.0))
 
 
-def _wald(value, sd):
-    return Estimate(value, sd, (value - _Z95 * sd, value + _Z95 * sd))
+def _wald(value, sd, name):
+    lo, hi = value - _Z95 * sd, value + _Z95 * sd
+    if name not in SIGNED and name not in ("lo", "hi"):
+        lo = max(lo, 0.0)  # the parameter is >= 0
+    return Estimate(value, sd, (lo, hi))
 
 
-def _fill_estimates(result, values, names, cov, best, prep):
+def edge_bounds(problem: Problem) -> tuple[float, float]:
+    """What a record bounds of edges no spring shows [m]: the upper edge lies above the
+    highest x seen less EDGE_NOISE_SDS noise sds, the lower below the lowest plus as
+    many."""
+    top = max(float(r.x.max()) - EDGE_NOISE_SDS * r.noise_x for r in problem.records)
+    bottom = min(float(r.x.min()) + EDGE_NOISE_SDS * r.noise_x for r in problem.records)
+    return top, bottom
+
+
+def _unreached(spring, edge_name, bound, side, x_extreme):
+    where = "above" if spring == 1 else "below"
+    return (f"spring {spring} is not resolved by the data (the record does not enter it "
+            f"by enough: fewer than {MIN_REGION_SAMPLES} sliding samples, or its force "
+            f"there under {REACH_SNR:g} times the noise): its stiffness and the edge "
+            f"{edge_name} are undetermined; x reaches {x_extreme:.6g} m, so {edge_name} "
+            f"lies {side} {bound:.6g} m (allowing {EDGE_NOISE_SDS:g} noise sds of x) "
+            f"and spring {spring} {where} it")
+
+
+def _fill_estimates(result, values, names, cov, best, problem):
     s1, s2 = best.springs
-    x_used = prep.x[prep.used]
+    top, bottom = edge_bounds(problem)
+    x_all = np.concatenate([r.x for r in problem.records])
     for name in COLUMNS:
         if name in values:
-            result.params[name] = _wald(values[name], _std(cov, names, name))
-    for name, on in (("c", best.terms[0]), ("ffmax", best.terms[1])):
-        if not on:
-            result.params[name] = Estimate.unidentifiable(f"{name} was not fitted")
-    if not s1:
-        result.params["k1"] = Estimate.unidentifiable(
-            f"the motion never reached spring 1, or too few usable samples lie in it (the "
-            f"samples used stay below x = {x_used.max():.6g} m): k1 and the gap's upper "
-            "edge, so l, are undetermined")
-    if not s2:
-        result.params["k2"] = Estimate.unidentifiable(
-            f"the motion never reached spring 2, or too few usable samples lie in it (the "
-            f"samples used stay above x = {x_used.min():.6g} m): k2 and the gap's lower "
-            "edge x_gap, so l, are undetermined")
-    result.params["x_gap"] = (_wald(values["lo"], _std(cov, names, "lo")) if s2 else
-                              Estimate.unidentifiable(result.params["k2"].reason))
+            result.params[name] = _wald(values[name], _std(cov, names, name), name)
+    if s1:
+        result.params["x_upper"] = _wald(values["hi"], _std(cov, names, "hi"), "hi")
+    else:
+        why = _unreached(1, "x_upper", top, "above", float(x_all.max()))
+        result.params["k1"] = Estimate.undetermined(why, lower=0.0)
+        result.params["x_upper"] = Estimate.undetermined(why, lower=top)
+    if s2:
+        result.params["x_gap"] = _wald(values["lo"], _std(cov, names, "lo"), "lo")
+    else:
+        why = _unreached(2, "x_gap", bottom, "below", float(x_all.min()))
+        result.params["k2"] = Estimate.undetermined(why, lower=0.0)
+        result.params["x_gap"] = Estimate.undetermined(why, upper=bottom)
     if s1 and s2:
         g = np.zeros(len(names))
         g[names.index("lo")], g[names.index("hi")] = -1.0, 1.0
         result.params["l"] = _wald(values["hi"] - values["lo"],
-                                   math.sqrt(max(g @ cov @ g, 0.0)))
+                                   math.sqrt(max(g @ cov @ g, 0.0)), "l")
     else:
-        result.params["l"] = Estimate.unidentifiable(
-            result.params["k1" if not s1 else "k2"].reason)
+        upper = values["hi"] if s1 else top
+        lower = values["lo"] if s2 else bottom
+        result.params["l"] = Estimate.undetermined(
+            "l = x_upper - x_gap needs both edges, and "
+            + ("x_upper" if not s1 else "x_gap") + " is undetermined",
+            lower=max(upper - lower, 0.0))
+    for name in ("c", "ffmax", "f_bias"):
+        sel = result.model_selection[name]
+        if name in values:
+            continue
+        if "reason" in sel:
+            result.params[name] = Estimate.undetermined(sel["reason"])
+        else:
+            result.params[name] = Estimate.fixed_at(0.0, f"not supported by the data: {name}"
+                                                    " is not needed and set to 0")
+    if problem.fit_m:
+        result.params["m"] = _wald(values["m"], _std(cov, names, "m"), "m")
+    labels = {"c": "viscous damping", "ffmax": "dry friction", "f_bias": "a constant force"}
     for name, sel in result.model_selection.items():
-        label = "viscous damping" if name == "c" else "dry friction"
+        if "reason" in sel:
+            result.notes.append(f"f_bias: {sel['reason']}; it is not fitted")
+            continue
         verdict = "supported" if sel["supported"] else "not supported"
-        result.notes.append(f"{label} is {verdict} by the data (BIC without it "
-                            f"{'higher' if sel['supported'] else 'lower'} by "
-                            f"{abs(sel['delta_bic']):.3g})"
+        delta = sel["delta_bic"]
+        why = (f"BIC without it {'higher' if delta > 0 else 'lower'} by {abs(delta):.3g}"
+               + (", but what it explains is below the data's rounding level"
+                  if delta > 0 and not sel["supported"] else ""))
+        result.notes.append(f"{labels[name]} is {verdict} by the data ({why})"
                             + ("" if sel["supported"] else f": {name} is not needed"))
-    for name, est in result.params.items():
-        if not est.identifiable and name in ("k1", "k2"):
-            result.notes.append(f"{name}: {est.reason}")
+    for name in ("k1", "k2"):
+        if not result.params[name].identifiable:
+            result.notes.append(f"{name}: {result.params[name].reason}")
 
 
-def _count_samples(result, prep, values):
-    lo, hi = values.get("lo", -np.inf), values.get("hi", np.inf)
-    x = prep.x
-    regions = {"spring_1": x > hi, "gap": (x >= lo) & (x <= hi), "spring_2": x < lo}
-    result.samples = {
-        "total": int(len(x)),
-        "used": int(prep.used.sum()),
-        "excluded_stick_or_slow": int(prep.stick.sum()),
-        "excluded_near_turns_and_ends": int((~prep.used & ~prep.stick).sum()),
-    } | {f"used_{k}": int((mask & prep.used).sum()) for k, mask in regions.items()}
+def _count_samples(result, problem, best):
+    coef = best.coefficients()
+    totals = dict.fromkeys(("total", "used", "excluded_stick", "excluded_slow_sliding",
+                            "excluded_near_turns_and_ends", "used_spring_1", "used_gap",
+                            "used_spring_2"), 0)
+    for r in problem.records:
+        drive = net_force(r.x - _finite(best.lo, best.hi), 0.0, *_springs(best), 0.0, 0.0,
+                          r.f + coef["f_bias"])
+        stuck = r.slow & stick_mask(drive, coef["ffmax"])
+        regions = {"spring_1": r.x > best.hi, "gap": (r.x >= best.lo) & (r.x <= best.hi),
+                   "spring_2": r.x < best.lo}
+        counts = {"total": len(r.x), "used": r.used.sum(), "excluded_stick": stuck.sum(),
+                  "excluded_slow_sliding": (r.slow & ~stuck).sum(),
+                  "excluded_near_turns_and_ends": (~r.used & ~r.slow).sum()}
+        counts |= {f"used_{k}": (mask & r.used).sum() for k, mask in regions.items()}
+        for k, n in counts.items():
+            totals[k] += int(n)
+    if len(problem.records) > 1:
+        totals["records"] = len(problem.records)
+    result.samples = totals
 
 
-def predict_acceleration(x, v, m, k1, k2, lo, hi, c, ffmax):
-    """a [m/s^2] of the model along (x, v) with the stick rule (where v = 0 and
-    |Fs| <= ffmax the mass sticks: a = 0), from ``sweep.model``'s force law with the gap
-    [lo, hi] moved to [0, l].  An infinite edge means that spring is absent."""
+def _finite(lo, hi):
+    """The edge the force law's x = 0 is put at: lo, else hi, else 0."""
+    return lo if math.isfinite(lo) else (hi if math.isfinite(hi) else 0.0)
+
+
+def _springs(variant):
+    """(k1, k2, l) of ``sweep.model``'s force law for the variant's fit."""
+    lo_eff = _finite(variant.lo, variant.hi)
+    hi_eff = variant.hi if math.isfinite(variant.hi) else lo_eff
+    coef = variant.coefficients()
+    return (coef["k1"] if math.isfinite(variant.hi) else 0.0,
+            coef["k2"] if math.isfinite(variant.lo) else 0.0, hi_eff - lo_eff)
+
+
+def predict_acceleration(x, v, m, coef, lo, hi, f=0.0):
+    """a [m/s^2] of the model along (x, v) under the external force f [N], from
+    ``sweep.model``'s force law with the gap [lo, hi] moved to [0, l] (an infinite edge:
+    that spring is absent), coefficients ``coef`` by name (k1, k2, c, ffmax, f_bias).
+
+    Where v = 0 the stick rule decides: the mass sticks (a = 0) while
+    |Fs + f + f_bias| <= ffmax and otherwise slides off in the direction of that force,
+    with friction against it (the release is predicted, not assumed).
+    """
     x = np.asarray(x, float)
     v = np.asarray(v, float)
-    lo_eff = lo if math.isfinite(lo) else (hi if math.isfinite(hi) else 0.0)
-    hi_eff = hi if math.isfinite(hi) else lo_eff
-    springs = (k1 if math.isfinite(hi) else 0.0, k2 if math.isfinite(lo) else 0.0,
-               hi_eff - lo_eff)
-    force = net_force(x - lo_eff, v, *springs, c, ffmax)
-    stuck = (v == 0.0) & stick_mask(net_force(x - lo_eff, 0.0, *springs, 0.0, 0.0), ffmax)
+    variant = Variant((math.isfinite(hi), math.isfinite(lo)), lo=lo, hi=hi,
+                      theta=np.array([coef.get(c, 0.0) for c in COLUMNS]))
+    shift, springs = _finite(lo, hi), _springs(variant)
+    external = f + coef.get("f_bias", 0.0)
+    ffmax = coef.get("ffmax", 0.0)
+    drive = net_force(x - shift, 0.0, *springs, 0.0, 0.0, external)
+    sliding = net_force(x - shift, v, *springs, coef.get("c", 0.0), ffmax, external)
+    at_rest = v == 0.0
+    stuck = at_rest & stick_mask(drive, ffmax)
+    force = np.where(at_rest, drive - ffmax * np.sign(drive), sliding)
     return np.where(stuck, 0.0, force / m)
 
 
-def _bootstrap(result: FitResult, best: Variant, prep: Prepared, n_boot: int,
+def _check_mass_against_data(result, problem, best):
+    """With a measured force the data say what m is: compare the given one."""
+    check = Problem(problem.records, problem.m, True)
+    variant = fit_variant(check.design(), Variant(best.springs, best.terms, True),
+                          _candidates(check), start=(best.lo, best.hi))
+    names, p, J, r = joint_refine(check, variant)
+    cov = np.linalg.pinv(J.T @ J) * (float(r @ r) / max(check.n_used - len(p), 1))
+    est = _wald(p[names.index("m")], _std(cov, names, "m"), "m")
+    lo, hi = est.ci95
+    if abs(problem.m - est.value) > max(0.5 * (hi - lo), ROUNDING * problem.m):
+        result.notes.append(f"the given m = {problem.m:g} kg disagrees with the data: with "
+                            f"the measured force they give m = {est.value:.6g} kg, 95 % "
+                            f"interval [{lo:.6g}, {hi:.6g}] (Wald); check the mass, or "
+                            "fit it (fit_m, --fit-m)")
+
+
+def _bootstrap(result: FitResult, best: Variant, problem: Problem, n_boot: int,
                seed: int) -> None:
     """Parametric bootstrap over noise with bias-corrected normal intervals."""
     rng = np.random.default_rng(seed)
-    coef = {name: (result.params[name].value if result.params[name].identifiable else 0.0)
-            for name in COLUMNS}
-    base = prep.x_smooth
-    a_model = predict_acceleration(base, prep.v, prep.m, coef["k1"], coef["k2"], best.lo,
-                                   best.hi, coef["c"], coef["ffmax"])
-    noise_a = float(np.std(prep.y[prep.used] / prep.m - a_model[prep.used]))
-    names = [n for n, e in result.params.items() if e.identifiable]
+    coef = best.coefficients()
+    m = result.m
+    paths = []
+    for r in problem.records:
+        v_model = np.where(r.slow, 0.0, r.v)
+        a_model = predict_acceleration(r.x_smooth, v_model, m, coef, best.lo, best.hi, r.f)
+        noise_a = float(np.std(r.a[r.used] - a_model[r.used])) if r.used.any() else 0.0
+        paths.append((r, a_model, noise_a))
+    names = [n for n, e in result.params.items() if e.identifiable and e.fixed is None]
     draws = {name: [] for name in names}
-    candidates = _candidates(prep)
+    candidates = _candidates(problem)
     for _ in range(n_boot):
-        xb = base + prep.noise_x * rng.standard_normal(len(prep.x))
-        ab = a_model + noise_a * rng.standard_normal(len(prep.x))
-        vb = None if prep.window != 1 else prep.v + prep.noise_v * rng.standard_normal(
-            len(prep.x))
         try:
-            pb = prepare(check_signals(prep.t, xb, ab, vb, min_samples=16), prep.m,
-                         window=None if prep.window == 1 else prep.window)
-            vb_fit = fit_variant(pb.design(), Variant(best.springs, best.terms), candidates,
-                                 start=(best.lo, best.hi), xatol=1e-7)
+            records = []
+            for r, a_model, noise_a in paths:
+                n = len(r.x)
+                xb = r.x_smooth + r.noise_x * rng.standard_normal(n)
+                ab = a_model + noise_a * rng.standard_normal(n)
+                fb = r.f + r.noise_f * rng.standard_normal(n) if r.has_force else None
+                vb = None if r.window != 1 else r.v + r.noise_v * rng.standard_normal(n)
+                sig = check_signals(r.t, xb, ab, vb, fb, min_samples=_MIN_SAMPLES)
+                records.append(prepare(sig, None if r.window == 1 else r.window))
+            boot = Problem(records, problem.m, problem.fit_m)
+            fitted = fit_variant(boot.design(), Variant(best.springs, best.terms,
+                                                        best.fit_m),
+                                 candidates, start=(best.lo, best.hi), xatol=1e-7)
         except (ValueError, np.linalg.LinAlgError):
             continue
-        values = dict(zip(COLUMNS, vb_fit.theta)) | {"x_gap": vb_fit.lo,
-                                                     "l": vb_fit.hi - vb_fit.lo}
+        values = fitted.coefficients() | {"x_gap": fitted.lo, "x_upper": fitted.hi,
+                                          "l": fitted.hi - fitted.lo}
         for name in names:
             draws[name].append(values[name])
     for name in names:
@@ -335,9 +555,15 @@ def _bootstrap(result: FitResult, best: Variant, prep: Prepared, n_boot: int,
         est = result.params[name]
         sd = float(np.std(d, ddof=1))
         centre = 2.0 * est.value - float(np.mean(d))
+        lo, hi = centre - _Z95 * sd, centre + _Z95 * sd
+        if name not in SIGNED and name not in ("x_gap", "x_upper"):
+            lo = max(lo, 0.0)
+        # a bias correction larger than the spread must not leave the estimate outside
         est.wald_stderr, est.stderr = est.stderr, sd
-        est.ci95 = (centre - _Z95 * sd, centre + _Z95 * sd)
+        est.ci95 = (min(lo, est.value), max(hi, est.value))
+    levels = ", ".join(f"x: {r.noise_x:.3g} m, a: {noise_a:.3g} m/s2"
+                       + (f", f: {r.noise_f:.3g} N" if r.has_force else "")
+                       for r, _, noise_a in paths)
     result.intervals = (f"parametric bootstrap over noise: {n_boot} refits of the fitted "
-                        f"model plus noise (x: {prep.noise_x:.3g} m, a: {noise_a:.3g} m/s2, "
-                        "estimated), velocity estimate and edge search redone each time; "
-                        "bias-corrected normal intervals")
+                        f"model plus noise ({levels}, estimated), velocity estimate and "
+                        "edge search redone each time; bias-corrected normal intervals")

@@ -13,18 +13,30 @@ from sweep._names import IDENTIFIED as PARAMETERS
 
 @dataclass
 class Estimate:
-    """One parameter: value, standard error and 95 % interval (NaN with a reason when the
-    data cannot determine it)."""
+    """One parameter: value, standard error and 95 % interval.
+
+    Undetermined (the data cannot fix it): value NaN, with the reason and whatever
+    bounds the data do give (``lower_bound``, ``upper_bound``; NaN where none).  Fixed
+    (model selection left the term out): the value it is held at, with the reason.
+    """
 
     value: float
     stderr: float = math.nan
     ci95: tuple[float, float] = (math.nan, math.nan)
     reason: str | None = None
     wald_stderr: float = math.nan
+    lower_bound: float = math.nan
+    upper_bound: float = math.nan
+    fixed: str | None = None
 
     @classmethod
-    def unidentifiable(cls, reason: str) -> "Estimate":
-        return cls(math.nan, reason=reason)
+    def undetermined(cls, reason: str, lower: float = math.nan,
+                     upper: float = math.nan) -> "Estimate":
+        return cls(math.nan, reason=reason, lower_bound=lower, upper_bound=upper)
+
+    @classmethod
+    def fixed_at(cls, value: float, why: str) -> "Estimate":
+        return cls(value, fixed=why)
 
     @property
     def identifiable(self) -> bool:
@@ -34,7 +46,10 @@ class Estimate:
         out = {"value": _num(self.value), "stderr": _num(self.stderr),
                "ci95": [_num(self.ci95[0]), _num(self.ci95[1])]}
         if self.reason:
-            out["reason"] = self.reason
+            out |= {"reason": self.reason, "lower_bound": _num(self.lower_bound),
+                    "upper_bound": _num(self.upper_bound)}
+        if self.fixed:
+            out["fixed"] = self.fixed
         return out
 
 
@@ -45,7 +60,8 @@ def _num(x):
 
 @dataclass
 class FitResult:
-    """Estimates of k1, k2, l, c, ffmax and x_gap with diagnostics."""
+    """Estimates of k1, k2, l, c, ffmax, the gap's edges x_gap and x_upper and f_bias
+    (and m when fitted), with diagnostics."""
 
     m: float
     velocity: str = ""
@@ -76,12 +92,15 @@ class FitResult:
             "r2": _num(self.r2),
             "samples": dict(self.samples), "velocity": self.velocity,
             "intervals": self.intervals,
-            "model_selection": {k: {"supported": v["supported"],
+            "model_selection": {k: {"supported": bool(v["supported"]),
                                     "delta_bic": _num(v["delta_bic"])}
+                                | ({"reason": v["reason"]} if "reason" in v else {})
                                 for k, v in self.model_selection.items()},
             "units": dict(PARAMETERS) | {"m": "kg", "rms_a": "m/s2"},
             "notes": list(self.notes),
         }
+        if "m" in self.params:
+            out["m_estimate"] = self.params["m"].to_dict()
         if self.output_error is not None:
             out["output_error"] = {k: _num(v) for k, v in self.output_error.items()}
         return out
@@ -98,7 +117,10 @@ class FitResult:
         refined = self.output_error is not None
         head = (f"{'parameter':<10}{'output error':>14}{'equation error':>16}"
                 if refined else f"{'parameter':<10}{'estimate':>14}")
-        lines = [f"mass m = {self.m:g} kg ({self.m_source})",
+        mass = self.params.get("m")
+        interval = (f", stderr {mass.stderr:.3g}, 95 % interval [{mass.ci95[0]:.6g}, "
+                    f"{mass.ci95[1]:.6g}]" if mass is not None else "")
+        lines = [f"mass m = {self.m:.6g} kg ({self.m_source}{interval})",
                  f"{head}{'stderr':>12}   95 % interval", "-" * (62 + 16 * refined)]
         for name, unit in PARAMETERS.items():
             est = self.params.get(name)
@@ -108,8 +130,13 @@ class FitResult:
             if refined:
                 value = self.output_error.get(name)
                 first += f"{value:>14.6g}" if value is not None else f"{'-':>14}"
+            width = 16 if refined else 14
             if not est.identifiable:
-                lines.append(f"{first}{'undetermined':>{16 if refined else 14}}   ({unit})")
+                lines.append(f"{first}{'undetermined':>{width}}   {_bounds(est, unit)}")
+                continue
+            if est.fixed:
+                lines.append(f"{first}{est.value:>{width}.6g}{'-':>12}   (not supported: "
+                             f"held at {est.value:g}) {unit}")
                 continue
             lo, hi = est.ci95
             lines.append(f"{first}{est.value:>{16 if refined else 14}.6g}{est.stderr:>12.3g}"
@@ -129,15 +156,51 @@ class FitResult:
             lines.append(f"note: {note}")
         return "\n".join(lines)
 
-    def simulation_params(self):
+    def simulation_params(self, **given):
         """(sweep.Params, x_gap): the fitted model for ``sweep.simulate``, which keeps the
-        paper's gap [0, l]; simulate from x0 - x_gap and add x_gap to x."""
+        paper's gap [0, l]; simulate from x0 - x_gap and add x_gap to x.
+
+        Parameters the fit left undetermined (k1, k2, x_gap, x_upper) must be given
+        here by name (``simulation_params(k1=4.0, x_upper=1.2)``); otherwise this
+        refuses, naming them.  A fitted constant force has no place in ``sweep.Params``
+        and is refused too unless ``f_bias=0`` is given.
+        """
         from sweep import Params
 
-        def val(name, default=0.0):
+        unknown = set(given) - {"k1", "k2", "c", "ffmax", "x_gap", "x_upper", "f_bias"}
+        if unknown:
+            raise ValueError(f"simulation_params takes k1, k2, c, ffmax, x_gap, x_upper "
+                             f"and f_bias, not {sorted(unknown)}")
+        values = {}
+        for name in ("k1", "k2", "c", "ffmax", "x_gap", "x_upper", "f_bias"):
             e = self.params.get(name)
-            return e.value if e is not None and e.identifiable else default
+            if name in given:
+                values[name] = float(given[name])
+            elif e is not None and e.identifiable:
+                values[name] = e.value
+            elif name in ("c", "ffmax", "f_bias") and (e is None or e.fixed):
+                values[name] = 0.0
+        missing = [n for n in ("k1", "k2", "x_gap", "x_upper") if n not in values]
+        if missing:
+            raise ValueError(f"the fit does not determine {', '.join(missing)}: give "
+                             + ", ".join(f"{n}=..." for n in missing) +
+                             " to simulation_params to simulate it")
+        if values.get("f_bias", 0.0) != 0.0:
+            raise ValueError(f"the fit has a constant force f_bias = {values['f_bias']:.4g}"
+                             " N, which sweep.Params cannot hold; give f_bias=0 to drop it")
+        if values["x_upper"] < values["x_gap"]:
+            raise ValueError(f"x_upper = {values['x_upper']:g} m lies below x_gap = "
+                             f"{values['x_gap']:g} m")
+        return Params(m=self.m, k1=values["k1"], k2=values["k2"],
+                      l=values["x_upper"] - values["x_gap"], c=values.get("c", 0.0),
+                      ffmax=values.get("ffmax", 0.0)), values["x_gap"]
 
-        x_gap = val("x_gap", 0.0)
-        return Params(m=self.m, k1=val("k1"), k2=val("k2"), l=max(val("l"), 0.0),
-                      c=val("c"), ffmax=val("ffmax")), x_gap
+
+def _bounds(est: Estimate, unit: str) -> str:
+    """The bounds of an undetermined estimate, as text."""
+    parts = []
+    if math.isfinite(est.lower_bound):
+        parts.append(f">= {est.lower_bound:.6g}")
+    if math.isfinite(est.upper_bound):
+        parts.append(f"<= {est.upper_bound:.6g}")
+    return f"({' and '.join(parts)} {unit})" if parts else f"({unit})"

@@ -102,6 +102,7 @@ STEADY_OUTPUTS: dict[str, tuple[str, str]] = {
 IDENTIFIED: dict[str, str] = {
     "k1": PARAMETERS["k1"][0], "k2": PARAMETERS["k2"][0], "l": PARAMETERS["l"][0],
     "c": PARAMETERS["c"][0], "ffmax": PARAMETERS["ffmax"][0], "x_gap": "m",
+    "x_upper": "m", "f_bias": "N",
 }
 
 #: File kinds (global attribute ``kind``) this package writes.

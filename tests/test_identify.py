@@ -14,7 +14,7 @@ import pytest
 import xarray as xr
 
 import identify
-from identify.design import regressors
+from identify.design import global_columns, regressors
 from sweep import Params, simulate
 from sweep.io import open_file
 from sweep.model import spring_forces
@@ -26,7 +26,7 @@ CASES = {
     "C": (Params(ffmax=0.9), 3.0, 0.0),
     "asym": (Params(m=2.0, k1=9.0, k2=2.0, l=1.1, c=0.1, ffmax=0.3), 2.9, -0.4),
 }
-NAMES = ("k1", "k2", "l", "c", "ffmax", "x_gap")
+NAMES = ("k1", "k2", "l", "c", "ffmax", "x_gap", "x_upper", "f_bias")
 
 
 def record(name, t_end=30.0):
@@ -36,21 +36,22 @@ def record(name, t_end=30.0):
 
 
 def truth(p, gap):
-    return {"k1": p.k1, "k2": p.k2, "l": p.l, "c": p.c, "ffmax": p.ffmax, "x_gap": gap}
+    return {"k1": p.k1, "k2": p.k2, "l": p.l, "c": p.c, "ffmax": p.ffmax, "x_gap": gap,
+            "x_upper": gap + p.l, "f_bias": 0.0}
 
 
 def scale(name, p, a):
     """Natural scale for a parameter whose true value is 0."""
     return {"c": 2 * math.sqrt(max(p.k1, p.k2) * p.m), "ffmax": p.m * np.max(np.abs(a)),
-            "x_gap": p.l}.get(name, 1.0)
+            "f_bias": p.m * np.max(np.abs(a)), "x_gap": p.l}.get(name, 1.0)
 
 
 def check(result, p, gap, a, tol):
     for name, true in truth(p, gap).items():
         est = result.value(name)
         assert np.isfinite(est), name
-        if true == 0:
-            assert abs(est) <= tol[name] * scale(name, p, a), (name, est)
+        if true == 0 or name in ("x_gap", "x_upper"):
+            assert abs(est - true) <= tol[name] * scale(name, p, a), (name, est)
         else:
             assert est == pytest.approx(true, rel=tol[name]), (name, est)
 
@@ -65,9 +66,11 @@ def test_regressors_are_the_force_law_of_sweep_model():
     rng = np.random.default_rng(0)
     x, v = rng.uniform(-3, 3, 200), rng.uniform(-2, 2, 200)
     k1, k2, lo, hi, c, f = 9.0, 2.0, -0.4, 0.7, 0.1, 0.3
-    phi = regressors(x, v, lo, hi)
-    model = spring_forces(x - lo, k1, k2, hi - lo) - c * v - f * np.sign(v)
-    np.testing.assert_allclose(phi @ [k1, k2, c, f], model, rtol=1e-13, atol=1e-13)
+    bias, m, acc = 0.2, 1.7, rng.uniform(-5, 5, 200)
+    phi = regressors(x, global_columns(v, acc), lo, hi)
+    model = spring_forces(x - lo, k1, k2, hi - lo) - c * v - f * np.sign(v) + bias - m * acc
+    np.testing.assert_allclose(phi @ [k1, k2, c, f, bias, m], model, rtol=1e-13,
+                               atol=1e-13)
 
 
 @pytest.mark.parametrize("name", list(CASES))
@@ -85,7 +88,7 @@ def test_one_percent_noise(name):
     xn, an = noisy(x, a, seed=7)
     result = identify.fit(t, xn, an, None, m=p.m, intervals="wald")
     check(result, p, gap, a, {"k1": 0.02, "k2": 0.02, "l": 0.02, "x_gap": 0.02,
-                              "c": 0.05, "ffmax": 0.05})
+                              "x_upper": 0.02, "c": 0.05, "ffmax": 0.05, "f_bias": 0.05})
 
 
 def test_model_selection_on_noisy_data():
@@ -104,7 +107,8 @@ def test_model_selection_on_noisy_data():
 
 
 def test_bootstrap_intervals_cover_the_truth():
-    # pooled over the six parameters and 100 noise draws of a 5 s record
+    # pooled over the parameters determined and 100 noise draws of a 5 s record (the
+    # constant force, absent, is held at 0 when model selection leaves it out)
     p, gap, t, x, a, _ = record("asym", t_end=5.0)
     true = truth(p, gap)
     hits = total = 0
@@ -112,6 +116,9 @@ def test_bootstrap_intervals_cover_the_truth():
         xn, an = noisy(x, a, seed=1000 + seed)
         result = identify.fit(t, xn, an, m=p.m, n_boot=100, seed=seed)
         for name, value in true.items():
+            if result[name].fixed:
+                assert result[name].value == value == 0.0
+                continue
             lo, hi = result[name].ci95
             hits += lo <= value <= hi
             total += 1
@@ -135,15 +142,24 @@ def test_a_spring_never_reached_is_reported_unidentifiable(tmp_path):
     assert ds.x.max() < p.l
     result = identify.fit(ds.time.values, ds.x.values, ds.a.values, ds.v.values, m=1.0,
                           intervals="wald")
-    for name in ("k1", "l"):
+    for name in ("k1", "l", "x_upper"):
         assert math.isnan(result.value(name))
-        assert "never reached spring 1" in result[name].reason
+    assert "spring 1 is not resolved" in result["k1"].reason
+    # the edge lies beyond the farthest x, up to the noise (none here)
+    assert result["x_upper"].lower_bound == pytest.approx(ds.x.max().item(), abs=1e-9)
+    assert result["l"].lower_bound == pytest.approx(ds.x.max().item(), abs=1e-6)
     assert result.value("k2") == pytest.approx(4.0, rel=1e-6)
     assert result.value("x_gap") == pytest.approx(0.0, abs=1e-6)
     assert result.value("c") == pytest.approx(1.5, rel=1e-6)
     out = json.loads(result.to_json(tmp_path / "fit.json"))
     assert out["k1"]["value"] is None and out["l"]["ci95"] == [None, None]
-    assert "never reached spring 1" in out["k1"]["reason"]
+    assert "spring 1 is not resolved" in out["k1"]["reason"]
+    assert out["x_upper"]["upper_bound"] is None and out["x_upper"]["lower_bound"] < p.l
+    with pytest.raises(ValueError, match="does not determine k1, x_upper"):
+        result.simulation_params()
+    params, x_gap = result.simulation_params(k1=4.0, x_upper=3.0)
+    assert (params.k1, params.l, x_gap) == (4.0, pytest.approx(3.0, abs=1e-6),
+                                            pytest.approx(0.0, abs=1e-6))
 
 
 def test_fit_dataset_and_simulating_the_fit_back():

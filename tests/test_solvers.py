@@ -7,11 +7,15 @@ import numpy as np
 import pytest
 from scipy import optimize
 
-from identify.design import Design, regressors
+from identify.design import Design, global_columns, regressors
 from sweep.model import net_force
 
-SUBSETS = [(True, True, True, True), (True, False, True, True), (False, True, False, True),
-           (True, True, False, False), (False, False, True, True)]
+SUBSETS = [(True, True, True, True, False), (True, False, True, True, False),
+           (False, True, False, True, False), (True, True, False, False, False),
+           (False, False, True, True, False)]
+#: Subsets with the constant force, whose coefficient may take either sign.
+SIGNED_SUBSETS = [(True, True, True, True, True), (True, False, False, True, True),
+                  (False, False, True, False, True)]
 
 
 def _problem(seed, n=400, noise=0.5):
@@ -34,8 +38,9 @@ def test_exact_nnls_equals_scipy_nnls(seed, allowed):
     lo, hi = lo + rng.uniform(-0.5, 0.5), hi + rng.uniform(-0.5, 0.5)
     # random signs on y make the non-negativity bind on some problems
     y = y * (1 if seed % 2 else -1)
-    theta, sse = Design(x, v, y).solve(lo, hi, allowed)
-    phi = regressors(x, v, lo, hi)[:, list(allowed)]
+    g = global_columns(v)
+    theta, sse = Design(x, g, y).solve(lo, hi, allowed)
+    phi = regressors(x, g, lo, hi)[:, list(allowed)]
     ref, rnorm = optimize.nnls(phi, y)
     np.testing.assert_allclose(theta[list(allowed)], ref, rtol=1e-7, atol=1e-9)
     assert np.all(theta[[not a for a in allowed]] == 0.0)
@@ -43,10 +48,26 @@ def test_exact_nnls_equals_scipy_nnls(seed, allowed):
 
 
 @pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("allowed", SIGNED_SUBSETS)
+def test_a_signed_column_equals_scipy_bounded_least_squares(seed, allowed):
+    x, v, y, lo, hi = _problem(seed)
+    y = y + (0.7 if seed % 2 else -0.7)  # a constant force of either sign
+    rng = np.random.default_rng(200 + seed)
+    lo, hi = lo + rng.uniform(-0.3, 0.3), hi + rng.uniform(-0.3, 0.3)
+    g = global_columns(v)
+    theta, sse = Design(x, g, y).solve(lo, hi, allowed)
+    phi = regressors(x, g, lo, hi)[:, list(allowed)]
+    lower = [-np.inf if i == 4 else 0.0 for i, a in enumerate(allowed) if a]
+    ref = optimize.lsq_linear(phi, y, bounds=(lower, np.inf), tol=1e-14, method="bvls")
+    np.testing.assert_allclose(theta[list(allowed)], ref.x, rtol=1e-7, atol=1e-9)
+    assert sse == pytest.approx(2 * ref.cost, rel=1e-9)
+
+
+@pytest.mark.parametrize("seed", range(6))
 def test_edge_search_matches_scipy_nelder_mead(seed):
     x, v, y, lo, hi = _problem(seed, n=2000, noise=0.05)
-    design = Design(x, v, y)
-    allowed = (True, True, True, True)
+    design = Design(x, global_columns(v), y)
+    allowed = (True, True, True, True, False)
     start = (lo + 0.05, hi - 0.05)
 
     def profile(edges):
