@@ -1,8 +1,9 @@
 """Independent baselines for the tests and the benchmarks (nothing here imports sweep).
 
 ``scipy_events``: scipy ``solve_ivp`` restarted at every event, with its own force law
-and stick rule; ``scipy_forced`` the same under harmonic forcing, with stick releases
-found by Brent's method on |Fs + f0 cos(omega t)| - ffmax.  ``scipy_sign``: ``solve_ivp`` on the piecewise force law with
+and stick rule; ``scipy_driven`` the same under any external force f(t) (restarted at
+its kinks too), with stick releases found by Brent's method on |Fs + f(t)| - ffmax, and
+``scipy_forced`` under harmonic forcing.  ``scipy_sign``: ``solve_ivp`` on the piecewise force law with
 ``np.sign`` friction and no events, as a user would write it first.  ``naive_rk4``: the
 textbook fixed-step RK4 that steps over the switching surfaces.  Each can be capped in
 wall time: a run past the cap raises ``TimeCap``.
@@ -68,21 +69,19 @@ def _event_functions(s, edge):
     return events
 
 
-def _release(x, t, k1, k2, l, ffmax, f0, omega, t_end):
-    """First t' > t with |Fs(x) + f0 cos(omega t')| > ffmax (scan + brentq), or None."""
+def _release(x, t, k1, k2, l, ffmax, force, t_end, h):
+    """First t' > t with |Fs(x) + force(t')| > ffmax (a scan by h, then brentq), or None."""
     from scipy.optimize import brentq
 
     def excess(tt):
-        return abs(spring_force(x, k1, k2, l) + f0 * math.cos(omega * tt)) - ffmax
+        return abs(spring_force(x, k1, k2, l) + force(tt)) - ffmax
 
-    h = 2 * math.pi / omega / 256
     a = t
     while a < t_end:
         b = min(a + h, t_end)
         if excess(b) > 0:
             root = brentq(excess, a, b, xtol=1e-15, rtol=1e-15) if excess(a) < 0 else a
-            force = spring_force(x, k1, k2, l) + f0 * math.cos(omega * b)
-            return root, math.copysign(1.0, force)
+            return root, math.copysign(1.0, spring_force(x, k1, k2, l) + force(b))
         a = b
     return None
 
@@ -132,47 +131,84 @@ def scipy_events(m, k1, k2, l, c, ffmax, x0, v0, t_end, rtol=1e-13, atol=1e-13,
 
 def scipy_forced(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, rtol=1e-12,
                  atol=1e-13, method="DOP853"):
-    """Events [(t, kind, x)] (kind: 'turn', 'stick', 'release', 'cross') and the final
-    (x, v) at t_end of the forced oscillator, by solve_ivp restarted at every event.
-
-    The step is capped at 1/64 of the shortest period (forcing or spring) so that no
-    pair of velocity zeros falls inside one step unseen.
-    """
+    """``scipy_driven`` under harmonic forcing f0 cos(omega t), the step capped at 1/64
+    of the shortest period (forcing or spring)."""
     rates = [omega] + [math.sqrt(k / m) for k in (k1, k2) if k > 0]
-    max_step = 2 * math.pi / max(rates) / 64
+    period = 2 * math.pi / max(rates)
+    return scipy_driven(m, k1, k2, l, c, ffmax, lambda tt: f0 * math.cos(omega * tt), x0,
+                        v0, t_end, period / 64, rtol=rtol, atol=atol, method=method)[:2]
+
+
+def scipy_driven(m, k1, k2, l, c, ffmax, force, x0, v0, t_end, max_step, breaks=(),
+                 t_eval=None, rtol=1e-12, atol=1e-13, method="DOP853"):
+    """Events [(t, kind, x)] (kind: 'turn', 'stick', 'release', 'cross'), the final
+    (x, v) at t_end and, when ``t_eval`` is given, (x, v, a) there, of the oscillator
+    under the external force ``force(t)`` [N], by solve_ivp restarted at every event
+    and at every time in ``breaks`` (where the force has a kink).
+
+    ``max_step`` caps the step so that no pair of velocity zeros falls inside one step
+    unseen; releases from a stick are found by a scan of the same step and Brent's
+    method on |Fs + force| - ffmax.
+    """
     t, x, v = 0.0, float(x0), float(v0)
     out = []
     s = math.copysign(1.0, v) if v != 0 else 0.0
     at_rest = v == 0.0
+    stops = sorted(b for b in breaks if 0.0 < b < t_end) + [t_end]
+    t_eval = None if t_eval is None else np.asarray(t_eval, float)
+    states = None if t_eval is None else np.full((3, t_eval.size), np.nan)
+
+    def fill(t_a, t_b, values):
+        if states is not None:
+            idx = np.flatnonzero((t_eval >= t_a) & (t_eval < t_b))
+            states[:, idx] = values(t_eval[idx])
+
     while t < t_end:
         if at_rest:
-            force = spring_force(x, k1, k2, l) + f0 * math.cos(omega * t)
-            if abs(force) <= ffmax:
+            drive = spring_force(x, k1, k2, l) + force(t)
+            if abs(drive) <= ffmax:
                 if t > 0:
                     out.append((t, "stick", x))
-                found = _release(x, t, k1, k2, l, ffmax, f0, omega, t_end)
+                found = _release(x, t, k1, k2, l, ffmax, force, t_end, max_step)
+                t_rel = t_end if found is None else found[0]
+                fill(t, t_rel if found else np.inf,
+                     lambda tt, x=x: np.array([np.full_like(tt, x), 0 * tt, 0 * tt]))
                 if found is None:
-                    return out, (x, 0.0)
+                    return out, (x, 0.0), states
                 t, s = found
                 out.append((t, "release", x))
             else:
-                s = math.copysign(1.0, force)
+                s = math.copysign(1.0, drive)
                 if t > 0:
                     out.append((t, "turn", x))
             at_rest = False
         k, xo, edge = _region_of(x, s, k1, k2, l)
 
-        def rhs(tt, z, k=k, xo=xo, s=s):
-            return [z[1], (-k * (z[0] - xo) - c * z[1] - s * ffmax
-                           + f0 * math.cos(omega * tt)) / m]
+        def accel(tt, z, k=k, xo=xo, s=s):
+            return (-k * (z[0] - xo) - c * z[1] - s * ffmax + force(tt)) / m
+
+        def rhs(tt, z, accel=accel):
+            return [z[1], accel(tt, z)]
 
         events = _event_functions(s, edge)
-        sol = solve_ivp(rhs, (t, t_end), [x, v], method=method, rtol=rtol, atol=atol,
-                        events=events, max_step=max_step)
-        if sol.status != 1:
-            return out, (float(sol.y[0, -1]), float(sol.y[1, -1]))
-        hit = 0 if sol.t_events[0].size else 1
-        t = float(sol.t_events[hit][0])
+        stop = next(b for b in stops if b > t)
+        sol = solve_ivp(rhs, (t, stop), [x, v], method=method, rtol=rtol, atol=atol,
+                        events=events, max_step=max_step, dense_output=True)
+        t_next = float(sol.t[-1]) if sol.status != 1 else None
+        hit = None
+        if sol.status == 1:
+            hit = 0 if sol.t_events[0].size else 1
+            t_next = float(sol.t_events[hit][0])
+
+        def values(tt, sol=sol, accel=accel):
+            z = sol.sol(tt)
+            return np.array([z[0], z[1], accel(tt, z)])
+
+        fill(t, t_next if t_next < t_end else np.inf, values)
+        if hit is None:
+            t, x, v = t_next, float(sol.y[0, -1]), float(sol.y[1, -1])
+            continue
+        t = t_next
         x, v = (float(q) for q in sol.y_events[hit][0])
         if hit == 1:
             x = edge
@@ -180,7 +216,7 @@ def scipy_forced(m, k1, k2, l, c, ffmax, f0, omega, x0, v0, t_end, rtol=1e-12,
             continue
         v = 0.0
         at_rest = True
-    return out, (x, v)
+    return out, (x, v), states
 
 
 def scipy_sign(m, k1, k2, l, c, ffmax, x0, v0, t_end, t_eval, rtol, atol=None,

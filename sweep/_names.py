@@ -47,6 +47,8 @@ HISTORY: dict[str, tuple[str, str]] = {
     "v": ("m/s", "velocity"),
     "a": ("m/s2", "acceleration"),
 }
+#: The force of a run driven by a sampled force, on the same time axis.
+FORCE_HISTORY: dict[str, tuple[str, str]] = {"f": ("N", "external force on the mass")}
 
 #: Event kinds; a kind's kernel code is its position here.
 EVENT_KINDS: tuple[str, ...] = (
@@ -125,7 +127,7 @@ INDEX_DIMS: dict[str, str] = {
 
 def attrs(name: str) -> dict[str, str]:
     """CF attributes ``units`` and ``long_name`` of a named quantity."""
-    for table in (INPUTS, HISTORY, PER_CYCLE, RUN_SUMMARY, STEADY_OUTPUTS):
+    for table in (INPUTS, HISTORY, FORCE_HISTORY, PER_CYCLE, RUN_SUMMARY, STEADY_OUTPUTS):
         if name in table:
             unit, long_name = table[name]
             return {"units": unit, "long_name": long_name}

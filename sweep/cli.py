@@ -85,6 +85,10 @@ def _build_parser() -> argparse.ArgumentParser:
     sim.add_argument("--events-only", action="store_true",
                      help="store only the located events and the cycle metrics, not the "
                           "time history (for runs too long to store)")
+    sim.add_argument("--force", metavar="FILE.csv",
+                     help="drive the mass by a force given as samples: a CSV file with a "
+                          "header row and columns t [s] and f [N], t increasing and "
+                          "covering [0, t_end]; linear between samples (exact stepper)")
     steady = sim.add_argument_group(
         "steady state", "with --steady-state (and --f0, --omega): run to the periodic "
         "steady state first, then write one response period of it (t_end is not used)")
@@ -194,7 +198,15 @@ def _simulate(args: argparse.Namespace) -> None:
     from .simulation import simulate
 
     params = Params(**{name: getattr(args, name) for name in PARAMETERS})
+    force = None
+    if args.force is not None:
+        from .io import read_force
+
+        force = read_force(args.force)
     if args.steady_state:
+        if force is not None:
+            raise ValueError("--steady-state needs harmonic forcing (--f0, --omega), not "
+                             "--force")
         if args.method != "exact" or args.events_only:
             raise ValueError("--steady-state runs the exact stepper and writes the orbit's "
                              "time history: drop --method rk4 / --events-only")
@@ -206,7 +218,8 @@ def _simulate(args: argparse.Namespace) -> None:
               f" after {int(ds.steady_periods_run)} periods", file=sys.stderr)
     else:
         ds = simulate(params, args.x0, args.v0, t_end=args.t_end, dt=args.dt,
-                      method=args.method, output="events" if args.events_only else "full")
+                      method=args.method, output="events" if args.events_only else "full",
+                      force=force)
     write_netcdf(ds, args.output)
     print(f"wrote {args.output}: {ds.sizes.get('time', 0)} samples, "
           f"{ds.sizes['event']} events, {int(ds.n_cycles)} cycles, "

@@ -21,16 +21,21 @@ MAX_HISTORY_BYTES = 2 * 1024**3
 OUTPUTS = ("full", "events")
 
 
+#: No sampled force: the (2, 0) array the driver takes.
+NO_FORCE = np.empty((2, 0))
+
+
 def run_kernel(params: Params, x0: float, v0: float, grid: TimeGrid, method_code: int,
-               store: bool, max_maxima: int = 2**62):
+               store: bool, max_maxima: int = 2**62, force: np.ndarray = NO_FORCE):
     """Call the driver kernel; returns (samples or None, event log, status, rest time,
     rest position, event limit hit)."""
     size = grid.n_out if store else 0
     samples = (np.empty(size), np.empty(size), np.empty(size))
     model = model_record(params)
-    limits = (event_bound(model, grid.t_end), max_maxima)
+    # each segment of a sampled force may hold a stick, a release and two crossings
+    limits = (event_bound(model, grid.t_end) + 4 * force.shape[1], max_maxima)
     log, n_ev, status, rest_t, rest_x, limit_hit = DRIVERS[method_code](
-        model, float(x0), float(v0), grid, samples, limits)
+        model, float(x0), float(v0), grid, samples, limits, force)
     return (samples if store else None, log[:, :n_ev].copy(), int(status), float(rest_t),
             float(rest_x), bool(limit_hit))
 
@@ -38,9 +43,9 @@ def run_kernel(params: Params, x0: float, v0: float, grid: TimeGrid, method_code
 def simulate(params: Params, x0: float, v0: float = RUN_DEFAULTS["v0"],
              t_end: float = RUN_DEFAULTS["t_end"], dt: float = RUN_DEFAULTS["dt"],
              method: str = RUN_DEFAULTS["method"], output: str = "full",
-             max_bytes: int = MAX_HISTORY_BYTES) -> xr.Dataset:
-    """Simulate from (x0, v0) on the fixed grid t_k = k dt: free vibration, or forced
-    by f0 cos(omega t) when params.f0 > 0.
+             max_bytes: int = MAX_HISTORY_BYTES, force=None) -> xr.Dataset:
+    """Simulate from (x0, v0) on the fixed grid t_k = k dt: free vibration, forced by
+    f0 cos(omega t) when params.f0 > 0, or driven by a force given as samples.
 
     Parameters
     ----------
@@ -65,6 +70,13 @@ def simulate(params: Params, x0: float, v0: float = RUN_DEFAULTS["v0"],
         and the cycle metrics (any t_end, memory independent of t_end / dt).
     max_bytes : int
         A full history larger than this is refused, with its size in the message.
+    force : (array, array), optional
+        A measured or designed force on the mass as samples (t_f [s], f [N]), linear
+        between them; t_f strictly increasing and covering [0, t_end].  Each stretch
+        between two samples is a force ramp, under which every region keeps its exact
+        closed form; releases from a stick are where |Fs + f(t)| passes ffmax.  Exact
+        stepper only, and not together with f0; the output then has the force ``f``
+        on ``time``.
 
     Returns
     -------
@@ -93,9 +105,10 @@ def simulate(params: Params, x0: float, v0: float = RUN_DEFAULTS["v0"],
             f"{max_bytes / 1e9:.3g} GB; use output='events' (CLI: --events-only) for "
             "events and cycle metrics only, or a larger dt"
         )
+    samples_f = NO_FORCE if force is None else check_force(force, params, t_end, method)
     code = METHODS[method][0]
     samples, log, status, rest_t, rest_x, limit_hit = run_kernel(params, x0, v0, grid, code,
-                                                                 store)
+                                                                 store, force=samples_f)
     if limit_hit:
         warnings.warn(
             f"the run was stopped at the event bound {event_bound(params, t_end)} "
@@ -106,11 +119,52 @@ def simulate(params: Params, x0: float, v0: float = RUN_DEFAULTS["v0"],
         time = np.arange(n_out) * dt
         time[grid.n_regular:] = t_end
         parts.append(_history_dataset(time, *samples))
+        if samples_f.shape[1]:
+            parts.append(xr.Dataset({"f": ("time", np.interp(time, *samples_f),
+                                           attrs("f"))}))
     ds = xr.merge(parts, combine_attrs="override", join="exact", compat="no_conflicts")
     ds.attrs.update(global_attrs("simulation"))
     ds.attrs.update(run_attrs(params, t_end=t_end, dt=dt, method=method))
     ds.attrs.update(x0=x0, v0=v0, output=output, event_limit_hit=int(limit_hit))
+    if samples_f.shape[1]:
+        ds.attrs["forcing"] = (f"a sampled force: {samples_f.shape[1]} samples from t = "
+                               f"{samples_f[0, 0]:g} to {samples_f[0, -1]:g} s, linear "
+                               "between them")
     return ds
+
+
+def check_force(force, params: Params, t_end: float, method: str) -> np.ndarray:
+    """A sampled force (t_f [s], f [N]) checked for ``simulate``: the (2, n) array the
+    driver takes, or ValueError naming the problem."""
+    try:
+        t_f, f = force
+        arr = np.array([np.asarray(t_f, dtype=float), np.asarray(f, dtype=float)])
+    except (TypeError, ValueError):
+        raise ValueError("force must be a pair (t_f, f) of 1-D arrays of one length [s], "
+                         "[N]") from None
+    if arr.ndim != 2 or arr.shape[1] < 2:
+        raise ValueError(f"force must be a pair (t_f, f) of 1-D arrays of one length, at "
+                         f"least 2 samples; got shape {arr.shape}")
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        row, i = np.argwhere(bad)[0]
+        raise ValueError(f"force has a NaN or inf {'time' if row == 0 else 'value'} at "
+                         f"sample {i}")
+    steps = np.diff(arr[0])
+    if np.any(steps <= 0):
+        i = int(np.argmax(steps <= 0)) + 1
+        raise ValueError(f"the force's times must be strictly increasing: sample {i} (t = "
+                         f"{arr[0, i]:g} s) is not after the one before")
+    if arr[0, 0] > 0.0 or arr[0, -1] < t_end:
+        raise ValueError(f"the force's samples span t = {arr[0, 0]:g} to {arr[0, -1]:g} s; "
+                         f"they must cover the run, 0 to t_end = {t_end:g} s")
+    if params.f0 != 0.0:
+        raise ValueError("give either harmonic forcing (f0, omega) or a sampled force, "
+                         "not both")
+    if method != "exact":
+        raise ValueError(f"a sampled force needs the exact stepper (method 'exact'), got "
+                         f"{method!r}")
+    return np.ascontiguousarray(arr)
 
 
 def run_attrs(params: Params, *, t_end: float, dt: float, method: str) -> dict:

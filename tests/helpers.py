@@ -4,11 +4,13 @@ from sweep._kernels.record import Model
 from sweep._kernels.regions import make_region
 
 
-def region(k, xo, s, m, c, ffmax, f0=0.0, omega=0.0, phase=0.0):
+def region(k, xo, s, m, c, ffmax, f0=0.0, omega=0.0, phase=0.0, ramp=(0.0, 0.0)):
     """The kernels' region record for spring (k, xo), direction s and the given model
-    constants (the springs of the model record do not enter a region's constants)."""
+    constants (the springs of the model record do not enter a region's constants);
+    ``ramp``: a force ramp[0] + ramp[1] t [N, N/s] instead of the harmonic one."""
     model = Model(float(m), 0.0, 0.0, 0.0, float(c), float(ffmax), float(f0), float(omega))
-    return make_region(model, float(k), float(xo), float(s), float(phase))
+    return make_region(model, float(k), float(xo), float(s), float(phase),
+                       (float(ramp[0]), float(ramp[1])))
 
 
 def run_on_terminal(cmd):

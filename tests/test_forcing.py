@@ -119,7 +119,8 @@ def test_stick_releases_are_brent_roots_of_the_force_balance():
     for i in releases:
         assert kinds[i - 1] in ("stick", "start_stick") and xs[i] == xs[i - 1]
         t_ref, _ = _release(xs[i], times[i - 1], p["k1"], p["k2"], p["l"], p["ffmax"],
-                            p["f0"], p["omega"], 1e3)
+                            lambda t: p["f0"] * math.cos(p["omega"] * t), 1e3,
+                            2 * math.pi / p["omega"] / 256)
         assert times[i] == pytest.approx(t_ref, abs=1e-12)
 
 

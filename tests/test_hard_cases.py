@@ -248,7 +248,8 @@ def test_the_event_bound_stops_both_steppers_alike_and_says_so(stored):
         size = grid.n_out if stored else 0
         samples = (np.empty(size), np.empty(size), np.empty(size))
         log, n_ev, status, _, _, limit_hit = DRIVERS[method](model_record(p), 3.0, 0.0, grid,
-                                                             samples, (10, 2**62))
+                                                             samples, (10, 2**62),
+                                                             np.empty((2, 0)))
         assert limit_hit and n_ev == 11 and log[LOG_KIND, n_ev - 1] == END
         logs[method] = log[:, :n_ev]
         if stored:  # samples up to the stop, none after it

@@ -1,14 +1,16 @@
 """The driver: one run from (x0, v0) to t_end, for either stepper.
 
-``run(method, model, x0, v0, grid, samples, limits)`` holds everything about a run
-once: the start, the stick phase and its release under the forcing f0 cos(omega t),
+``run(method, model, x0, v0, grid, samples, limits, force)`` holds everything about a
+run once: the start, the stick phase and its release under the forcing (harmonic,
+f0 cos(omega t), or a sampled force, linear between its samples: ``sampled``),
 the transitions at events (``events.settle``), the event log, the event bound, the
 end of the run and its status.  A stepper (``events.EXACT`` or ``events.RK4``) supplies
 only its small parts, in the spirit of scipy's ``OdeSolver``:
 
 - how far one call of ``events.locate`` looks ahead (``_horizon``): the exact stepper
-  from event to event (to t_end under forcing, where velocity zeros are bracketed),
-  rk4 to the next output sample;
+  from event to event (under forcing to t_end, where velocity zeros are bracketed, or
+  to the next sample of a sampled force, where the ramp changes), rk4 to the next
+  output sample;
 - how it carries the state across a region (``events.propagate``) and finds the
   velocity zero (``events.locate``);
 - how the output samples are produced: the exact stepper writes those between two
@@ -31,6 +33,7 @@ from .events import (
     START_TURN, STUCK, event_direction, is_turning_point, locate, propagate, release,
     settle, start,
 )
+from . import sampled
 from .record import sample_time
 from .regions import UNFORCED, acceleration, closed_form, make_region, step_map
 
@@ -170,23 +173,38 @@ def _phase(model, t):
 
 
 @njit(cache=True)
-def _region(model, x, s, t):
-    """The region at x moving in direction s at time t, and its constants."""
+def _region(model, x, s, t, force, seg):
+    """The region at x moving in direction s at time t (in segment seg of a sampled
+    force), and its constants."""
     region = region_of(x, s, model.l)
     k, xo = active_spring(region, model.k1, model.k2, model.l)
-    return region, make_region(model, k, xo, s, _phase(model, t))
+    ramp = (0.0, 0.0)
+    if force.shape[1] > 0:
+        ramp = sampled.ramp(force, seg, t[0] + t[1])
+    return region, make_region(model, k, xo, s, _phase(model, t), ramp)
 
 
 @njit(cache=True)
-def _horizon(method, model, t, k, grid):
+def _horizon(method, model, t, k, grid, t_limit):
     """How far [s] from time t one call of ``locate`` looks ahead: to the next output
-    sample for rk4; for the exact stepper to the next event (to t_end under forcing,
-    where velocity zeros are bracketed on sub-intervals up to it)."""
+    sample for rk4; for the exact stepper to the next event (to t_limit under forcing:
+    t_end, or the next sample of a sampled force; velocity zeros are bracketed on
+    sub-intervals up to it)."""
     if method == RK4:
         return (sample_time(k, grid) - t[0]) - t[1]
-    if model.f0 > 0.0:
-        return (grid.t_end - t[0]) - t[1]
+    if t_limit < math.inf:
+        return (t_limit - t[0]) - t[1]
     return math.inf
+
+
+@njit(cache=True)
+def _external(model, force, seg, t):
+    """The external force [N] at time t (a compensated pair)."""
+    if force.shape[1] > 0:
+        return sampled.value(force, seg, t[0] + t[1])
+    if model.f0 > 0.0:
+        return model.f0 * math.cos(_phase(model, t))
+    return 0.0
 
 
 # How a stick phase ends (``_stick_end``).
@@ -196,21 +214,30 @@ _PAST_END = 2  # after t_end
 
 
 @njit(cache=True)
-def _stick_end(model, x, t, t_end):
+def _stick_end(model, x, t, t_end, force, seg):
     """When and how a stick at x begun at time t (compensated pair) ends: (release time
-    as a compensated pair, direction the mass slides off in, outcome)."""
+    as a compensated pair, direction the mass slides off in, outcome, segment of a
+    sampled force then)."""
+    if force.shape[1] > 0:
+        t_rel, direction, seg = sampled.release(model, x, force, seg, t[0] + t[1])
+        # the samples cover the run: no release before their end is none before t_end
+        outcome = _PAST_END if t_rel > t_end else _RELEASED
+        return (t_rel, 0.0), direction, outcome, seg
     if model.f0 > 0.0:
         wait, direction = release(model, x, _phase(model, t))
         if wait < math.inf:
             t_rel = _two_sum(t[0], t[1], wait / model.omega)
-            return t_rel, direction, (_PAST_END if t_rel[0] > t_end else _RELEASED)
-    return (math.inf, 0.0), 0.0, _FOR_GOOD
+            return t_rel, direction, (_PAST_END if t_rel[0] > t_end else _RELEASED), seg
+    return (math.inf, 0.0), 0.0, _FOR_GOOD, seg
 
 
 @njit(cache=True)
-def run(method, model, x0, v0, grid, samples, limits):
+def run(method, model, x0, v0, grid, samples, limits, force):
     """One run of ``model`` (a ``record.Model``) from (x0 [m], v0 [m/s]) at t = 0 to
-    grid.t_end [s] by the stepper ``method`` (``events.EXACT`` or ``events.RK4``).
+    grid.t_end [s] by the stepper ``method`` (``events.EXACT`` or ``events.RK4``),
+    under the sampled force ``force`` ((2, n): times [s] covering [0, t_end] and force
+    [N], linear between; n = 0: none, the model's harmonic forcing if any; the exact
+    stepper only).
 
     ``samples`` is (xs, vs, acc), each of length grid.n_out, or three empty arrays for
     events only.  ``limits`` is (max_events, max_maxima): the run stops when the event
@@ -224,8 +251,13 @@ def run(method, model, x0, v0, grid, samples, limits):
     max_events, max_maxima = limits
     xs, vs, acc = samples
     store = xs.shape[0] > 0
-    forced = model.f0 > 0.0
-    kind, s, stuck = start(model, x0, v0)
+    has_samples = force.shape[1] > 0
+    forced = model.f0 > 0.0 or has_samples
+    seg = sampled.segment_of(force, 0.0, 0) if has_samples else 0
+    t_limit = grid.t_end if forced else math.inf
+    if has_samples:
+        t_limit = min(grid.t_end, force[0, seg + 1])
+    kind, s, stuck = start(model, x0, v0, _external(model, force, seg, (0.0, 0.0)))
     log = _push(new_log(64), 0, 0.0, kind, x0, v0, event_direction(kind, s, s))
     n_ev = 1
     n_max = 1 if (kind == START_TURN and s < 0.0) else 0
@@ -233,7 +265,7 @@ def run(method, model, x0, v0, grid, samples, limits):
     t = (0.0, 0.0)
     t_stop, x_end, v_end, x_limit = grid.t_end, x0, v0, math.nan
     status, rest_t, rest_x, limit_hit = MOVING, math.nan, math.nan, False
-    region, r = _region(model, x, s, t)
+    region, r = _region(model, x, s, t, force, seg)
     k = 0
     if method == RK4 and not stuck:  # rk4 writes the state at the start of each step
         if store:
@@ -242,7 +274,10 @@ def run(method, model, x0, v0, grid, samples, limits):
     fresh = False
     while True:
         if stuck:
-            t_rel, direction, outcome = _stick_end(model, x, t, grid.t_end)
+            t_rel, direction, outcome, seg = _stick_end(model, x, t, grid.t_end, force,
+                                                        seg)
+            if has_samples:
+                t_limit = min(grid.t_end, force[0, seg + 1])
             at_limit = outcome == _RELEASED and n_ev >= max_events
             k = _fill_stuck(x, k, t_rel[0], grid, samples)
             if outcome == _FOR_GOOD:
@@ -260,10 +295,10 @@ def run(method, model, x0, v0, grid, samples, limits):
             x_end, v_end = x, v  # the last sample, at t_end
             break
         if fresh or forced:  # the region changes only at events (and its phase in time)
-            region, r = _region(model, x, s, t)
+            region, r = _region(model, x, s, t, force, seg)
             fresh = False
         tau, kind, x_e, v_e = locate(method, r, region, model.l, x, v,
-                                     _horizon(method, model, t, k, grid))
+                                     _horizon(method, model, t, k, grid, t_limit))
         if kind == NO_EVENT and method == RK4:  # a step of rk4 ends on sample k
             x, v = x_e, (v_e if abs(v_e) >= _TINY else 0.0)
             t = (sample_time(k, grid), 0.0)
@@ -272,6 +307,13 @@ def run(method, model, x0, v0, grid, samples, limits):
             k += 1
             continue
         t_e = _two_sum(t[0], t[1], tau)
+        if kind == NO_EVENT and t_limit < grid.t_end:
+            # the next sample of the force: the same motion goes on under a new ramp
+            k = _fill_segment(r, x, v, t, t_limit, k, grid, samples)
+            x, v, t = x_e, v_e, (t_limit, 0.0)
+            seg += 1
+            t_limit = min(grid.t_end, force[0, seg + 1])
+            continue
         if kind == NO_EVENT or tau == math.inf or t_e[0] > grid.t_end:
             if method == EXACT:
                 k = _fill_segment(r, x, v, t, math.inf, k, grid, samples)
@@ -284,8 +326,11 @@ def run(method, model, x0, v0, grid, samples, limits):
             limit_hit = True
             t_stop, x_end, v_end = t_e[0], x_e, v_e
             break
-        f_ext = model.f0 * math.cos(_phase(model, t_e)) if forced else 0.0
-        kind, v, s_new, stuck = settle(model, kind, x_e, v_e, s, f_ext)
+        seg = sampled.segment_of(force, t_e[0], seg) if has_samples else seg
+        if has_samples:
+            t_limit = min(grid.t_end, force[0, seg + 1])
+        kind, v, s_new, stuck = settle(model, kind, x_e, v_e, s,
+                                       _external(model, force, seg, t_e))
         log = _push(log, n_ev, t_e[0], kind, x_e, v, s)
         n_ev += 1
         if is_turning_point(kind) and s > 0.0:
@@ -310,15 +355,15 @@ def run(method, model, x0, v0, grid, samples, limits):
 
 
 @njit(cache=True)
-def run_exact(model, x0, v0, grid, samples, limits):
+def run_exact(model, x0, v0, grid, samples, limits, force):
     """``run`` by the exact stepper (the entry point from Python)."""
-    return run(EXACT, model, x0, v0, grid, samples, limits)
+    return run(EXACT, model, x0, v0, grid, samples, limits, force)
 
 
 @njit(cache=True)
-def run_rk4(model, x0, v0, grid, samples, limits):
+def run_rk4(model, x0, v0, grid, samples, limits, force):
     """``run`` by the rk4 stepper (the entry point from Python)."""
-    return run(RK4, model, x0, v0, grid, samples, limits)
+    return run(RK4, model, x0, v0, grid, samples, limits, force)
 
 
 #: The driver of each stepper code.

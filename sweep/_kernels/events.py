@@ -322,11 +322,12 @@ def at_velocity_zero(model, x, f_ext):
 
 
 @njit(cache=True)
-def start(model, x0, v0):
-    """Event kind, sliding direction and stuck flag at t = 0 (the forcing is f0 then)."""
+def start(model, x0, v0, f_ext):
+    """Event kind, sliding direction and stuck flag at t = 0, under the external force
+    f_ext [N] then."""
     if v0 != 0.0:
         return START, (1.0 if v0 > 0.0 else -1.0), False
-    stuck, s = at_velocity_zero(model, x0, model.f0)
+    stuck, s = at_velocity_zero(model, x0, f_ext)
     if stuck:
         return START_STICK, 0.0, True
     return START_TURN, s, False

@@ -14,6 +14,7 @@ from .drive import run
 from .events import EXACT, RK4, event_bound
 from .metrics import cycle_metrics, spring_metrics
 from .record import X0, V0, model_of
+from .sampled import no_force
 
 # Rows of the per-case summary: positions in ``sweep._names.RUN_SUMMARY``.
 N_CYCLES, REST_TIME, REST_POSITION, STATUS, EVENT_LIMIT_HIT = (
@@ -33,14 +34,15 @@ def run_cases(cases, grid, method, max_cycles, per_cycle, summary):
     ``max_cycles`` complete ones.
     """
     empty = np.empty(0)
+    none = no_force()
     for i in prange(cases.shape[0]):
         model = model_of(cases[i])
         limits = (event_bound(model, grid.t_end), max_cycles)
         samples = (empty, empty, empty)
         if method == RK4:  # the stepper as a constant: one specialised driver each
-            out = run(RK4, model, cases[i, X0], cases[i, V0], grid, samples, limits)
+            out = run(RK4, model, cases[i, X0], cases[i, V0], grid, samples, limits, none)
         else:
-            out = run(EXACT, model, cases[i, X0], cases[i, V0], grid, samples, limits)
+            out = run(EXACT, model, cases[i, X0], cases[i, V0], grid, samples, limits, none)
         log, n_ev, st, r_t, r_x, hit = out
         summary[N_CYCLES, i] = cycle_metrics(log, n_ev, per_cycle[:N_CYCLE_SHAPE, i])
         spring_metrics(log, n_ev, model.l, per_cycle[N_CYCLE_SHAPE:, i])

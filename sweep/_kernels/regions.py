@@ -21,6 +21,7 @@ import cmath
 import math
 from collections import namedtuple
 
+import numpy as np
 from numba import njit
 
 from ..model import region_force
@@ -34,11 +35,12 @@ OVER = 3
 UNFORCED = 0
 DUHAMEL = 1  # under-damped: Duhamel's integral as divided differences, exact at resonance
 PARTICULAR = 2  # free, or damped past g^2 = 3 w2 / 4: particular solution plus free motion
+RAMP = 3  # a force linear in time (one segment of a sampled force)
 
 Region = namedtuple(
     "Region",
     ["regime", "s", "m", "c", "ffmax", "k", "xo", "xq", "g", "w2", "root", "lam1", "vt",
-     "a0", "forced", "f0m", "omega", "phase", "pc", "lam"],
+     "a0", "forced", "f0m", "omega", "phase", "pc", "lam", "r0", "r1"],
 )
 Region.__doc__ = """Constants of the motion in one region.
 
@@ -57,14 +59,16 @@ f0m, omega, phase : f0 / m [m/s^2], omega [rad/s] and the forcing's phase omega 
 pc : complex amplitude: f0m e^{i phase} (DUHAMEL, and free with c = 0), of the
     particular y (spring) or v (free, c > 0) otherwise.
 lam : the eigenvalue -g + i b (DUHAMEL).
+r0, r1 : a force linear in time over the mass (RAMP): (r0 + r1 t) [m/s^2], t from entry.
 """
 
 
 @njit(cache=True)
-def make_region(model, k, xo, s, phase):
+def make_region(model, k, xo, s, phase, ramp):
     """Region constants of ``model`` with the spring (k [N/m], origin xo [m]) active,
     sliding direction s and the forcing f0 cos(phase + omega t) [N] from the region's
-    entry (phase [rad]; f0 = 0: unforced)."""
+    entry (phase [rad]; f0 = 0: unforced), or, without f0, the force ramp[0] +
+    ramp[1] t [N, N/s] (one segment of a sampled force; (0, 0): none)."""
     m, c, ffmax, f0, omega = model.m, model.c, model.ffmax, model.f0, model.omega
     g = 0.5 * c / m
     vt = -s * ffmax / c if c > 0.0 else 0.0
@@ -84,7 +88,9 @@ def make_region(model, k, xo, s, phase):
             regime, root = OVER, math.sqrt(-b2)
             lam1 = w2 / (g + root)
     forced, pc, lam = UNFORCED, 0j, 0j
-    if f0 != 0.0:
+    if f0 == 0.0 and (ramp[0] != 0.0 or ramp[1] != 0.0):
+        forced = RAMP
+    elif f0 != 0.0:
         force = (f0 / m) * cmath.exp(1j * phase)
         iw = 1j * omega
         if regime == UNDER and g * g <= 0.75 * w2:
@@ -97,7 +103,7 @@ def make_region(model, k, xo, s, phase):
             # |w2 - omega^2 + 2 i g omega| >= w2 here: no resonance, no cancellation.
             forced, pc = PARTICULAR, force / (w2 - omega * omega + 2.0 * g * iw)
     return Region(regime, s, m, c, ffmax, k, xo, xq, g, w2, root, lam1, vt, a0, forced,
-                  f0 / m, omega, phase, pc, lam)
+                  f0 / m, omega, phase, pc, lam, ramp[0] / m, ramp[1] / m)
 
 
 @njit(cache=True)
@@ -129,12 +135,17 @@ def _c_minus_1(r, t):
 
 @njit(cache=True)
 def _phi(z, order):
-    """phi1(z) = (e^z - 1) / z (order 1) or phi2(z) = (e^z - 1 - z) / z^2 (order 2) for
-    complex z, by their series near 0 where the formula cancels."""
-    if abs(z) >= (0.5 if order == 1 else 1.0):
-        head = cmath.exp(z) - 1.0
-        return head / z if order == 1 else (head - z) / (z * z)
-    term = (1.0 if order == 1 else 0.5) + 0j  # 1 / order!
+    """phi_k(z) = (e^z - sum_{j<k} z^j / j!) / z^k for k = order in 1..3, real or
+    complex z, by the series sum_n z^n / (n + k)! near 0 where the formula cancels."""
+    if abs(z) >= 0.5 * order:
+        head = np.exp(z) - 1.0
+        if order == 1:
+            return head / z
+        head = head - z
+        if order == 2:
+            return head / (z * z)
+        return (head - 0.5 * z * z) / (z * z * z)
+    term = z * 0.0 + (1.0 if order == 1 else (0.5 if order == 2 else 1.0 / 6.0))
     total = term
     for n in range(order + 1, order + 22):
         term = term * z / n
@@ -188,8 +199,34 @@ def _forced_closed_form(r, x0, v0, t):
 
 
 @njit(cache=True)
+def _ramp_closed_form(r, x0, v0, t):
+    """closed_form under the force m (r0 + r1 t).
+
+    Free region: v' = -2 g v + b0 + b1 t with b0 = a0 + r0, b1 = r1, solved by the phi
+    functions (exact for c = 0 too).  With a spring: the particular solution A + B t
+    (w2 B = r1, w2 A + 2 g B = r0) plus the free motion about it.
+    """
+    if r.regime == FREE:
+        z = -2.0 * r.g * t
+        b0, b1 = r.a0 + r.r0, r.r1
+        p1, p2 = _phi(z, 1), _phi(z, 2)
+        x = x0 + t * (v0 * p1 + t * (b0 * p2 + t * b1 * _phi(z, 3)))
+        return x, v0 * math.exp(z) + t * (b0 * p1 + t * b1 * p2)
+    slope = r.r1 / r.w2
+    offset = (r.r0 - 2.0 * r.g * slope) / r.w2
+    y0 = x0 - r.xq - offset
+    w0 = v0 - slope
+    cc, ss = _cs(r, t)
+    y = cc * y0 + ss * (w0 + r.g * y0)
+    return (r.xq + offset + slope * t + y,
+            slope + cc * w0 - ss * (r.w2 * y0 + r.g * w0))
+
+
+@njit(cache=True)
 def closed_form(r, x0, v0, t):
     """State (x [m], v [m/s]) a time t [s] after entering the region at (x0, v0)."""
+    if r.forced == RAMP:
+        return _ramp_closed_form(r, x0, v0, t)
     if r.forced != UNFORCED:
         return _forced_closed_form(r, x0, v0, t)
     if r.regime == FREE:
@@ -229,9 +266,12 @@ def step_map(r, h):
 
 @njit(cache=True)
 def forcing(r, t):
-    """The forcing over the mass, f0 cos(phase + omega t) / m [m/s^2], t [s] after entry."""
+    """The forcing over the mass, f0 cos(phase + omega t) / m or r0 + r1 t [m/s^2], t [s]
+    after entry."""
     if r.forced == UNFORCED:
         return 0.0
+    if r.forced == RAMP:
+        return r.r0 + r.r1 * t
     return r.f0m * math.cos(r.phase + r.omega * t)
 
 

@@ -14,6 +14,7 @@ from numba import njit, prange
 
 from .._names import STEADY_OUTPUTS
 from .drive import LOG_KIND, LOG_T, LOG_V, LOG_X, run
+from .sampled import no_force
 from .events import EXACT, RELEASE, START_STICK, STICK, TURN, event_bound
 from .record import Model, TimeGrid, model_of
 
@@ -35,7 +36,7 @@ def one_period(model, x, v, period, bound):
     time stuck [s], velocity zeros (turns and sticks))."""
     empty = np.empty(0)
     log, n_ev, _, _, _, _ = run(EXACT, model, x, v, TimeGrid(period, period, 2, 2),
-                                (empty, empty, empty), (bound, 2**62))
+                                (empty, empty, empty), (bound, 2**62), no_force())
     x_max, x_min = -math.inf, math.inf
     stuck_time, stick_from = 0.0, math.nan
     turns = 0
