@@ -75,7 +75,11 @@ def choose_window(x: np.ndarray, dt: float, sigma: float) -> int:
     largest = min(MAX_WINDOW, len(x) - (1 - len(x) % 2))
     window = MIN_WINDOW
     if sigma > 0.0:
-        rough = savgol(x, min(largest, 51) | 1, 1, dt)
+        rough_window = min(largest, 51) | 1
+        rough = savgol(x, rough_window, 1, dt)
+        # rms(v) of the motion: samples at rest (a long stick) do not lower the target
+        moving = np.abs(rough) > 3.0 * sigma * derivative_gain(rough_window, dt)
+        rough = rough[moving] if moving.sum() >= MIN_WINDOW else rough
         target = NOISE_FRACTION * float(np.sqrt(np.mean(rough * rough)))
         while window < largest and sigma * derivative_gain(window, dt) > target:
             window = min(largest, int(window * 1.25) | 1)

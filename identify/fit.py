@@ -44,8 +44,8 @@ from .select import MIN_REGION_SAMPLES, REACH_SNR, ROUNDING, Variant, fit_varian
 GRID_POINTS = 49
 INTERVALS = ("bootstrap", "wald")
 DEFAULT_BOOT = 100
-#: Noise standard deviations of x allowed for when bounding an edge no spring shows.
-EDGE_NOISE_SDS = 3.0
+#: Chance that an edge no spring shows lies outside the bound given for it.
+EDGE_MISS = 0.01
 _Z95 = float(stats.norm.ppf(0.975))
 _MIN_SAMPLES = 16
 
@@ -357,12 +357,22 @@ def _wald(value, sd, name):
     return Estimate(value, sd, (lo, hi))
 
 
+def edge_allowance(n: int) -> float:
+    """Noise sds of x to allow at the extreme of n samples: the largest of n noise draws
+    exceeds z sds with probability at most n P(Z > z) (Bonferroni), so z = the
+    1 - EDGE_MISS / n quantile keeps the bound with probability >= 1 - EDGE_MISS
+    whatever the record (3 sds are not enough: a flat turning point holds hundreds of
+    samples within one sd of the peak)."""
+    return float(stats.norm.isf(EDGE_MISS / max(n, 1)))
+
+
 def edge_bounds(problem: Problem) -> tuple[float, float]:
-    """What a record bounds of edges no spring shows [m]: the upper edge lies above the
-    highest x seen less EDGE_NOISE_SDS noise sds, the lower below the lowest plus as
-    many."""
-    top = max(float(r.x.max()) - EDGE_NOISE_SDS * r.noise_x for r in problem.records)
-    bottom = min(float(r.x.min()) + EDGE_NOISE_SDS * r.noise_x for r in problem.records)
+    """What the records bound of edges no spring shows [m]: the upper edge lies above
+    the highest x seen less the noise allowance, the lower below the lowest plus it."""
+    n = sum(len(r.x) for r in problem.records)
+    z = edge_allowance(n)
+    top = max(float(r.x.max()) - z * r.noise_x for r in problem.records)
+    bottom = min(float(r.x.min()) + z * r.noise_x for r in problem.records)
     return top, bottom
 
 
@@ -372,8 +382,8 @@ def _unreached(spring, edge_name, bound, side, x_extreme):
             f"by enough: fewer than {MIN_REGION_SAMPLES} sliding samples, or its force "
             f"there under {REACH_SNR:g} times the noise): its stiffness and the edge "
             f"{edge_name} are undetermined; x reaches {x_extreme:.6g} m, so {edge_name} "
-            f"lies {side} {bound:.6g} m (allowing {EDGE_NOISE_SDS:g} noise sds of x) "
-            f"and spring {spring} {where} it")
+            f"lies {side} {bound:.6g} m (allowing for the noise of x, with "
+            f"{1 - EDGE_MISS:.0%} confidence) and spring {spring} {where} it")
 
 
 def _fill_estimates(result, values, names, cov, best, problem):
