@@ -39,7 +39,8 @@ class VelocityEstimate:
         return (f"v estimated from x by a Savitzky-Golay differentiator (order {POLYORDER}, "
                 f"window {self.window} samples), chosen so that its noise, "
                 f"{self.noise_v:.3g} m/s from the estimated noise of x "
-                f"({self.noise_x:.3g} m), is at most {NOISE_FRACTION:.1%} of rms(v), and "
+                f"({self.noise_x:.3g} m), is at most {NOISE_FRACTION:.1%} of the rms velocity "
+                f"of the moving samples, and "
                 f"the window at most {TURN_FRACTION:.3g} of the median time between "
                 "velocity zeros")
 

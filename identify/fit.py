@@ -38,12 +38,14 @@ from .data import Signals, check_signals
 from .derivative import estimate_velocity, noise_level
 from .design import COLUMNS, SIGNED, Design, global_columns, regressors
 from .result import Estimate, FitResult
-from .select import MIN_REGION_SAMPLES, REACH_SNR, ROUNDING, Variant, fit_variant, select
+from .select import MIN_REGION_SAMPLES, REACH_SNR, Variant, fit_variant, select
 
 #: Candidate edges of the grid search (quantiles of x).
 GRID_POINTS = 49
 INTERVALS = ("bootstrap", "wald")
 DEFAULT_BOOT = 100
+#: Relative difference between the given mass and the data's below which no note is made.
+MASS_CHECK = 5e-3
 #: Chance that an edge no spring shows lies outside the bound given for it.
 EDGE_MISS = 0.01
 _Z95 = float(stats.norm.ppf(0.975))
@@ -514,7 +516,9 @@ def _check_mass_against_data(result, problem, best):
     cov = np.linalg.pinv(J.T @ J) * (float(r @ r) / max(check.n_used - len(p), 1))
     est = _wald(p[names.index("m")], _std(cov, names, "m"), "m")
     lo, hi = est.ci95
-    if abs(problem.m - est.value) > max(0.5 * (hi - lo), ROUNDING * problem.m):
+    # the Wald interval alone is too narrow when v is estimated: a disagreement must
+    # also be one that matters
+    if abs(problem.m - est.value) > max(0.5 * (hi - lo), MASS_CHECK * problem.m):
         result.notes.append(f"the given m = {problem.m:g} kg disagrees with the data: with "
                             f"the measured force they give m = {est.value:.6g} kg, 95 % "
                             f"interval [{lo:.6g}, {hi:.6g}] (Wald); check the mass, or "

@@ -40,8 +40,8 @@ def fit_diagnostics(result, t, x, a, f=None, fig=None):
     for edge, name in ((lo, "x_gap"), (hi, "x_upper")):
         if np.isfinite(edge):
             ax1.axvline(edge, color="C0", lw=0.8, ls=":")
-            ax1.annotate(name, (edge, 1.0), xycoords=("data", "axes fraction"),
-                         ha="center", va="bottom", fontsize=7, color="C0")
+            ax1.annotate(f" {name}", (edge, 0.02), xycoords=("data", "axes fraction"),
+                         ha="left", va="bottom", fontsize=7, color="C0")
     for name, edge in (("x_upper", "lower_bound"), ("x_gap", "upper_bound")):
         bound = getattr(result.params[name], edge)
         if not result.params[name].identifiable and np.isfinite(bound):

@@ -1,13 +1,21 @@
 """Identification speed and accuracy: time to fit 1e4, 1e5 and 1e6 samples, and the
-parameter errors at each noise level.
+parameter errors at each noise level; a forced record with its measured force; two
+records fitted together; and (``--coverage N``) how often the bootstrap intervals of a
+forced record hold the truth over N noise draws.
 
-    python scripts/bench_identify.py [--boot 100]
+    python scripts/bench_identify.py [--boot 100] [--coverage 200]
 
 Data: the asymmetric case k1 = 9, k2 = 2 N/m, gap from -0.4 to 0.7 m, c = 0.1 N s/m,
 ffmax = 0.3 N, m = 2 kg, simulated by ``sweep.simulate`` at dt = 1e-3 s (so 1e4, 1e5 and
 1e6 samples are 10 s, 100 s and 1000 s of motion kept going by a start far in spring 1
 with light damping), with Gaussian noise of the given fraction of each signal's RMS on
 x and a; v estimated from x.  The point estimate and the intervals are timed apart.
+
+Forced: k1 = 9, k2 = 4 N/m, gap [-0.3, 0.7] m, c = 0.1 N s/m, ffmax = 0.2 N, m = 1 kg,
+driven by 6 cos(3 t) N (at the stiffer spring's linear resonance), 1 % noise on x, a
+and the force.  Joint: the same springs with the gap [-0.3, 3.7] m, one record pushed
+into spring 2 by 4 cos(2.5 t) - 4 N and one into spring 1 by 4 cos(3.5 t) + 2 N (each
+alone leaves a spring undetermined), half the samples each.
 """
 
 from __future__ import annotations
@@ -22,6 +30,9 @@ from bench_simulate import machine
 from sweep import Params, simulate
 
 PARAMS = Params(m=2.0, k1=9.0, k2=2.0, l=1.1, c=0.02, ffmax=0.05)
+FORCED = Params(m=1.0, k1=9.0, k2=4.0, l=1.0, c=0.1, ffmax=0.2)
+WIDE = Params(m=1.0, k1=9.0, k2=4.0, l=4.0, c=0.1, ffmax=0.2)
+FORCED_GAP = -0.3
 GAP = -0.4
 TRUTH = {"k1": 9.0, "k2": 2.0, "l": 1.1, "c": 0.02, "ffmax": 0.05, "x_gap": GAP}
 
@@ -34,9 +45,107 @@ def data(n, level, seed=0):
             a + level * np.sqrt(np.mean(a**2)) * rng.standard_normal(n))
 
 
+def _noisy(signal, rng, level=0.01):
+    return signal + level * np.sqrt(np.mean(signal**2)) * rng.standard_normal(signal.size)
+
+
+def forced_record(p, n, drive, x0=0.0, seed=0):
+    """(t, x, a, f) of n samples at dt = 1e-3 s under drive(t) [N], 1 % noise on each."""
+    t_end = (n - 1) * 1e-3
+    t = np.arange(n) * 1e-3
+    ds = simulate(p, x0 - FORCED_GAP, 0.0, t_end=t_end, dt=1e-3, force=(t, drive(t)))
+    rng = np.random.default_rng(seed)
+    return dict(t=ds.time.values, x=_noisy(ds.x.values + FORCED_GAP, rng),
+                a=_noisy(ds.a.values, rng), f=_noisy(ds.f.values, rng))
+
+
+def _errors(result, truth):
+    out = []
+    for k, true in truth.items():
+        est = result[k]
+        if not est.identifiable:
+            out.append("undetermined")
+            continue
+        e = est.value - true
+        out.append(f"{e / abs(true):+.1e}" if true else f"{e:+.1e}")
+    return out
+
+
+def _timed(fn):
+    t0 = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - t0
+
+
+def forced_table(boot):
+    truth = {"k1": 9.0, "k2": 4.0, "l": 1.0, "c": 0.1, "ffmax": 0.2, "x_gap": FORCED_GAP}
+    print("\n## forced record, measured force (6 cos(3 t) N), 1 % noise on x, a and f\n")
+    print(f"| samples | point estimate | intervals (bootstrap, {boot} refits) | "
+          + " | ".join(f"error {k}" for k in truth) + " |")
+    print("|---" * (3 + len(truth)) + "|")
+    for n in (10_000, 100_000, 1_000_000):
+        rec = forced_record(FORCED, n, lambda t: 6.0 * np.cos(3.0 * t))
+        point, t_point = _timed(lambda: identify.fit(rec["t"], rec["x"], rec["a"],
+                                                     m=1.0, f=rec["f"], intervals="wald"))
+        t_boot = "-"
+        if n <= 100_000:
+            _, t_all = _timed(lambda: identify.fit(rec["t"], rec["x"], rec["a"], m=1.0,
+                                                   f=rec["f"], n_boot=boot))
+            t_boot = f"{t_all - t_point:.2f} s"
+        print(f"| {n:,} | {t_point:.2f} s | {t_boot} | " + " | ".join(_errors(point, truth))
+              + " |")
+
+
+def joint_table(boot):
+    truth = {"k1": 9.0, "k2": 4.0, "l": 4.0, "c": 0.1, "ffmax": 0.2, "x_gap": FORCED_GAP}
+    print("\n## two records fitted together (each reaches one spring), 1 % noise\n")
+    print(f"| samples in all | point estimate | intervals (bootstrap, {boot} refits) | "
+          + " | ".join(f"error {k}" for k in truth) + " |")
+    print("|---" * (3 + len(truth)) + "|")
+    for n in (10_000, 100_000):
+        records = [forced_record(WIDE, n // 2, lambda t: 4.0 * np.cos(2.5 * t) - 4.0),
+                   forced_record(WIDE, n // 2, lambda t: 4.0 * np.cos(3.5 * t) + 2.0,
+                                 x0=2.0, seed=1)]
+        point, t_point = _timed(lambda: identify.fit_records(records, 1.0,
+                                                             intervals="wald"))
+        _, t_all = _timed(lambda: identify.fit_records(records, 1.0, n_boot=boot))
+        print(f"| {n:,} | {t_point:.2f} s | {t_all - t_point:.2f} s | "
+              + " | ".join(_errors(point, truth)) + " |")
+
+
+def coverage_run(draws, boot):
+    truth = {"k1": 9.0, "k2": 4.0, "l": 1.0, "c": 0.1, "ffmax": 0.2, "x_gap": FORCED_GAP,
+             "x_upper": FORCED_GAP + 1.0}
+    print(f"\n## coverage of the 95 % bootstrap intervals: {draws} noise draws of a forced "
+          f"10 s record, {boot} refits each\n")
+    hits = dict.fromkeys(truth, 0)
+    counts = dict.fromkeys(truth, 0)
+    t0 = time.perf_counter()
+    for draw in range(draws):
+        rec = forced_record(FORCED, 10_001, lambda t: 6.0 * np.cos(3.0 * t), seed=draw)
+        result = identify.fit(rec["t"], rec["x"], rec["a"], m=1.0, f=rec["f"], n_boot=boot,
+                              seed=draw)
+        for name, value in truth.items():
+            est = result[name]
+            if est.identifiable:
+                lo, hi = est.ci95
+                hits[name] += lo <= value <= hi
+                counts[name] += 1
+    elapsed = time.perf_counter() - t0
+    print("| parameter | " + " | ".join(truth) + " | pooled |")
+    print("|---" * (len(truth) + 2) + "|")
+    pooled = sum(hits.values()) / max(sum(counts.values()), 1)
+    print("| coverage | " + " | ".join(f"{hits[k] / max(counts[k], 1):.3f}" for k in truth)
+          + f" | {pooled:.3f} |")
+    print(f"\n{draws} draws in {elapsed:.0f} s ({elapsed / draws:.2f} s per fit with "
+          "intervals)")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--boot", type=int, default=100)
+    parser.add_argument("--coverage", type=int, default=0, metavar="N",
+                        help="also run N noise draws of a forced record for coverage")
     args = parser.parse_args(argv)
     print(f"# bench_identify: {machine()}")
     print(f"# truth: {TRUTH}, m = {PARAMS.m} kg; v estimated from x")
@@ -64,6 +173,10 @@ def main(argv=None):
                   + " | ".join(errs) + " |")
     print("\nerrors are relative; intervals are not timed for 1e6 samples (about ten "
           "times the 1e5 figure) nor for noise-free data")
+    forced_table(args.boot)
+    joint_table(args.boot)
+    if args.coverage:
+        coverage_run(args.coverage, args.boot)
 
 
 if __name__ == "__main__":

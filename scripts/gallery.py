@@ -27,6 +27,8 @@ FILES = [
     ("cases.toml", []),
     ("cases.nc", ["sweep map cases.toml -o cases.nc"]),
     ("frf.nc", ["sweep response -o frf.nc"]),
+    ("shaken.nc", ["sweep simulate --f0 6 --omega 3 --k1 9 --k2 4 --c 0.1 --ffmax 0.2 "
+                   "--x0 0 --t-end 30 -o shaken.nc"]),
 ]
 TOML = {
     "grid.toml": "[params]\nffmax = 0.05\n[sweep]\nx0 = {start = 1.5, stop = 5.0, num = 60}\n"
@@ -60,8 +62,12 @@ PICTURES = [
      "sweep plot frf.nc -o resonance.png"),
     ("bifurcation.png", "the bifurcation diagram of the stroboscopic samples, one colour "
      "per clearance", "sweep plot frf.nc --kind bifurcation --along l -o bifurcation.png"),
-    ("fit.png", "a fit's diagnostics: the x-a trajectory with the fitted force law, and "
-     "the residuals", "identify c.nc -o fit.json --plot fit.png --intervals wald"),
+    ("fit.png", "a fit's diagnostics: the restoring force the data show against x with "
+     "the fitted spring law over it, and the residuals",
+     "identify c.nc -o fit.json --plot fit.png --intervals wald"),
+    ("fit-forced.png", "the same for a forced test (the file's force f0 cos(omega t) taken "
+     "off: m a - f - Fd - Ff against x)",
+     "identify shaken.nc -o fit.json --plot fit-forced.png --intervals wald"),
 ]
 
 

@@ -87,10 +87,11 @@ def scales(p, a):
             "f_bias": p.m * np.max(np.abs(a))}
 
 
-def noisy_fit(record, seed, p, **kwargs):
+def noisy_fit(record, draw, p, **kwargs):
+    """The fit of one noise draw of a record (v estimated)."""
     t, x, v, a, f = record
-    return identify.fit(t, noisy(x, seed), noisy(a, seed + 100), None, m=p.m,
-                        f=None if f is None else noisy(f, seed + 200), **kwargs)
+    return identify.fit(t, noisy(x, draw), noisy(a, draw + 100), None, m=p.m,
+                        f=None if f is None else noisy(f, draw + 200), **kwargs)
 
 
 # ----------------------------------------------------------------- forced tests
@@ -285,23 +286,26 @@ def test_the_free_record_that_never_reaches_spring_1():
 
 
 def test_edge_bounds_hold_at_a_flat_turning_point():
-    # the truth right at the farthest x: a record turning there, where hundreds of
-    # samples lie within a noise sd of the peak; 400 noise draws
-    p = Params(m=1.0, k1=4.0, k2=4.0, l=2.0, c=0.0, ffmax=0.2)
-    x = simulate(p, -0.6, 0.0, t_end=8.0, dt=1e-3).x.values
-    edge = float(x.max())  # the tightest edge any record of this motion allows
+    # the truth right at the farthest x: spring 1 begins where this record turns, so
+    # hundreds of samples lie within a noise sd of the edge; 300 noise draws
+    p = Params(m=1.0, k1=4.0, k2=4.0, l=3.0, c=0.0, ffmax=0.2)
+    ds = simulate(p, -0.6, 0.0, t_end=6.0, dt=1e-3)
+    t, x, v, a = ds.time.values, ds.x.values, ds.v.values, ds.a.values
+    edge = float(x.max())
+    assert edge < p.l  # the record itself never leaves the gap upward
     sigma = 0.01 * rms(x)
-    z = edge_allowance(x.size)
     rng = np.random.default_rng(0)
-    misses = 0
-    for _ in range(400):
+    misses = naive = 0
+    for _ in range(300):
         xn = x + sigma * rng.standard_normal(x.size)
-        misses += (xn.max() - z * sigma) > edge
-    assert misses / 400 <= 0.01
+        an = a + 0.01 * rms(a) * rng.standard_normal(x.size)
+        bound = identify.fit(t, xn, an, v, m=p.m, intervals="wald")["x_upper"]
+        misses += bound.lower_bound > edge
+        naive += xn.max() - 3 * sigma > edge
+    assert misses / 300 <= 0.01
     # three sds, the naive allowance, would miss far more often here
-    naive = sum((x + sigma * rng.standard_normal(x.size)).max() - 3 * sigma > edge
-                for _ in range(200))
-    assert naive / 200 > 0.05
+    assert naive / 300 > 0.05
+    assert edge_allowance(x.size) > 3
 
 
 def test_the_reach_rule_on_both_sides_of_its_threshold():
@@ -406,14 +410,15 @@ def test_a_constant_force_the_record_cannot_separate_is_not_reported():
 
 
 # ----------------------------------------------------------------- honest intervals
-def _coverage(records, p, gap, n_draws, n_boot=60, names=None):
+def _coverage(record, p, gap, n_draws, n_boot=60):
+    """Per parameter determined: how often its 95 % interval held the truth, of how
+    many draws."""
     hits, totals = {}, {}
-    for seed in range(n_draws):
-        record = records
-        result = noisy_fit(record, 5000 + seed, p, n_boot=n_boot, seed=seed)
+    for draw in range(n_draws):
+        result = noisy_fit(record, 5000 + draw, p, n_boot=n_boot, seed=draw)
         for name, value in truth(p, gap).items():
             est = result[name]
-            if not est.identifiable or est.fixed or (names and name not in names):
+            if not est.identifiable or est.fixed:
                 continue
             lo, hi = est.ci95
             assert hi > lo and lo <= est.value <= hi, (name, est)
@@ -432,10 +437,15 @@ def test_bootstrap_intervals_are_honest(scene):
         p, gap = WIDE, GAP
         record = unreached_records(t_end=5.0)["spring 1"][2]
     hits, totals = _coverage(record, p, gap, 100)
+    print(scene, {name: f"{hits[name]}/{totals[name]}" for name in totals})
     pooled = sum(hits.values()) / sum(totals.values())
     assert 0.90 <= pooled <= 0.99, (pooled, hits, totals)
+    # the parameters the scene determines (an absent constant force is kept, wrongly,
+    # in a few draws only: model selection's false alarms)
+    assert totals.get("f_bias", 0) <= 5
     for name in totals:
-        assert hits[name] / totals[name] >= 0.85, (name, hits[name], totals[name])
+        if name != "f_bias":
+            assert totals[name] == 100 and hits[name] / totals[name] >= 0.85, name
 
 
 # ----------------------------------------------------------------- the command line
@@ -509,3 +519,15 @@ def test_cli_refuses_a_bad_force_and_disagreeing_masses(tmp_path, harmonic_recor
     assert res.returncode == 2 and "one rig has one mass" in res.stderr
     with pytest.raises(ValueError, match="mismatched lengths"):
         identify.fit(t, x, a, f=f[:-1])
+
+
+def test_output_error_refinement_simulates_the_measured_force(broadband):
+    # the refinement runs sweep under the record's force as samples, linear between them
+    t, x, v, a, f = (s[:10001] for s in broadband["sweep"])
+    xn = noisy(x, 1)
+    result = identify.fit(t, xn, noisy(a, 2), m=RIG.m, f=noisy(f, 3), intervals="wald",
+                          output_error=True)
+    oe = result.output_error
+    assert oe["rms_x"] == pytest.approx(0.01 * rms(x), rel=0.1)  # down to the noise
+    for name in ("k1", "k2", "x_gap", "x_upper"):
+        assert oe[name] == pytest.approx(truth(RIG, GAP)[name], rel=0.02, abs=0.02 * RIG.l)

@@ -63,8 +63,10 @@ def multisine(t, seed=3, band=(0.5, 4.0), n=12, rms=0.6):
     return rms * f / np.sqrt(np.mean(f**2))
 
 
-#: (params, x0, v0): a sticking gap case and a case reaching both springs.
+#: (params, x0, v0): the paper's case A (undamped, no friction: v a quadratic between
+#: samples in the gap), a sticking gap case and a case reaching both springs.
 RUNS = {
+    "undamped, no friction": (Params(), 0.3, 0.0),
     "sticks in the gap": (Params(m=1.0, k1=4.0, k2=3.0, l=1.0, c=0.05, ffmax=0.4), 0.4, 0.0),
     "both springs": (Params(m=1.5, k1=9.0, k2=2.0, l=0.6, c=0.1, ffmax=0.05), 1.5, 0.0),
 }
@@ -88,7 +90,7 @@ def test_runs_under_a_sampled_force_match_scipy_with_restarts(name):
     kinds = {"cross_l_up": "cross", "cross_l_down": "cross", "cross_0_up": "cross",
              "cross_0_down": "cross"}
     assert [kinds.get(k, k) for _, k in ours] == [k for _, k, _ in events]
-    assert any(k == "release" for _, k, _ in events) or name == "both springs"
+    assert any(k == "release" for _, k, _ in events) or name != "sticks in the gap"
     np.testing.assert_allclose([t for t, _ in ours], [t for t, _, _ in events], atol=1e-9)
     assert ds.event_x.values[-1] == pytest.approx(x_end, abs=1e-9)
     assert ds.event_v.values[-1] == pytest.approx(v_end, abs=1e-9)

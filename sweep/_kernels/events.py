@@ -169,6 +169,10 @@ def search_step(r):
     pi / 4 over the fastest rate of the forcing (omega), the spring (sqrt(k/m)) and the
     damping (c/m)."""
     rate = max(r.omega, math.sqrt(r.w2), 2.0 * r.g)
+    if rate == 0.0:
+        # a force ramp in an undamped gap: v is a quadratic in t, whose zeros the
+        # sign-change and minimum tests of one interval find
+        return math.inf
     return 0.25 * math.pi / rate
 
 
