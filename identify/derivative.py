@@ -21,6 +21,9 @@ NOISE_FRACTION = 4e-3
 #: samples the fit excludes around each turning point (half a window on either side)
 #: leave most of a short visit to a stiff spring.
 TURN_FRACTION = 1.0 / 8.0
+#: Sign changes of v count as velocity zeros only between samples faster than this
+#: fraction of the record's high speeds (its 99th percentile of |v|).
+TURN_SPEED = 0.05
 #: White noise of variance s^2 gives a fourth difference of variance 70 s^2.
 _D4 = math.sqrt(70.0)
 
@@ -39,8 +42,7 @@ class VelocityEstimate:
         return (f"v estimated from x by a Savitzky-Golay differentiator (order {POLYORDER}, "
                 f"window {self.window} samples), chosen so that its noise, "
                 f"{self.noise_v:.3g} m/s from the estimated noise of x "
-                f"({self.noise_x:.3g} m), is at most {NOISE_FRACTION:.1%} of the rms velocity "
-                f"of the moving samples, and "
+                f"({self.noise_x:.3g} m), is at most {NOISE_FRACTION:.1%} of rms(v), and "
                 f"the window at most {TURN_FRACTION:.3g} of the median time between "
                 "velocity zeros")
 
@@ -72,27 +74,32 @@ def savgol(x: np.ndarray, window: int, deriv: int, dt: float) -> np.ndarray:
 
 
 def choose_window(x: np.ndarray, dt: float, sigma: float) -> int:
-    """Smallest window whose noise in v is at most NOISE_FRACTION of rms(v)."""
+    """Smallest window whose noise in v is at most NOISE_FRACTION of rms(v), capped at
+    TURN_FRACTION of the median time between velocity zeros (with fewer than three
+    zeros, of the time the mass is moving per zero, plus one)."""
     largest = min(MAX_WINDOW, len(x) - (1 - len(x) % 2))
     window = MIN_WINDOW
     if sigma > 0.0:
-        rough_window = min(largest, 51) | 1
-        rough = savgol(x, rough_window, 1, dt)
-        # rms(v) of the motion: samples at rest (a long stick) do not lower the target
-        moving = np.abs(rough) > 3.0 * sigma * derivative_gain(rough_window, dt)
-        rough = rough[moving] if moving.sum() >= MIN_WINDOW else rough
+        rough = savgol(x, min(largest, 51) | 1, 1, dt)
         target = NOISE_FRACTION * float(np.sqrt(np.mean(rough * rough)))
         while window < largest and sigma * derivative_gain(window, dt) > target:
             window = min(largest, int(window * 1.25) | 1)
         v = savgol(x, window, 1, dt)
         # velocity zeros with hysteresis: only sign changes between samples clearly away
-        # from zero count (noise during a stick phase must not)
-        clear = np.flatnonzero(np.abs(v) > 3.0 * sigma * derivative_gain(window, dt))
+        # from zero count (noise during a stick phase, or a slow creep, must not)
+        speed = np.abs(v)
+        floor = max(3.0 * sigma * derivative_gain(window, dt),
+                    TURN_SPEED * float(np.quantile(speed, 0.99)))
+        clear = np.flatnonzero(speed > floor)
         signs = np.sign(v[clear])
         turns = clear[1:][np.diff(signs) != 0]
         if turns.size >= 3:
             cap = int(TURN_FRACTION * np.median(np.diff(turns))) | 1
-            window = min(window, max(cap, MIN_WINDOW))
+        else:
+            # a short motion (a crossing or two, then a long stick): the window must
+            # still be short against the motion, not against the whole record
+            cap = int(TURN_FRACTION * clear.size / (turns.size + 1)) | 1
+        window = min(window, max(cap, MIN_WINDOW))
     return max(POLYORDER + 2 | 1, min(window, largest))
 
 

@@ -58,9 +58,13 @@ class Design:
         Their global columns (``global_columns``).
     y : array
         The left-hand side [N].
+    correlation : int
+        Samples over which the residuals are correlated (the velocity filter's window;
+        1 when v is given).
     """
 
-    def __init__(self, x, g, y):
+    def __init__(self, x, g, y, correlation: int = 1):
+        self.correlation = int(correlation)
         self.shift = float(np.median(x))  # centred x keeps the prefix sums precise
         order = np.argsort(x, kind="stable")
         xs = np.ascontiguousarray(x[order] - self.shift)

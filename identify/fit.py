@@ -123,7 +123,8 @@ class Problem:
         return global_columns(self.stacked("v"), self.stacked("a") if self.fit_m else None)
 
     def design(self) -> Design:
-        return Design(self.stacked("x"), self.columns(), self.lhs())
+        return Design(self.stacked("x"), self.columns(), self.lhs(),
+                      max(r.window for r in self.records))
 
     @property
     def n_used(self) -> int:

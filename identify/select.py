@@ -128,9 +128,16 @@ def spring_force_rss(design: Design, variant: Variant, spring: int) -> tuple[flo
 
 def spring_resolved(design: Design, variant: Variant, spring: int) -> bool:
     """The reach rule: at least MIN_REGION_SAMPLES samples inside the spring, whose
-    force there is resolved at REACH_SNR times the residual noise."""
+    force there is resolved at REACH_SNR times the residual noise.
+
+    With v estimated by a filter of w samples the residuals are correlated over about
+    w samples, so a sum over the spring's samples holds about w times fewer independent
+    errors than samples: the noise it is held against is sqrt(w) times the noise per
+    sample (``design.correlation`` = w; 1 when v is given).
+    """
     rss, count = spring_force_rss(design, variant, spring)
-    return count >= MIN_REGION_SAMPLES and rss >= REACH_SNR * noise_of(variant, design)
+    noise = noise_of(variant, design) * math.sqrt(design.correlation)
+    return count >= MIN_REGION_SAMPLES and rss >= REACH_SNR * noise
 
 
 def admissible(design: Design, variant: Variant) -> bool:

@@ -267,6 +267,7 @@ def test_a_spring_not_reached_with_noise(unreached, case):
 
 def test_the_free_record_that_never_reaches_spring_1():
     # at rest at -1.05 m: the mass crosses the gap once and sticks, x within [-1.05, 2.11]
+    # (six seconds of motion, then 24 s at rest)
     p, gap = Params(m=1.5, k1=4.0, k2=3.0, l=3.0, c=0.08, ffmax=0.25), -0.25
     ds = simulate(p, -1.05 - gap, 0.0, t_end=30.0, dt=1e-3)
     t, x, v, a = ds.time.values, ds.x.values + gap, ds.v.values, ds.a.values
@@ -282,7 +283,10 @@ def test_the_free_record_that_never_reaches_spring_1():
         xn = x + 0.01 * rms(x) * rng.standard_normal(x.size)
         an = a + 0.01 * rms(a) * rng.standard_normal(a.size)
         result = identify.fit(t, xn, an, m=p.m, intervals="wald")
-        check_verdict(result, "spring 1", p, gap)
+        determined = check_verdict(result, "spring 1", p, gap)
+        check(result, truth(p, gap), scales(p, a),
+              TOL_NOISY | {"x_gap": 0.02, "x_upper": 0.02, "l": 0.02},
+              [n for n in determined if n != "f_bias"])
 
 
 def test_edge_bounds_hold_at_a_flat_turning_point():
