@@ -439,7 +439,8 @@ def _fill_estimates(result, values, names, cov, best, problem):
         verdict = "supported" if sel["supported"] else "not supported"
         delta = sel["delta_bic"]
         why = (f"BIC without it {'higher' if delta > 0 else 'lower'} by {abs(delta):.3g}"
-               + (", but what it explains is below the data's rounding level"
+               + ((", but " + sel["why_not"]) if "why_not" in sel else
+                  ", but what it explains is below the data's rounding level"
                   if delta > 0 and not sel["supported"] else ""))
         result.notes.append(f"{labels[name]} is {verdict} by the data ({why})"
                             + ("" if sel["supported"] else f": {name} is not needed"))
@@ -509,13 +510,16 @@ def predict_acceleration(x, v, m, coef, lo, hi, f=0.0):
 
 
 def _check_mass_against_data(result, problem, best):
-    """With a measured force the data say what m is: compare the given one."""
+    """With a measured force the data say what m is: compare the given one (a linear
+    least squares at the fitted edges, with m as one more column)."""
     check = Problem(problem.records, problem.m, True)
-    variant = fit_variant(check.design(), Variant(best.springs, best.terms, True),
-                          _candidates(check), start=(best.lo, best.hi))
-    names, p, J, r = joint_refine(check, variant)
-    cov = np.linalg.pinv(J.T @ J) * (float(r @ r) / max(check.n_used - len(p), 1))
-    est = _wald(p[names.index("m")], _std(cov, names, "m"), "m")
+    allowed = list(best.allowed) + [True]
+    phi = regressors(check.stacked("x"), check.columns(), best.lo, best.hi)[:, allowed]
+    y = check.lhs()
+    theta, *_ = np.linalg.lstsq(phi, y, rcond=None)
+    r = phi @ theta - y
+    cov = np.linalg.pinv(phi.T @ phi) * (float(r @ r) / max(len(y) - phi.shape[1], 1))
+    est = _wald(float(theta[-1]), math.sqrt(max(cov[-1, -1], 0.0)), "m")
     lo, hi = est.ci95
     # the Wald interval alone is too narrow when v is estimated: a disagreement must
     # also be one that matters

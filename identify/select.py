@@ -191,8 +191,16 @@ def select(design: Design, candidates: np.ndarray, x, v, fit_m: bool = False):
     if why_not is None:
         unbiased, biased = pair(best.terms, (True, True, True))
         delta, kept = gain(unbiased, biased)
-        support["f_bias"] = {"supported": kept, "delta_bic": float(delta)}
-        best = biased if kept and admissible(design, biased) else unbiased
+        # the biased fit may trade the bias against the edges (a gap closed up): it
+        # must still slide in its own gap to be separable
+        traded = bias_separable(x, v, biased)
+        support["f_bias"] = {"supported": False, "delta_bic": float(delta)}
+        if kept and (traded or not admissible(design, biased)):
+            kept = False
+            support["f_bias"]["why_not"] = ("the fit with it moves the edges until "
+                                            + (traded or "a spring is not resolved"))
+        support["f_bias"]["supported"] = kept
+        best = biased if kept else unbiased
     else:
         support["f_bias"] = {"supported": False, "delta_bic": math.nan, "reason": why_not}
     terms = list(best.terms)
