@@ -4,6 +4,11 @@ then the forced frequency response (``--response-only`` runs only that part).
 
     python scripts/bench_sweep.py [--cases 10000] [--scipy-sample 300] [--figure PATH]
                                   [--response-only] [--response-figure PATH]
+                                  [--kernel-only] [--scaling-only]
+
+``--kernel-only``: the sweep kernel alone against ``sweep.run`` (a zip table and a
+product grid) and against a reduced kernel that keeps only periods and amplitudes, on
+100 000 damped cases with friction, on 1 and 2 threads.
 
 Frequency response: 200 frequencies swept up and down for 10 clearances l in [0, 1] m
 (k1 = k2 = 4 N/m, c = 0.2 N s/m, ffmax = 0.1 N, f0 = 1 N, omega in [0.5, 4] rad/s), each
@@ -117,6 +122,139 @@ print(json.dumps({"cases": cases, "wall": wall,
 """
 
 
+_KERNEL_CHILD = """
+import json, math, sys, time
+import numba
+import numpy as np
+from numba import njit, prange
+from sweep import Params, run
+from sweep._names import CASE_COLUMNS, PER_CYCLE, RUN_SUMMARY
+from sweep._kernels.drive import LOG_DIR, LOG_KIND, LOG_T, LOG_X, run as drive
+from sweep._kernels.events import EXACT, event_bound, is_turning_point
+from sweep._kernels.grid import run_cases
+from sweep._kernels.record import V0, X0, model_of
+from sweep._kernels.sampled import no_force
+from sweep.common import check_time_grid
+
+threads, n, max_cycles = int(sys.argv[1]), int(sys.argv[2]), 64
+numba.set_num_threads(threads)
+rng = np.random.default_rng(0)
+axes = {"c": rng.uniform(0.05, 0.5, n), "ffmax": rng.uniform(0.0, 0.5, n),
+        "x0": rng.uniform(1.5, 5.0, n)}
+fixed = dict(m=1.0, k1=4.0, k2=4.0, l=1.0, c=0.0, ffmax=0.0, f0=0.0, omega=0.0, x0=0.0,
+             v0=0.0)
+table = np.empty((n, len(CASE_COLUMNS)))
+for j, name in enumerate(CASE_COLUMNS):
+    table[:, j] = axes.get(name, fixed[name])
+grid = check_time_grid(Params(), 30.0, 1e-3, "exact")
+
+
+@njit(parallel=True)
+def reduced(cases, grid, max_cycles, periods, amplitudes):
+    # the same event-to-event driver, keeping only each cycle's period and amplitude
+    empty = np.empty(0)
+    none = no_force()
+    for i in prange(cases.shape[0]):
+        model = model_of(cases[i])
+        log, n_ev, _, _, _, _ = drive(EXACT, model, cases[i, X0], cases[i, V0], grid,
+                                      (empty, empty, empty),
+                                      (event_bound(model, grid.t_end), max_cycles), none)
+        k, t_max, x_min = 0, math.nan, math.nan
+        for e in range(n_ev):
+            kind = int(log[LOG_KIND, e])
+            if not is_turning_point(kind):
+                continue
+            if log[LOG_DIR, e] > 0.0:
+                if not math.isnan(t_max) and k < max_cycles:
+                    periods[i, k] = log[LOG_T, e] - t_max
+                    amplitudes[i, k] = 0.5 * (log[LOG_X, e] - x_min)
+                    k += 1
+                t_max = log[LOG_T, e]
+            else:
+                x_min = log[LOG_X, e]
+
+
+def best_of(fn, repeats=3):
+    walls = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        walls.append(time.perf_counter() - t0)
+    return sorted(walls)[len(walls) // 2]
+
+
+# the kernels run on blocks of BLOCK cases into reused buffers, as sweep.run does (one
+# buffer for all cases would time page faults, not the kernel)
+BLOCK = 4096
+per_cycle = np.empty((len(PER_CYCLE), BLOCK, max_cycles))
+summary = np.empty((len(RUN_SUMMARY), BLOCK))
+periods = np.full((BLOCK, max_cycles), np.nan)
+amplitudes = np.full((BLOCK, max_cycles), np.nan)
+
+
+def kernel(cases):
+    for i in range(0, len(cases), BLOCK):
+        block = cases[i:i + BLOCK]
+        run_cases(block, grid, EXACT, max_cycles, per_cycle[:, :len(block)],
+                  summary[:, :len(block)])
+
+
+def reduced_kernel(cases):
+    for i in range(0, len(cases), BLOCK):
+        block = cases[i:i + BLOCK]
+        reduced(block, grid, max_cycles, periods[:len(block)], amplitudes[:len(block)])
+
+
+side = int(round(n ** 0.5))
+grid_axes = {"c": np.linspace(0.05, 0.5, side), "x0": np.linspace(1.5, 5.0, side)}
+grid_table = np.empty((side * side, len(CASE_COLUMNS)))
+cc, xx = np.meshgrid(grid_axes["c"], grid_axes["x0"], indexing="ij")
+for j, name in enumerate(CASE_COLUMNS):
+    grid_table[:, j] = {"c": cc.ravel(), "x0": xx.ravel()}.get(name, fixed[name])
+grid_table[:, CASE_COLUMNS.index("ffmax")] = 0.2
+kernel(table[:64])
+reduced_kernel(table[:64])
+run({k: v[:64] for k, v in axes.items()}, mode="zip", max_cycles=max_cycles,
+    threads=threads)
+run({"c": [0.1], "x0": [2.0]}, {"ffmax": 0.2}, max_cycles=max_cycles, threads=threads)
+out = {
+    "kernel": best_of(lambda: kernel(table)),
+    "reduced": best_of(lambda: reduced_kernel(table)),
+    "zip": best_of(lambda: run(axes, mode="zip", max_cycles=max_cycles, threads=threads)),
+    "kernel_grid": best_of(lambda: kernel(grid_table)) * n / (side * side),
+    "grid": best_of(lambda: run(grid_axes, {"ffmax": 0.2}, max_cycles=max_cycles,
+                                threads=threads)) * n / (side * side),
+}
+print(json.dumps(out))
+"""
+
+
+def kernel_table(n=100_000):
+    """The sweep kernel alone, a reduced kernel keeping only periods and amplitudes, and
+    sweep.run on a zip table and on a product grid (c x x0, ffmax = 0.2, about as many
+    cases; its kernel timed on its own cases), on 1 and 2 threads (rates in cases/s)."""
+    print(f"\n## the kernel and the Python layer: {n:,} damped cases with friction (k1 = k2 "
+          "= 4, l = 1, c in [0.05, 0.5], ffmax in [0, 0.5], x0 in [1.5, 5], t_end = 30 s, "
+          "max_cycles = 64); medians of 3\n")
+    print("| threads | reduced kernel | kernel | sweep.run, zip | kernel, grid | "
+          "sweep.run, grid | kernel / reduced | run / kernel, zip | run / kernel, grid |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    rates = {}
+    for threads in (1, 2):
+        out = subprocess.run([sys.executable, "-c", _KERNEL_CHILD, str(threads), str(n)],
+                             capture_output=True, text=True, check=True, cwd=ROOT)
+        walls = json.loads(out.stdout.strip().splitlines()[-1])
+        rate = {k: n / w for k, w in walls.items()}
+        rates[threads] = rate
+        print(f"| {threads} | {rate['reduced']:,.0f} | {rate['kernel']:,.0f} | "
+              f"{rate['zip']:,.0f} | {rate['kernel_grid']:,.0f} | {rate['grid']:,.0f} | "
+              f"{rate['kernel'] / rate['reduced']:.3f} | {rate['zip'] / rate['kernel']:.3f} | "
+              f"{rate['grid'] / rate['kernel_grid']:.3f} |", flush=True)
+    print(f"\ntwo threads / one: kernel {rates[2]['kernel'] / rates[1]['kernel']:.2f}, "
+          f"reduced {rates[2]['reduced'] / rates[1]['reduced']:.2f}, sweep.run zip "
+          f"{rates[2]['zip'] / rates[1]['zip']:.2f}")
+
+
 def scaling(figure):
     """Wall time and peak memory against the number of cases, in memory and streamed."""
     rows = []
@@ -173,16 +311,22 @@ def main(argv=None):
     parser.add_argument("--scaling-only", action="store_true",
                         help="only the table of time and memory against cases")
     parser.add_argument("--scaling-figure", default=str(ROOT / "docs" / "bench-scaling.png"))
+    parser.add_argument("--kernel-only", action="store_true",
+                        help="only the kernel against sweep.run and a reduced kernel")
     parser.add_argument("--response-figure",
                         default=str(ROOT / "docs" / "bench-response.png"))
     args = parser.parse_args(argv)
     print(f"# bench_sweep: {machine()}")
+    if args.kernel_only:
+        kernel_table()
+        return
     if args.scaling_only:
         print("\n| mode | where | cases | wall | cases/s | peak RSS |\n|---|---|---|---|---|---|")
         scaling(args.scaling_figure)
         return
     if not args.response_only:
         free_vibration(args)
+        kernel_table()
     response(args)
 
 
