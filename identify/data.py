@@ -151,11 +151,20 @@ def _load_netcdf(path, time, x, a, v, f):
         t = _seconds(ds[time_name])
         force, notes, harmonic = None, (), None
         f_name = "f" if f is None else f
+        f0 = float(ds.attrs.get("f0", 0.0))
         if f_name in ds.variables:
             force = ds[f_name].values
             notes = (f"{path.name}: force from its variable {f_name!r}",)
-        elif float(ds.attrs.get("f0", 0.0)) > 0.0:
-            f0, omega = float(ds.attrs["f0"]), float(ds.attrs.get("omega", 0.0))
+            if f0 > 0.0:
+                stated = f0 * np.cos(float(ds.attrs.get("omega", 0.0)) * t)
+                off = float(np.max(np.abs(np.asarray(force, float) - stated)))
+                if not off <= 1e-9 * f0:
+                    raise ValueError(f"{str(path)!r} states harmonic forcing (attributes f0 ="
+                                     f" {f0:g} N, omega = {ds.attrs.get('omega')}) but its "
+                                     f"force {f_name!r} differs from f0 cos(omega t) by up to"
+                                     f" {off:.3g} N: which force acted is unclear")
+        elif f0 > 0.0:
+            omega = float(ds.attrs.get("omega", 0.0))
             force, harmonic = f0 * np.cos(omega * t), (f0, omega)
             notes = (f"{path.name} was forced (its attributes f0 = {f0:g} N, omega = "
                      f"{omega:g} rad/s): fitted with its force f0 cos(omega t)",)

@@ -535,3 +535,26 @@ def test_output_error_refinement_simulates_the_measured_force(broadband):
     assert oe["rms_x"] == pytest.approx(0.01 * rms(x), rel=0.1)  # down to the noise
     for name in ("k1", "k2", "x_gap", "x_upper"):
         assert oe[name] == pytest.approx(truth(RIG, GAP)[name], rel=0.02, abs=0.02 * RIG.l)
+
+
+def test_a_file_whose_force_disagrees_with_its_forcing_attributes_is_refused(tmp_path):
+    from sweep.io import open_file
+
+    sim = tmp_path / "forced.nc"
+    from sweep.cli import main as sweep_main
+
+    assert sweep_main(["simulate", "--f0", "1", "--omega", "1.7", "--x0", "0", "--t-end",
+                       "5", "-o", str(sim)]) == 0
+    with open_file(sim) as ds:
+        ds = ds.load()
+    ds["f"] = ("time", 1.2 * np.cos(1.7 * ds.time.values), {"units": "N"})
+    bad = tmp_path / "bad.nc"
+    ds.to_netcdf(bad)
+    res = run_cli(str(bad), "-o", str(tmp_path / "fit.json"), "--intervals", "wald")
+    assert res.returncode == 2 and "states harmonic forcing" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
+    ds["f"] = ("time", np.cos(1.7 * ds.time.values), {"units": "N"})
+    good = tmp_path / "good.nc"
+    ds.to_netcdf(good)
+    res = run_cli(str(good), "-o", str(tmp_path / "fit.json"), "--intervals", "wald")
+    assert res.returncode == 0, res.stderr
