@@ -16,8 +16,11 @@ from .fit import DEFAULT_BOOT, INTERVALS, fit_records
 
 def _build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="identify",
-                description="Fit k1, k2, l, c, ffmax and the gap's position to measured or "
-                            "simulated x-a data (CSV with a header row, or netCDF).")
+                description="Fit k1, k2, l, c, ffmax, the gap's two edges and a constant "
+                            "force (and, with a measured force, the mass) to measured or "
+                            "simulated x-a data (CSV with a header row, or netCDF), free or "
+                            "forced, one record or several of one rig.  What the data cannot "
+                            "determine is reported undetermined, with the reason and bounds.")
     p.add_argument("--version", action="version", version=f"%(prog)s {__version__} (gapvib)")
     p.add_argument("data", metavar="DATA", nargs="+",
                    help="CSV (columns t,x,a[,v][,f]) or netCDF files; several records of "
@@ -48,7 +51,8 @@ def _build_parser() -> argparse.ArgumentParser:
     p.add_argument("--output-error", action="store_true",
                    help="also refine by output error (simulate and match x(t))")
     p.add_argument("--plot", metavar="FIT.png",
-                   help="write the x-a trajectory with the fitted force law and residuals")
+                   help="write the restoring force against x with the fitted spring law, and "
+                        "the residuals (the first record)")
     return p
 
 
