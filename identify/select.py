@@ -168,7 +168,6 @@ def select(design: Design, candidates: np.ndarray, x, v, fit_m: bool = False):
         if admissible(design, var):
             fitted.append(var)
     best = min(fitted, key=lambda var: var.bic(floor))
-    start = (best.lo, best.hi)
 
     def refit(terms, start_from=best):
         return fit_variant(design, best.with_terms(terms), candidates,
