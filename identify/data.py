@@ -13,6 +13,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sweep.tables import read_csv
+
 #: File endings read as netCDF (anything else as CSV).
 NETCDF_SUFFIXES = (".nc", ".nc4", ".netcdf", ".cdf")
 #: Relative spread of the time steps above which sampling counts as non-uniform.
@@ -103,15 +105,7 @@ def load(path: str | Path, *, time: str = "t", x: str = "x", a: str = "a",
 
 
 def _load_csv(path, time, x, a, v, f_col):
-    try:
-        with path.open(newline="") as f:
-            header = [h.strip() for h in f.readline().strip().split(",")]
-            table = np.loadtxt(f, delimiter=",", ndmin=2)
-    except (OSError, UnicodeDecodeError) as err:
-        raise ValueError(f"cannot read {str(path)!r} as CSV: {err}") from None
-    except ValueError as err:
-        raise ValueError(f"{str(path)!r} has a value that is not a number or a short row "
-                         f"({err})") from None
+    header, table = read_csv(path)
     wanted = {"time": time, "x": x, "a": a} | ({} if f_col is None else {"f": f_col})
     missing = [col for col in wanted.values() if col not in header]
     if missing:

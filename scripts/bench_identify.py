@@ -77,12 +77,17 @@ def _timed(fn):
     return out, time.perf_counter() - t0
 
 
-def forced_table(boot):
-    truth = {"k1": 9.0, "k2": 4.0, "l": 1.0, "c": 0.1, "ffmax": 0.2, "x_gap": FORCED_GAP}
-    print("\n## forced record, measured force (6 cos(3 t) N), 1 % noise on x, a and f\n")
-    print(f"| samples | point estimate | intervals (bootstrap, {boot} refits) | "
+def _table_head(title, samples, boot, truth):
+    print(f"\n## {title}\n")
+    print(f"| {samples} | point estimate | intervals (bootstrap, {boot} refits) | "
           + " | ".join(f"error {k}" for k in truth) + " |")
     print("|---" * (3 + len(truth)) + "|")
+
+
+def forced_table(boot):
+    truth = {"k1": 9.0, "k2": 4.0, "l": 1.0, "c": 0.1, "ffmax": 0.2, "x_gap": FORCED_GAP}
+    _table_head("forced record, measured force (6 cos(3 t) N), 1 % noise on x, a and f",
+                "samples", boot, truth)
     for n in (10_000, 100_000, 1_000_000):
         rec = forced_record(FORCED, n, lambda t: 6.0 * np.cos(3.0 * t))
         point, t_point = _timed(lambda: identify.fit(rec["t"], rec["x"], rec["a"],
@@ -98,10 +103,8 @@ def forced_table(boot):
 
 def joint_table(boot):
     truth = {"k1": 9.0, "k2": 4.0, "l": 4.0, "c": 0.1, "ffmax": 0.2, "x_gap": FORCED_GAP}
-    print("\n## two records fitted together (each reaches one spring), 1 % noise\n")
-    print(f"| samples in all | point estimate | intervals (bootstrap, {boot} refits) | "
-          + " | ".join(f"error {k}" for k in truth) + " |")
-    print("|---" * (3 + len(truth)) + "|")
+    _table_head("two records fitted together (each reaches one spring), 1 % noise",
+                "samples in all", boot, truth)
     for n in (10_000, 100_000):
         records = [forced_record(WIDE, n // 2, lambda t: 4.0 * np.cos(2.5 * t) - 4.0),
                    forced_record(WIDE, n // 2, lambda t: 4.0 * np.cos(3.5 * t) + 2.0,

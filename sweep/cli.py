@@ -200,7 +200,7 @@ def _simulate(args: argparse.Namespace) -> None:
     params = Params(**{name: getattr(args, name) for name in PARAMETERS})
     force = None
     if args.force is not None:
-        from .io import read_force
+        from .tables import read_force
 
         force = read_force(args.force)
     if args.steady_state:

@@ -10,7 +10,6 @@ import sys
 import tempfile
 from pathlib import Path
 
-import numpy as np
 import xarray as xr
 
 from ._names import DISTRIBUTION, FILE_KINDS
@@ -124,27 +123,3 @@ def read_netcdf(path: str | os.PathLike) -> xr.Dataset:
         )
     return ds
 
-
-def read_force(path) -> tuple[np.ndarray, np.ndarray]:
-    """A sampled force from a CSV file with a header row and columns t [s] and f [N]:
-    (t, f), or ValueError naming the problem (``simulation.check_force`` checks the
-    values)."""
-    path = Path(path)
-    if not path.is_file():
-        raise ValueError(f"no such force file: {str(path)!r}")
-    try:
-        with path.open(newline="") as handle:
-            header = [h.strip() for h in handle.readline().strip().split(",")]
-            table = np.loadtxt(handle, delimiter=",", ndmin=2)
-    except (OSError, UnicodeDecodeError) as err:
-        raise ValueError(f"cannot read {str(path)!r} as CSV: {err}") from None
-    except ValueError as err:
-        raise ValueError(f"{str(path)!r} has a value that is not a number or a short row "
-                         f"({err})") from None
-    for name in ("t", "f"):
-        if name not in header:
-            raise ValueError(f"{str(path)!r} has no column {name!r} (columns: "
-                             f"{', '.join(header)}): a force file has columns t [s], f [N]")
-    if table.size == 0 or table.shape[1] != len(header):
-        raise ValueError(f"{str(path)!r} has no rows, or rows that do not match its header")
-    return table[:, header.index("t")], table[:, header.index("f")]
