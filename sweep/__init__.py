@@ -3,7 +3,8 @@
 Public API: :class:`Params`, :func:`simulate` (one run), :func:`run` (a sweep),
 :func:`period_map` (amplitude-period map of a sweep), :func:`steady_state` (a forced
 run to its periodic steady state), :func:`frequency_response` (forced steady states,
-omega swept up and down), :data:`METHODS` (the steppers), and ``sweep.plot``
+omega swept up and down), :func:`periodic_orbit` (a forced periodic orbit by shooting,
+with its Floquet multipliers), :data:`METHODS` (the steppers), and ``sweep.plot``
 (pictures from Datasets).
 
 Each name is imported on first use, so that ``import sweep`` (and the ``sweep``
@@ -19,7 +20,7 @@ from ._version import __version__
 _EXPORTS = {
     "METHODS": "common", "Params": "model", "frequency_response": "response",
     "period_map": "maps", "run": "grid", "simulate": "simulation",
-    "steady_state": "response", "plot": None,
+    "steady_state": "response", "periodic_orbit": "orbits", "plot": None,
 }
 
 __all__ = ["__version__", *_EXPORTS]

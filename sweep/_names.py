@@ -100,6 +100,24 @@ STEADY_OUTPUTS: dict[str, tuple[str, str]] = {
     "periods_run": ("1", "forcing periods run at this step (transient included)"),
 }
 
+#: A periodic orbit found by shooting, beyond the steady-state outputs: name -> (units,
+#: long name).
+ORBIT_OUTPUTS: dict[str, tuple[str, str]] = {
+    "orbit_x0": ("m", "x of the periodic orbit at forcing phase 0"),
+    "orbit_v0": ("m/s", "v of the periodic orbit at forcing phase 0"),
+    "multiplier_real": ("1", "Floquet multiplier, real part (largest modulus first)"),
+    "multiplier_imag": ("1", "Floquet multiplier, imaginary part"),
+    "stable": ("1", "1 when every multiplier is inside the unit circle (a family's "
+                    "multiplier 1 aside)"),
+    "family": ("1", "1 when the orbit never touches a spring: shifted in x it stays an "
+                    "orbit"),
+    "family_shift_min": ("m", "most negative shift in x of a family orbit that stays one"),
+    "family_shift_max": ("m", "most positive shift in x of a family orbit that stays one"),
+    "newton_iterations": ("1", "Newton iterations on the stroboscopic map"),
+    "newton_residual": ("1", "|P(z) - z| at the solution over the amplitude (v over "
+                             "omega)"),
+}
+
 #: Identified quantities, in the order a fit reports them: name -> units.
 IDENTIFIED: dict[str, str] = {
     "k1": PARAMETERS["k1"][0], "k2": PARAMETERS["k2"][0], "l": PARAMETERS["l"][0],
@@ -122,12 +140,14 @@ INDEX_DIMS: dict[str, str] = {
     "event": "event index",
     "case": "case",
     "strobe": "stroboscopic sample index",
+    "multiplier": "Floquet multiplier index (largest modulus first)",
 }
 
 
 def attrs(name: str) -> dict[str, str]:
     """CF attributes ``units`` and ``long_name`` of a named quantity."""
-    for table in (INPUTS, HISTORY, FORCE_HISTORY, PER_CYCLE, RUN_SUMMARY, STEADY_OUTPUTS):
+    for table in (INPUTS, HISTORY, FORCE_HISTORY, PER_CYCLE, RUN_SUMMARY, STEADY_OUTPUTS,
+                  ORBIT_OUTPUTS):
         if name in table:
             unit, long_name = table[name]
             return {"units": unit, "long_name": long_name}
@@ -161,3 +181,5 @@ RESPONSE_START = {"x0": 0.0, "v0": 0.0}
 #: Defaults of the ``[run]`` keys of a frequency response.
 RESPONSE_DEFAULTS = {"transient": 20, "tolerance": 1e-8, "max_periods": 2000,
                      "max_order": 8, "poincare": 32}
+#: Defaults of a periodic orbit by shooting (``sweep.periodic_orbit``).
+ORBIT_DEFAULTS = {"tolerance": 1e-12, "max_iterations": 100, "warm_up": 30}

@@ -204,6 +204,18 @@ def steady_state(params: Params, x0: float = 0.0, v0: float = 0.0, *, dt: float 
     x, v, found = _steady_state(model_record(params), x0, v0,
                                 (transient, max_periods, tolerance, max_order), out, strobe)
     periods = int(out[PERIOD_RATIO]) if found else max_order
+    ds = steady_dataset(params, x, v, periods, out, strobe, dt)
+    ds.attrs.update(steady_found=int(found), steady_x0=x0, steady_v0=v0,
+                    transient=transient, tolerance=tolerance, max_periods=max_periods,
+                    max_order=max_order)
+    return ds
+
+
+def steady_dataset(params: Params, x: float, v: float, periods: int, out: np.ndarray,
+                   strobe: np.ndarray, dt: float) -> xr.Dataset:
+    """The layout of a steady state: ``periods`` forcing periods simulated from (x [m],
+    v [m/s]) at phase 0, with the outputs ``out`` (``STEADY_OUTPUTS`` order) as
+    ``steady_*`` and the stroboscopic points ``strobe`` (2, n) on ``strobe``."""
     ds = simulate(params, x, v, t_end=periods * 2 * np.pi / params.omega, dt=dt)
     for j, (name, (unit, long_name)) in enumerate(STEADY_OUTPUTS.items()):
         ds[f"steady_{name}"] = ((), out[j], {"units": unit, "long_name": long_name})
@@ -211,12 +223,9 @@ def steady_state(params: Params, x0: float = 0.0, v0: float = 0.0, *, dt: float 
         "units": "m", "long_name": "stroboscopic x of the steady state"})
     ds["steady_poincare_v"] = ("strobe", strobe[1], {
         "units": "m/s", "long_name": "stroboscopic v of the steady state"})
-    ds = ds.assign_coords(strobe=("strobe", np.arange(poincare, dtype=np.int32),
+    ds = ds.assign_coords(strobe=("strobe", np.arange(strobe.shape[1], dtype=np.int32),
                                   attrs("strobe")))
-    ds.attrs.update(steady_found=int(found), steady_x0=x0, steady_v0=v0,
-                    transient=transient, tolerance=tolerance, max_periods=max_periods,
-                    max_order=max_order,
-                    time_origin="t = 0 at the stroboscopic state reached (phase 0)")
+    ds.attrs["time_origin"] = "t = 0 at the stroboscopic state reached (phase 0)"
     return ds
 
 

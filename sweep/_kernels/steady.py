@@ -57,6 +57,52 @@ def one_period(model, x, v, period, bound):
     return log[LOG_X, n_ev - 1], log[LOG_V, n_ev - 1], x_max, x_min, stuck_time, turns
 
 
+@njit(cache=True)
+def _fill_outputs(out, highs, lows, stuck, turns, n, window, order, period, l):
+    """``out`` from the per-period extremes, stuck times and turns of the last ``window``
+    periods (ring buffers indexed by period number modulo their length) up to period n;
+    order 0: no orbit found."""
+    size = highs.shape[0]
+    high, low, st, nt = -math.inf, math.inf, 0.0, 0.0
+    for p in range(window):
+        i = (n - p) % size
+        high = max(high, highs[i])
+        low = min(low, lows[i])
+        st += stuck[i]
+        nt += turns[i]
+    out[AMPLITUDE] = 0.5 * (high - low)
+    out[X_MAX] = high
+    out[X_MIN] = low
+    out[PENETRATION_1] = max(high - l, 0.0)
+    out[PENETRATION_2] = max(-low, 0.0)
+    out[PERIOD_RATIO] = order if order > 0 else math.nan
+    out[STICK_FRACTION] = st / (window * period) if window > 0 else math.nan
+    out[TURNS] = nt / window if window > 0 else math.nan
+    out[PERIODS_RUN] = n
+
+
+@njit(cache=True)
+def orbit_outputs(model, x, v, order, out, strobe):
+    """The outputs of ``steady_state`` for a periodic orbit of ``order`` forcing periods
+    through (x, v) at phase 0, known to be one: its metrics over those periods into
+    ``out`` and its stroboscopic points, repeated, into ``strobe``."""
+    period = 2.0 * math.pi / model.omega
+    bound = event_bound(model, period)
+    highs = np.empty(order)
+    lows = np.empty(order)
+    stuck = np.empty(order)
+    turns = np.empty(order)
+    xs = np.empty(order)
+    vs = np.empty(order)
+    for n in range(order):
+        xs[n], vs[n] = x, v
+        x, v, highs[n], lows[n], stuck[n], turns[n] = one_period(model, x, v, period, bound)
+    _fill_outputs(out, highs, lows, stuck, turns, order - 1, order, order, period, model.l)
+    out[PERIODS_RUN] = order
+    for i in range(strobe.shape[1]):
+        strobe[0, i], strobe[1, i] = xs[i % order], vs[i % order]
+
+
 #: A candidate orbit of order p that repeats with a divisor d of p to within this many
 #: tolerances is a transient spiralling slowly into the orbit of order d (it nearly
 #: repeats after p periods), not a subharmonic of order p: the run goes on.
@@ -137,22 +183,7 @@ def steady_state(model, x0, v0, settings, out, strobe):
                 order = p
                 break
     window = order if order > 0 else min(max_order, n)
-    high, low, st, nt = -math.inf, math.inf, 0.0, 0.0
-    for p in range(window):
-        i = (n - p) % size
-        high = max(high, highs[i])
-        low = min(low, lows[i])
-        st += stuck[i]
-        nt += turns[i]
-    out[AMPLITUDE] = 0.5 * (high - low)
-    out[X_MAX] = high
-    out[X_MIN] = low
-    out[PENETRATION_1] = max(high - l, 0.0)
-    out[PENETRATION_2] = max(-low, 0.0)
-    out[PERIOD_RATIO] = order if order > 0 else math.nan
-    out[STICK_FRACTION] = st / (window * period) if window > 0 else math.nan
-    out[TURNS] = nt / window if window > 0 else math.nan
-    out[PERIODS_RUN] = n
+    _fill_outputs(out, highs, lows, stuck, turns, n, window, order, period, l)
     for i in range(n_strobe):
         if order > 0:  # the p points of the orbit, repeated
             j = (n - order + 1 + i % order) % size

@@ -1,0 +1,284 @@
+"""Forced periodic orbits by shooting: Newton's method on the stroboscopic map with its
+exact Jacobian, and the orbit's Floquet multipliers (``docs/numerics.md``, "Periodic
+orbits and their stability").
+
+The map P takes the state at forcing phase 0 to the state ``order`` forcing periods
+later; its Jacobian DP (the monodromy matrix) comes from the closed forms and the
+saltation matrices of the events (``sweep._kernels.monodromy``), not from finite
+differences.  An orbit that never touches a spring is one member of a family of shifts in
+x: the member centred in the gap is returned, with the range of shifts that stay orbits.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import xarray as xr
+
+from ._kernels.monodromy import strobe_map
+from ._kernels.record import Model
+from ._kernels.steady import orbit_outputs
+from ._names import ORBIT_DEFAULTS, RESPONSE_DEFAULTS, RESPONSE_START, STEADY_OUTPUTS, attrs
+from .common import finite_float, model_record
+from .model import Params
+from .response import steady_dataset
+
+#: Backtracking halves a Newton step at most this many times before taking it anyway.
+_HALVINGS = 8
+
+
+class NoConvergence(RuntimeError):
+    """Newton's method on the stroboscopic map found no periodic orbit."""
+
+
+@dataclass(frozen=True)
+class Orbit:
+    """A periodic orbit of the stroboscopic map and what is known of it.
+
+    x0, v0 : state [m], [m/s] at phase 0.  jac : DP (2, 2); det : det DP from its factors.
+    x_max, x_min : extremes of x [m].  multipliers : complex (2,), largest modulus first.
+    family : never touches a spring; shift_min, shift_max : the shifts [m] that keep a
+    family member an orbit (NaN otherwise).  iterations, residual : Newton's count and
+    final |P(z) - z| over the amplitude.
+    """
+
+    x0: float
+    v0: float
+    order: int
+    jac: np.ndarray
+    det: float
+    x_max: float
+    x_min: float
+    reversals: int
+    sticks: int
+    multipliers: np.ndarray
+    family: bool
+    shift_min: float
+    shift_max: float
+    iterations: int
+    residual: float
+
+    @property
+    def amplitude(self) -> float:
+        return 0.5 * (self.x_max - self.x_min)
+
+    @property
+    def stable(self) -> bool:
+        """Every multiplier inside the unit circle (a family's multiplier 1 aside)."""
+        moduli = np.abs(self.multipliers)
+        return bool(np.all(moduli[1:] < 1.0) if self.family else np.all(moduli < 1.0))
+
+
+def multipliers(jac: np.ndarray, det: float) -> np.ndarray:
+    """Eigenvalues of the 2 x 2 monodromy matrix, largest modulus first (complex pairs:
+    positive imaginary part first).  ``det`` is det DP as a product of its factors, so
+    a stick gives the multiplier 0 exactly, and a triangular DP (a family) its diagonal."""
+    if det == 0.0:
+        pair = np.array([jac[0, 0] + jac[1, 1], 0.0], dtype=complex)
+    elif jac[1, 0] == 0.0 or jac[0, 1] == 0.0:
+        pair = np.array([jac[0, 0], jac[1, 1]], dtype=complex)
+    else:
+        half = 0.5 * (jac[0, 0] + jac[1, 1])
+        disc = half * half - det
+        if disc >= 0.0:
+            big = half + math.copysign(math.sqrt(disc), half)  # no cancellation
+            pair = np.array([big, det / big], dtype=complex)
+        else:
+            root = math.sqrt(-disc)
+            pair = np.array([complex(half, root), complex(half, -root)])
+    order = np.lexsort((-pair.imag, -np.abs(pair)))
+    return pair[order]
+
+
+def _in_gap(model: Model, x_max: float, x_min: float) -> bool:
+    """Whether motion between x_min and x_max [m] meets no spring."""
+    return ((x_min > 0.0 or model.k2 == 0.0) and (x_max < model.l or model.k1 == 0.0))
+
+
+def _centring_shift(model: Model, image) -> float:
+    """The shift in x [m] that centres the orbit of ``image`` in the gap."""
+    return 0.5 * model.l - 0.5 * (image[4] + image[5])
+
+
+def _residual(model: Model, z: np.ndarray, image) -> float:
+    """max(|dx|, |dv| / omega) over the amplitude (absolute when the orbit is a point)."""
+    x, v, _, _, x_max, x_min = image[:6]
+    scale = 0.5 * (x_max - x_min)
+    if not scale > 0.0:
+        scale = 1.0
+    return max(abs(x - z[0]), abs(v - z[1]) / model.omega) / scale
+
+
+def solve_orbit(model: Model, guess: Sequence[float], order: int = 1,
+                tolerance: float = ORBIT_DEFAULTS["tolerance"],
+                max_iterations: int = ORBIT_DEFAULTS["max_iterations"]) -> Orbit:
+    """Newton's method on P^order(z) = z from ``guess`` (x [m], v [m/s] at phase 0).
+
+    Each step solves (DP - I) dz = -(P(z) - z) in the least-squares sense (a family has
+    an exactly zero x column) and is halved while it does not lower the residual.
+    Raises ``NoConvergence`` when the residual is not below ``tolerance`` after
+    ``max_iterations`` steps, or the run from a trial state is cut short.
+    """
+    z = np.array(guess, dtype=float)
+    image = strobe_map(model, z[0], z[1], order)
+    res = _residual(model, z, image)
+    iterations = 0
+    while not res <= tolerance:
+        if iterations == max_iterations or not math.isfinite(res):
+            raise NoConvergence(
+                f"Newton's method on the stroboscopic map did not converge: residual "
+                f"{res:.3g} (tolerance {tolerance:g}) after {iterations} iterations, at "
+                f"x = {z[0]:.6g} m, v = {z[1]:.6g} m/s (omega = {model.omega:g} rad/s, "
+                f"f0 = {model.f0:g} N)")
+        iterations += 1
+        if image[4] - image[5] < model.l and not _in_gap(model, image[4], image[5]):
+            # Newton approaches a family only linearly, through members that graze a
+            # spring ever less: try the member shifted to the middle of the gap first
+            centred = z + [_centring_shift(model, image), 0.0]
+            centred_image = strobe_map(model, centred[0], centred[1], order)
+            centred_res = _residual(model, centred, centred_image)
+            if centred_res < res:
+                z, image, res = centred, centred_image, centred_res
+                continue
+        jac = image[2]
+        step = -np.linalg.lstsq(jac - np.eye(2), np.array(image[:2]) - z, rcond=None)[0]
+        for _ in range(_HALVINGS):
+            trial = z + step
+            trial_image = strobe_map(model, trial[0], trial[1], order)
+            trial_res = _residual(model, trial, trial_image)
+            if trial_res < res:
+                break
+            step *= 0.5
+        z, image, res = trial, trial_image, trial_res
+    family = _in_gap(model, image[4], image[5])
+    shift_min = shift_max = math.nan
+    if family:  # the member centred in the gap
+        z[0] += _centring_shift(model, image)
+        image = strobe_map(model, z[0], z[1], order)
+        half = 0.5 * (model.l - (image[4] - image[5]))
+        shift_min = -half if model.k2 > 0.0 else -math.inf
+        shift_max = half if model.k1 > 0.0 else math.inf
+    x, v, jac, det, x_max, x_min, reversals, sticks, _ = image
+    return Orbit(float(z[0]), float(z[1]), order, jac, float(det), float(x_max),
+                 float(x_min), int(reversals), int(sticks), multipliers(jac, det), family,
+                 shift_min, shift_max, iterations, _residual(model, z, image))
+
+
+def warm_start(model: Model, x0: float, v0: float, periods: int) -> np.ndarray:
+    """The stroboscopic state after ``periods`` forcing periods from (x0, v0)."""
+    x, v = strobe_map(model, x0, v0, periods)[:2]
+    return np.array([x, v])
+
+
+def _check_order(order) -> int:
+    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 1:
+        raise ValueError(f"order must be a whole number >= 1 (forcing periods), got "
+                         f"{order!r}")
+    return int(order)
+
+
+def _check_guess(guess) -> np.ndarray:
+    try:
+        z = np.asarray(guess, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(f"guess must be (x0 [m], v0 [m/s]), got {guess!r}") from None
+    if z.shape != (2,) or not np.all(np.isfinite(z)):
+        raise ValueError(f"guess must be two finite numbers (x0 [m], v0 [m/s]), got "
+                         f"{guess!r}")
+    return z
+
+
+def check_forced(params: Params) -> Params:
+    """``params`` as a forced oscillator (f0 > 0, omega > 0), or a one-line error."""
+    if not isinstance(params, Params):
+        raise ValueError(f"params must be a sweep.Params, got {type(params).__name__}")
+    if not params.f0 > 0.0 or not params.omega > 0.0:
+        raise ValueError(f"a periodic orbit needs forcing: f0 > 0 [N] and omega > 0 "
+                         f"[rad/s], got f0 = {params.f0:g}, omega = {params.omega:g}")
+    return params
+
+
+def periodic_orbit(params: Params, guess: Sequence[float] | None = None, order: int = 1,
+                   tolerance: float = ORBIT_DEFAULTS["tolerance"], *, dt: float = 1e-3,
+                   max_iterations: int = ORBIT_DEFAULTS["max_iterations"],
+                   poincare: int = RESPONSE_DEFAULTS["poincare"]) -> xr.Dataset:
+    """The forced periodic orbit of period ``order`` x 2 pi / omega near ``guess``, by
+    Newton's method on the stroboscopic map with the exact monodromy matrix.
+
+    Parameters
+    ----------
+    params : Params
+        The oscillator with its forcing, f0 > 0 [N] and omega > 0 [rad/s].
+    guess : (float, float), optional
+        Starting state (x [m], v [m/s]) at forcing phase 0.  Without one, Newton starts
+        from the state reached after a short simulation (``ORBIT_DEFAULTS["warm_up"]``
+        response periods from rest at x = 0).
+    order : int
+        Period of the orbit in forcing periods (2: a period-doubled orbit).
+    tolerance : float
+        Newton stops when |P(z) - z| <= tolerance x the amplitude (v divided by omega).
+    dt : float
+        Output step [s] of the simulated orbit.
+    max_iterations : int
+        Newton iterations at most; past them ``NoConvergence`` is raised.
+    poincare : int
+        Stroboscopic samples kept (the orbit's ``order`` points, repeated).
+
+    Returns
+    -------
+    xarray.Dataset
+        The layout of ``steady_state``: the orbit simulated over one period (time from
+        phase 0), its ``steady_*`` metrics and ``steady_poincare_*`` points, plus
+        ``orbit_x0``, ``orbit_v0``, ``multiplier_real`` and ``multiplier_imag`` on
+        ``multiplier`` (2, largest modulus first), ``stable``, ``family`` (the orbit
+        never touches a spring: the member centred in the gap, with
+        ``family_shift_min`` and ``family_shift_max``), ``newton_iterations`` and
+        ``newton_residual``.
+
+    Raises
+    ------
+    NoConvergence
+        When Newton's method does not converge (no orbit is returned).
+    """
+    check_forced(params)
+    order = _check_order(order)
+    tolerance = finite_float("tolerance", tolerance, "1")
+    if not tolerance > 0.0:
+        raise ValueError(f"tolerance must be > 0, got {tolerance:g}")
+    model = model_record(params)
+    if guess is None:
+        z = warm_start(model, RESPONSE_START["x0"], RESPONSE_START["v0"],
+                       ORBIT_DEFAULTS["warm_up"] * order)
+    else:
+        z = _check_guess(guess)
+    orbit = solve_orbit(model, z, order, tolerance, int(max_iterations))
+    return orbit_dataset(params, orbit, tolerance, dt, poincare)
+
+
+def orbit_dataset(params: Params, orbit: Orbit, tolerance: float, dt: float,
+                  poincare: int) -> xr.Dataset:
+    """The Dataset of ``periodic_orbit`` for a solved ``orbit``."""
+    out = np.full(len(STEADY_OUTPUTS), np.nan)
+    strobe = np.full((2, poincare), np.nan)
+    orbit_outputs(model_record(params), orbit.x0, orbit.v0, orbit.order, out, strobe)
+    ds = steady_dataset(params, orbit.x0, orbit.v0, orbit.order, out, strobe, dt)
+    values = {
+        "orbit_x0": orbit.x0, "orbit_v0": orbit.v0,
+        "multiplier_real": ("multiplier", orbit.multipliers.real),
+        "multiplier_imag": ("multiplier", orbit.multipliers.imag),
+        "stable": np.int8(orbit.stable), "family": np.int8(orbit.family),
+        "family_shift_min": orbit.shift_min, "family_shift_max": orbit.shift_max,
+        "newton_iterations": np.int32(orbit.iterations), "newton_residual": orbit.residual,
+    }
+    for name, value in values.items():
+        dims, data = value if isinstance(value, tuple) else ((), value)
+        ds[name] = (dims, data, attrs(name))
+    ds = ds.assign_coords(multiplier=("multiplier", np.arange(2, dtype=np.int32),
+                                      attrs("multiplier")))
+    ds.attrs.update(steady_found=1, order=orbit.order, tolerance=tolerance,
+                    steady_method="shooting: Newton on the stroboscopic map with the "
+                                  "exact monodromy matrix")
+    return ds
