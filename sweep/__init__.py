@@ -4,7 +4,8 @@ Public API: :class:`Params`, :func:`simulate` (one run), :func:`run` (a sweep),
 :func:`period_map` (amplitude-period map of a sweep), :func:`steady_state` (a forced
 run to its periodic steady state), :func:`frequency_response` (forced steady states,
 omega swept up and down), :func:`periodic_orbit` (a forced periodic orbit by shooting,
-with its Floquet multipliers), :data:`METHODS` (the steppers), and ``sweep.plot``
+with its Floquet multipliers), :func:`continuation` (a branch of such orbits through
+folds, with its special points), :data:`METHODS` (the steppers), and ``sweep.plot``
 (pictures from Datasets).
 
 Each name is imported on first use, so that ``import sweep`` (and the ``sweep``
@@ -20,7 +21,8 @@ from ._version import __version__
 _EXPORTS = {
     "METHODS": "common", "Params": "model", "frequency_response": "response",
     "period_map": "maps", "run": "grid", "simulate": "simulation",
-    "steady_state": "response", "periodic_orbit": "orbits", "plot": None,
+    "steady_state": "response", "periodic_orbit": "orbits",
+    "continuation": "branches", "plot": None,
 }
 
 __all__ = ["__version__", *_EXPORTS]

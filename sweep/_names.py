@@ -126,7 +126,7 @@ IDENTIFIED: dict[str, str] = {
 }
 
 #: File kinds (global attribute ``kind``) this package writes.
-FILE_KINDS: tuple[str, ...] = ("simulation", "sweep", "response")
+FILE_KINDS: tuple[str, ...] = ("simulation", "sweep", "response", "branch")
 
 #: Units of the time coordinate.  CF requires a time coordinate to be counted from a
 #: reference time; a run's t = 0 is written as that epoch, so the values are the

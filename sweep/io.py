@@ -22,6 +22,9 @@ TITLES = {
              "damping and dry friction",
     "response": "forced steady states of an oscillator with clearance, viscous damping and "
                 "dry friction, by continuation up and down",
+    "branch": "a branch of forced periodic orbits of an oscillator with clearance, viscous "
+              "damping and dry friction, by pseudo-arclength continuation, with their "
+              "stability",
 }
 assert tuple(TITLES) == FILE_KINDS
 

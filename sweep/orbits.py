@@ -93,23 +93,77 @@ def multipliers(jac: np.ndarray, det: float) -> np.ndarray:
     return pair[order]
 
 
-def _in_gap(model: Model, x_max: float, x_min: float) -> bool:
+@dataclass(frozen=True)
+class Image:
+    """The stroboscopic map at one state: P(z) [m, m/s], DP, det DP, the extremes of x
+    [m] on the way, the sliding reversals and sticks, and the stick margin [N]
+    (``_kernels.monodromy.strobe_map``)."""
+
+    z: np.ndarray
+    end: np.ndarray
+    jac: np.ndarray
+    det: float
+    x_max: float
+    x_min: float
+    reversals: int
+    sticks: int
+    margin: float
+
+    @classmethod
+    def of(cls, model: Model, z, order: int) -> "Image":
+        z = np.array(z, dtype=float)
+        x, v, jac, det, x_max, x_min, reversals, sticks, margin = strobe_map(
+            model, z[0], z[1], order)
+        return cls(z, np.array([x, v]), jac, float(det), float(x_max), float(x_min),
+                   int(reversals), int(sticks), float(margin))
+
+    @property
+    def residual(self) -> np.ndarray:
+        return self.end - self.z
+
+    def error(self, omega: float) -> float:
+        """max(|dx|, |dv| / omega) over the amplitude (absolute when the orbit is a
+        point)."""
+        scale = 0.5 * (self.x_max - self.x_min)
+        if not scale > 0.0:
+            scale = 1.0
+        dx, dv = self.residual
+        return max(abs(dx), abs(dv) / omega) / scale
+
+
+def in_gap(model: Model, x_max: float, x_min: float) -> bool:
     """Whether motion between x_min and x_max [m] meets no spring."""
     return ((x_min > 0.0 or model.k2 == 0.0) and (x_max < model.l or model.k1 == 0.0))
 
 
-def _centring_shift(model: Model, image) -> float:
+def centring_shift(model: Model, image: Image) -> float:
     """The shift in x [m] that centres the orbit of ``image`` in the gap."""
-    return 0.5 * model.l - 0.5 * (image[4] + image[5])
+    return 0.5 * model.l - 0.5 * (image.x_max + image.x_min)
 
 
-def _residual(model: Model, z: np.ndarray, image) -> float:
-    """max(|dx|, |dv| / omega) over the amplitude (absolute when the orbit is a point)."""
-    x, v, _, _, x_max, x_min = image[:6]
-    scale = 0.5 * (x_max - x_min)
-    if not scale > 0.0:
-        scale = 1.0
-    return max(abs(x - z[0]), abs(v - z[1]) / model.omega) / scale
+def family_range(model: Model, image: Image) -> tuple[float, float]:
+    """The shifts [m] of a centred family member that keep it clear of the springs."""
+    half = 0.5 * (model.l - (image.x_max - image.x_min))
+    return (-half if model.k2 > 0.0 else -math.inf, half if model.k1 > 0.0 else math.inf)
+
+
+def orbit_of(model: Model, image: Image, order: int, iterations: int) -> Orbit:
+    """The ``Orbit`` at a converged ``image`` (a family member is centred first)."""
+    family = in_gap(model, image.x_max, image.x_min)
+    shift_min = shift_max = math.nan
+    if family:
+        image = Image.of(model, image.z + [centring_shift(model, image), 0.0], order)
+        shift_min, shift_max = family_range(model, image)
+    return Orbit(float(image.z[0]), float(image.z[1]), order, image.jac, image.det,
+                 image.x_max, image.x_min, image.reversals, image.sticks,
+                 multipliers(image.jac, image.det), family, shift_min, shift_max,
+                 iterations, image.error(model.omega))
+
+
+def newton_step(image: Image) -> np.ndarray:
+    """The least-squares solution dz of (DP - I) dz = -(P(z) - z) (a family's DP - I
+    has an exactly zero x column: its step leaves x alone)."""
+    return -np.linalg.lstsq(image.jac - np.eye(2), image.residual, rcond=None)[0]
 
 
 def solve_orbit(model: Model, guess: Sequence[float], order: int = 1,
@@ -117,60 +171,42 @@ def solve_orbit(model: Model, guess: Sequence[float], order: int = 1,
                 max_iterations: int = ORBIT_DEFAULTS["max_iterations"]) -> Orbit:
     """Newton's method on P^order(z) = z from ``guess`` (x [m], v [m/s] at phase 0).
 
-    Each step solves (DP - I) dz = -(P(z) - z) in the least-squares sense (a family has
-    an exactly zero x column) and is halved while it does not lower the residual.
-    Raises ``NoConvergence`` when the residual is not below ``tolerance`` after
+    Each step (``newton_step``) is halved while it does not lower the residual.  Raises
+    ``NoConvergence`` when the residual is not below ``tolerance`` after
     ``max_iterations`` steps, or the run from a trial state is cut short.
     """
-    z = np.array(guess, dtype=float)
-    image = strobe_map(model, z[0], z[1], order)
-    res = _residual(model, z, image)
+    image = Image.of(model, guess, order)
+    res = image.error(model.omega)
     iterations = 0
     while not res <= tolerance:
         if iterations == max_iterations or not math.isfinite(res):
             raise NoConvergence(
                 f"Newton's method on the stroboscopic map did not converge: residual "
                 f"{res:.3g} (tolerance {tolerance:g}) after {iterations} iterations, at "
-                f"x = {z[0]:.6g} m, v = {z[1]:.6g} m/s (omega = {model.omega:g} rad/s, "
-                f"f0 = {model.f0:g} N)")
+                f"x = {image.z[0]:.6g} m, v = {image.z[1]:.6g} m/s (omega = "
+                f"{model.omega:g} rad/s, f0 = {model.f0:g} N)")
         iterations += 1
-        if image[4] - image[5] < model.l and not _in_gap(model, image[4], image[5]):
+        if image.x_max - image.x_min < model.l and not in_gap(model, image.x_max,
+                                                               image.x_min):
             # Newton approaches a family only linearly, through members that graze a
             # spring ever less: try the member shifted to the middle of the gap first
-            centred = z + [_centring_shift(model, image), 0.0]
-            centred_image = strobe_map(model, centred[0], centred[1], order)
-            centred_res = _residual(model, centred, centred_image)
-            if centred_res < res:
-                z, image, res = centred, centred_image, centred_res
+            centred = Image.of(model, image.z + [centring_shift(model, image), 0.0], order)
+            if centred.error(model.omega) < res:
+                image, res = centred, centred.error(model.omega)
                 continue
-        jac = image[2]
-        step = -np.linalg.lstsq(jac - np.eye(2), np.array(image[:2]) - z, rcond=None)[0]
+        step = newton_step(image)
         for _ in range(_HALVINGS):
-            trial = z + step
-            trial_image = strobe_map(model, trial[0], trial[1], order)
-            trial_res = _residual(model, trial, trial_image)
-            if trial_res < res:
+            trial = Image.of(model, image.z + step, order)
+            if trial.error(model.omega) < res:
                 break
             step *= 0.5
-        z, image, res = trial, trial_image, trial_res
-    family = _in_gap(model, image[4], image[5])
-    shift_min = shift_max = math.nan
-    if family:  # the member centred in the gap
-        z[0] += _centring_shift(model, image)
-        image = strobe_map(model, z[0], z[1], order)
-        half = 0.5 * (model.l - (image[4] - image[5]))
-        shift_min = -half if model.k2 > 0.0 else -math.inf
-        shift_max = half if model.k1 > 0.0 else math.inf
-    x, v, jac, det, x_max, x_min, reversals, sticks, _ = image
-    return Orbit(float(z[0]), float(z[1]), order, jac, float(det), float(x_max),
-                 float(x_min), int(reversals), int(sticks), multipliers(jac, det), family,
-                 shift_min, shift_max, iterations, _residual(model, z, image))
+        image, res = trial, trial.error(model.omega)
+    return orbit_of(model, image, order, iterations)
 
 
 def warm_start(model: Model, x0: float, v0: float, periods: int) -> np.ndarray:
     """The stroboscopic state after ``periods`` forcing periods from (x0, v0)."""
-    x, v = strobe_map(model, x0, v0, periods)[:2]
-    return np.array([x, v])
+    return Image.of(model, (x0, v0), periods).end
 
 
 def _check_order(order) -> int:

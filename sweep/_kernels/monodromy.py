@@ -37,22 +37,22 @@ def _transition(model, x, s, tau):
 
 
 @njit(cache=True)
-def _reversal_acceleration(model, x, s, t):
-    """m a / m at a velocity zero at x, time t [s], sliding in direction s [m/s^2]."""
-    force = spring_force(x, model.k1, model.k2, model.l) - s * model.ffmax
-    return (force + model.f0 * math.cos(model.omega * t)) / model.m
+def _drive(model, x, t):
+    """Spring and external force [N] at x [m], time t [s]: what the stick rule weighs."""
+    return spring_force(x, model.k1, model.k2, model.l) + model.f0 * math.cos(model.omega * t)
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def strobe_map(model, x0, v0, periods):
     """The state ``periods`` forcing periods after (x0 [m], v0 [m/s]) at phase 0, and the
     Jacobian of that map.
 
-    Returns (x, v, jac, det, x_max, x_min, reversals, sticks, events): jac (2, 2) is
+    Returns (x, v, jac, det, x_max, x_min, reversals, sticks, margin): jac (2, 2) is
     d(x, v) / d(x0, v0), det its determinant from the factors (0 exactly with a stick),
-    x_max and x_min the extremes of x [m] over the run, and the counts of sliding
-    reversals and stick entries; events is the number of events logged (a full log means
-    the run was cut short: then x and v are NaN).
+    x_max and x_min the extremes of x [m] over the run, the counts of sliding reversals
+    and stick entries, and the stick margin: the least |Fs + f0 cos(omega t)| - ffmax
+    [N] over the velocity zeros (<= 0 when the orbit sticks; it changes sign where
+    sticking sets in).  A run cut short by its event bound returns x = v = NaN.
     """
     t_end = periods * 2.0 * math.pi / model.omega
     empty = np.empty(0)
@@ -63,6 +63,7 @@ def strobe_map(model, x0, v0, periods):
     det = 1.0
     x_max, x_min = -math.inf, math.inf
     reversals, sticks = 0, 0
+    margin = math.inf
     kind0 = int(log[LOG_KIND, 0])
     stuck = kind0 == START_STICK
     s = 1.0 if v0 > 0.0 else -1.0
@@ -91,10 +92,13 @@ def strobe_map(model, x0, v0, periods):
                 jac[1, 0] = a21 * j00 + a22 * j10
                 jac[1, 1] = a21 * j01 + a22 * j11
                 det *= d
+        if kind == TURN or kind == STICK:
+            drive = _drive(model, x, t)
+            margin = min(margin, abs(drive) - model.ffmax)
         if kind == TURN:
+            # a+ / a-: the friction force flips with the direction of sliding
             s_after = -log[LOG_DIR, i]
-            ratio = (_reversal_acceleration(model, x, s_after, t)
-                     / _reversal_acceleration(model, x, -s_after, t))
+            ratio = (drive - s_after * model.ffmax) / (drive + s_after * model.ffmax)
             jac[1, 0] *= ratio
             jac[1, 1] *= ratio
             det *= ratio
@@ -112,6 +116,6 @@ def strobe_map(model, x0, v0, periods):
         elif kind != START and kind != START_TURN and kind != START_STICK and kind != END:
             s = log[LOG_DIR, i]  # an edge crossing: the same direction on
     if limit_hit:
-        return math.nan, math.nan, jac, det, x_max, x_min, reversals, sticks, n_ev
+        return math.nan, math.nan, jac, det, x_max, x_min, reversals, sticks, margin
     return (log[LOG_X, n_ev - 1], log[LOG_V, n_ev - 1], jac, det, x_max, x_min,
-            reversals, sticks, n_ev)
+            reversals, sticks, margin)
