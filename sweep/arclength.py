@@ -46,6 +46,10 @@ ENDS = {"stop": "the parameter left [start, stop]",
 
 #: Corrector iterations at most per point; past them the step is halved.
 _CORRECTOR_ITERATIONS = 12
+#: Corrector iterations with the dH/dp of the point it started from.
+_CHORD_ITERATIONS = 3
+#: Halvings of a corrector step at most while the residual does not fall.
+_HALVINGS = 6
 #: Smallest arclength step (scaled) before the branch is given up.
 _SMALLEST_STEP = 1e-7
 #: Relative step of the central difference dH/dp.
@@ -144,30 +148,42 @@ class Tracer:
     def correct(self, predicted: np.ndarray, tangent: np.ndarray, h_p: np.ndarray,
                 family: bool) -> tuple[np.ndarray, Image, int] | None:
         """Newton on H(u) = 0, tangent . (u - predicted) = 0 from ``predicted``; a
-        family on (v, p) with x centred.  None when it does not converge."""
-        u = predicted.copy()
-        image = self.image(u)
-        if family:
-            u, image = self.centre(u, image)
-        for iteration in range(_CORRECTOR_ITERATIONS):
-            if not np.all(np.isfinite(image.end)):
-                return None
-            arc = tangent @ (u - predicted)
-            if self.error(u, image) <= self.tolerance and abs(arc) <= 1e-9:
-                return u, image, iteration
-            residual = image.residual / self.scale[:2]
-            jac = self.jacobian(image, h_p)
-            if family:
-                system = np.array([jac[1, 1:], tangent[1:]])
-                du = np.zeros(3)
-                du[1:] = np.linalg.solve(system, -np.array([residual[1], arc]))
-            else:
-                du = np.linalg.solve(np.vstack([jac, tangent]),
-                                     -np.append(residual, arc))
-            u = u + du
+        family on (v, p) with x centred.  None when it does not converge.
+
+        The first steps reuse ``h_p`` (a chord method: dH/dp costs two runs of the
+        map); later ones recompute it, which a branch point needs (there the bordered
+        system is nearly singular and the chord's error in dH/dp is amplified).  A step
+        is halved while it does not lower the residual.
+        """
+        def residuals(u):
             image = self.image(u)
             if family:
                 u, image = self.centre(u, image)
+            f = np.append(image.residual / self.scale[:2], tangent @ (u - predicted))
+            return u, image, f
+
+        u, image, f = residuals(predicted.copy())
+        for iteration in range(_CORRECTOR_ITERATIONS):
+            if not np.all(np.isfinite(f)):
+                return None
+            if self.error(u, image) <= self.tolerance and abs(f[2]) <= 1e-9:
+                return u, image, iteration
+            if iteration >= _CHORD_ITERATIONS:
+                h_p = self.h_p(u)
+            jac = self.jacobian(image, h_p)
+            du = np.zeros(3)
+            if family:
+                system = np.array([jac[1, 1:], tangent[1:]])
+                du[1:] = np.linalg.solve(system, -f[1:])
+            else:
+                du = np.linalg.solve(np.vstack([jac, tangent]), -f)
+            norm = np.linalg.norm(f[1:] if family else f)
+            for _ in range(_HALVINGS):
+                trial = residuals(u + du)
+                if np.linalg.norm(trial[2][1:] if family else trial[2]) < norm:
+                    break
+                du *= 0.5
+            u, image, f = trial
         return None
 
     def advance(self, point: Point, step: float, tangent: np.ndarray | None = None,
@@ -410,27 +426,28 @@ def _special_points(tracer: Tracer, current: Point, new: Point, ds: float) -> li
 
 
 def branch_switch(model: Model, parameter: str, state: np.ndarray, p: float,
-                  special: str, order: int, tolerance: float, step: float
-                  ) -> tuple[Image, np.ndarray, int]:
+                  special: str, order: int, tolerance: float, step: float,
+                  along: np.ndarray) -> tuple[Image, np.ndarray, int]:
     """The first orbit, the first direction (x [m], v [m/s], p) and the order of the
     branch that starts at a special point: at ``period_doubling`` the orbit of twice the
-    order, along the eigenvector of the multiplier -1; at ``branch_point`` the other
-    branch, along the null vector of [DP - I | dH/dp] orthogonal to the branch's own
-    tangent."""
+    order, at ``branch_point`` the other branch of the same order.
+
+    There [DP - I | dH/dp] of the new order has a two-dimensional null space, which
+    holds the tangent of the branch the point was found on (``along``, in the units of
+    the direction) and the new branch's direction, orthogonal to it.
+    """
     model = model._replace(**{parameter: float(p)})
-    image = Image.of(model, state, order)
     if special == "period_doubling":
-        values, vectors = np.linalg.eig(image.jac)
-        e = np.real(vectors[:, np.argmin(np.abs(values + 1.0))])
-        return Image.of(model, state, 2 * order), np.append(e, 0.0), 2 * order
+        order *= 2
+    image = Image.of(model, state, order)
     length = max(0.5 * (image.x_max - image.x_min), model.l, 1e-300)
     tracer = Tracer(model, parameter, order, tolerance, step, length)
     u = np.array([state[0] / length, state[1] / tracer.scale[1], p / step])
     jac = tracer.jacobian(image, tracer.h_p(u))
     _, _, vt = np.linalg.svd(jac)
-    own = np.cross(jac[0], jac[1])
+    own = np.asarray(along, dtype=float) / tracer.scale
     own /= np.linalg.norm(own)
-    span = vt[1:].T  # the two weakest directions: the null space at a branch point
+    span = vt[1:].T  # the two weakest directions: the null space there
     c = span.T @ own
     other = span @ np.array([-c[1], c[0]])
     return image, other * tracer.scale, order

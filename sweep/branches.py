@@ -50,8 +50,9 @@ def _whole(name: str, value, least: int) -> int:
     return int(value)
 
 
-def _from_point(from_point) -> tuple[float, np.ndarray, str, int]:
-    """(p, state, special, order) of the point a switched branch starts from."""
+def _from_point(from_point) -> tuple[float, np.ndarray, str, int, np.ndarray]:
+    """(p, state, special, order, the branch's direction) of the point a switched branch
+    starts from."""
     try:
         ds, index = from_point
     except (TypeError, ValueError):
@@ -74,8 +75,16 @@ def _from_point(from_point) -> tuple[float, np.ndarray, str, int]:
         raise ValueError(f"from_point {index} must be a period_doubling or branch_point "
                          f"point, it is {' '.join(special) or 'an ordinary point'}")
     parameter = ds.attrs["parameter"]
+    index = index % n
     state = np.array([float(ds.orbit_x0[index]), float(ds.orbit_v0[index])])
-    return float(ds[parameter][index]), state, kind, int(ds.attrs["order"])
+    # the branch's own direction there, from its neighbours
+    ends = [j for j in (index - 1, index + 1) if 0 <= j < n and int(ds.stable[j]) >= 0]
+    if len(ends) < 2:
+        raise ValueError(f"from_point {index} is an end of its branch: no direction there")
+    points = np.array([[float(ds.orbit_x0[j]), float(ds.orbit_v0[j]), float(ds[parameter][j])]
+                       for j in ends])
+    return (float(ds[parameter][index]), state, kind, int(ds.attrs["order"]),
+            points[1] - points[0])
 
 
 def continuation(params: Params | Mapping[str, float], start: float, stop: float, *,
@@ -195,9 +204,9 @@ def _branch(params: Params, settings, guess, switch) -> Branch:
     model = model_record(params)
     bounds = (min(start, stop), max(start, stop))
     if switch is not None:
-        p, state, kind, order = switch
+        p, state, kind, order, along = switch
         first, direction, order = branch_switch(model, parameter, state, p, kind, order,
-                                                tolerance, step)
+                                                tolerance, step, along)
         return trace(model, parameter, p, bounds, first, order, tolerance, step,
                      max_points, direction=direction, first_special=[kind])
     model = model._replace(**{parameter: start})
@@ -210,7 +219,7 @@ def _branch(params: Params, settings, guess, switch) -> Branch:
 
 
 def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dataset:
-    parameter, start, stop, step, max_points, order, tolerance = settings
+    parameter, start, stop, step, max_points, _, tolerance = settings
     n_points = max(len(b.points) for b in branches)
     n_branches = len(branches)
     floats = {name: np.full((n_branches, n_points), np.nan) for name in
@@ -278,7 +287,8 @@ def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dat
     ds.attrs.update(global_attrs("branch"))
     ds.attrs.update({k: v for k, v in params.items() if k not in checked and k != parameter})
     ds.attrs.update(parameter=parameter, start=start, stop=stop, step=step,
-                    max_points=max_points, order=order, tolerance=tolerance,
+                    max_points=max_points, order=branches[0].tracer.order,
+                    tolerance=tolerance,
                     swept=" ".join(checked),
                     method="pseudo-arclength continuation of the stroboscopic map's fixed "
                            "points, exact monodromy matrix",
