@@ -154,19 +154,55 @@ def _build_parser() -> argparse.ArgumentParser:
     _add_run_flags(sresp)
     sresp.set_defaults(handler=_response)
 
+    scont = commands.add_parser(
+        "continue", help="a branch of forced periodic orbits through folds to netCDF",
+        description="Follow a branch of forced periodic orbits in omega (or f0) by "
+                    "pseudo-arclength continuation, through folds, with each orbit's "
+                    "Floquet multipliers and stability, and locate the special points "
+                    "(fold, period doubling, branch point, grazing, stick onset, end of a "
+                    "family of orbits in the gap).  The TOML file has [params] (f0 > 0, "
+                    "not the continued parameter), [continuation] (parameter, start, "
+                    "stop, step, max_points, order; from_file with from_point to switch "
+                    "branches at a period doubling or branch point of a branch file), "
+                    "[run] (tolerance) and optionally [sweep] of other parameters (one "
+                    "branch each); with no file, a built-in example (a resonance curve "
+                    "with a hysteresis band).")
+    scont.add_argument("config", nargs="?", metavar="CONFIG.toml",
+                       help="continuation definition ([params], [continuation], [run], "
+                            "[sweep])")
+    _add_model_flags(scont, with_defaults=False)
+    _add_overrides(scont, [
+        ("--start", float, "VALUE", "[continuation] start"),
+        ("--stop", float, "VALUE", "[continuation] stop"),
+        ("--step", float, "VALUE", "[continuation] step (largest change of the parameter)"),
+        ("--max-points", int, "N", "[continuation] max_points"),
+        ("--order", int, "N", "[continuation] order (period in forcing periods)"),
+        ("--tolerance", float, "TOL", "[run] tolerance"),
+    ])
+    scont.add_argument("--threads", type=int, metavar="N",
+                       help="branches run at once (default: all cores)")
+    scont.add_argument("-o", "--output", required=True, metavar="FILE.nc",
+                       help="netCDF file to write")
+    scont.set_defaults(handler=_continue)
+
     splot = commands.add_parser(
         "plot", help="pictures of a run or a sweep file",
         description="Draw a file written by `sweep simulate` (time history, trajectories, "
                     "3-D trajectory, spectrum, animation), by `sweep map` (period "
-                    "against amplitude, or a colour map) or by `sweep response` "
-                    "(resonance curves, bifurcation diagram).  The file's kind is read "
-                    "from its global attributes.")
+                    "against amplitude, or a colour map), by `sweep response` "
+                    "(resonance curves, bifurcation diagram) or by `sweep continue` (the "
+                    "branch with its stability and special points, or its Floquet "
+                    "multipliers).  The file's kind is read from its global attributes.")
     splot.add_argument("file", metavar="FILE.nc", help="a file written by sweep")
     splot.add_argument("-o", "--output", required=True, metavar="FIG.png",
                        help="image to write (.png, .pdf, .svg; .gif or .mp4 for an animation)")
-    splot.add_argument("--kind", choices=SIMULATION_PLOTS + SWEEP_PLOTS + RESPONSE_PLOTS,
+    splot.add_argument("--kind",
+                       choices=SIMULATION_PLOTS + SWEEP_PLOTS + RESPONSE_PLOTS + BRANCH_PLOTS,
                        help="what to draw (default: history for a run, map for a sweep, "
-                            "resonance for a response)")
+                            "resonance for a response, branch for a branch)")
+    splot.add_argument("--over", metavar="RESPONSE.nc",
+                       help="with a branch file: draw the brute-force up and down sweep of "
+                            "a `sweep response` file beneath the branch")
     splot.add_argument("--along", metavar="PARAM",
                        help="for a sweep or a response: the swept parameter that labels "
                             "the lines (or colours the points)")
@@ -289,9 +325,50 @@ def _response(args: argparse.Namespace) -> None:
           f"{ds.period_ratio.size} steady states sought", file=sys.stderr)
 
 
+def _continue(args: argparse.Namespace) -> None:
+    from . import config
+    from ._kernels.monodromy import strobe_map
+    from .branches import continuation
+    from .io import read_netcdf, write_netcdf
+
+    _say_if_compiling("continue", strobe_map)
+    kwargs = config.load(args.config, "continue").run_kwargs()
+    params = dict(kwargs.pop("params"))
+    parameter = kwargs.get("parameter", "omega")
+    for name in PARAMETERS:
+        if getattr(args, name, None) is not None:
+            if name == parameter:
+                raise ValueError(f"--{name}: {name} is the continued parameter (give "
+                                 "--start and --stop)")
+            params[name] = getattr(args, name)
+    kwargs["params"] = params
+    overrides = {"start": args.start, "stop": args.stop, "step": args.step,
+                 "max_points": args.max_points, "order": args.order,
+                 "tolerance": args.tolerance, "threads": args.threads}
+    kwargs |= {k: v for k, v in overrides.items() if v is not None}
+    source = kwargs.pop("from_file", None)
+    index = kwargs.pop("from_point", None)
+    if source is not None:
+        with read_netcdf(source) as branch:
+            branch.load()
+        if branch.attrs["kind"] != "branch":
+            raise ValueError(f"from_file {source!r} is a {branch.attrs['kind']} file, not a "
+                             "branch (sweep continue)")
+        kwargs["from_point"] = (branch, index)
+    ds = continuation(**kwargs)
+    _unless_interrupted()
+    write_netcdf(ds, args.output)
+    ends = ", ".join(sorted(set(str(e) for e in ds.branch_end.values.ravel())))
+    found = sum(len(str(s).split()) for s in ds.special.values.ravel())
+    print(f"wrote {args.output}: {ds.special.size and int(ds.points.sum())} points on "
+          f"{ds.points.size} branch(es) (ended: {ends}), {found} special points",
+          file=sys.stderr)
+
+
 SIMULATION_PLOTS = ("history", "trajectories", "3d", "spectrum", "animation")
 SWEEP_PLOTS = ("map", "map-image")
 RESPONSE_PLOTS = ("resonance", "bifurcation")
+BRANCH_PLOTS = ("branch", "multipliers")
 
 
 def _plot(args: argparse.Namespace) -> None:
@@ -307,11 +384,17 @@ def _plot(args: argparse.Namespace) -> None:
         ds.load()
     file_kind = ds.attrs["kind"]
     allowed = {"simulation": SIMULATION_PLOTS, "sweep": SWEEP_PLOTS,
-               "response": RESPONSE_PLOTS}.get(file_kind, ())
+               "response": RESPONSE_PLOTS, "branch": BRANCH_PLOTS}.get(file_kind, ())
     kind = args.kind or (allowed[0] if allowed else None)
     if kind not in allowed:
         raise ValueError(f"--kind {kind} does not apply to a file of kind {file_kind!r}; "
                          f"allowed: {', '.join(allowed) or 'none yet'}")
+    over = None
+    if args.over is not None:
+        if file_kind != "branch":
+            raise ValueError("--over applies to a branch file (sweep continue)")
+        with read_netcdf(args.over) as over:
+            over.load()
     sel = _selection(args.sel)
     if sel and file_kind == "simulation":
         raise ValueError("--sel applies to sweep and response files (a run has no axes)")
@@ -333,6 +416,10 @@ def _plot(args: argparse.Namespace) -> None:
                                         sel=sel).figure
         elif kind == "resonance":
             fig = plot.resonance_curves(ds, along=args.along, sel=sel).figure
+        elif kind == "branch":
+            fig = plot.branch(ds, over=over, along=args.along, sel=sel).figure
+        elif kind == "multipliers":
+            fig = plot.multipliers(ds, sel=sel).figure
         elif kind == "bifurcation":
             fig = plot.bifurcation(ds, against=args.against, along=args.along,
                                    sel=sel).figure

@@ -8,6 +8,11 @@ A ``[cases]`` table of equal-length lists replaces ``[sweep]`` for a list of cas
 A frequency response (``sweep response``, kind ``"response"``) has the same shape, with
 f0 in ``[params]``, omega the first axis of ``[sweep]`` (the one swept up and down; or
 f0, with omega in ``[params]``) and the ``[run]`` keys of ``RESPONSE_RUN_KEYS``.
+
+A continuation (``sweep continue``, kind ``"continue"``) has ``[params]`` without the
+continued parameter (x0 and v0 there are a guess of the first orbit), a
+``[continuation]`` table (``CONTINUATION_KEYS``), an optional ``[sweep]`` of other
+parameters (one branch each) and the ``[run]`` keys of ``CONTINUE_RUN_KEYS``.
 """
 
 from __future__ import annotations
@@ -21,11 +26,15 @@ import numpy as np
 
 from ._names import DEFAULT_MAX_CYCLES, INPUTS
 
-TABLES = ("params", "sweep", "cases", "run")
+TABLES = ("params", "sweep", "cases", "run", "continuation")
 RUN_KEYS = {"t_end": float, "dt": float, "method": str, "max_cycles": int, "threads": int}
 RESPONSE_RUN_KEYS = {"transient": int, "tolerance": float, "max_periods": int,
                      "max_order": int, "poincare": int, "threads": int}
-KINDS = ("map", "response")
+CONTINUE_RUN_KEYS = {"tolerance": float, "threads": int}
+#: Keys of the ``[continuation]`` table of ``sweep continue``.
+CONTINUATION_KEYS = {"parameter": str, "start": float, "stop": float, "step": float,
+                     "max_points": int, "order": int, "from_file": str, "from_point": int}
+KINDS = ("map", "response", "continue")
 
 
 @dataclass
@@ -37,12 +46,20 @@ class SweepDefinition:
     mode: str = "grid"
     run: dict[str, Any] = field(default_factory=dict)
     kind: str = "map"
+    continuation: dict[str, Any] = field(default_factory=dict)
 
     def run_kwargs(self) -> dict[str, Any]:
         """Keyword arguments for ``sweep.run`` or, for kind ``"response"``,
         ``sweep.frequency_response`` (fixed x0 and v0 moved out of params)."""
         params = {k: v for k, v in self.params.items() if k not in ("x0", "v0")}
         state = {k: v for k, v in self.params.items() if k in ("x0", "v0")}
+        if self.kind == "continue":
+            kwargs = dict(params=params, **self.continuation, **self.run)
+            if self.axes:
+                kwargs["axes"] = self.axes
+            if state:  # x0, v0 near the first orbit
+                kwargs["guess"] = (state.get("x0", 0.0), state.get("v0", 0.0))
+            return kwargs
         mode = {"mode": self.mode} if self.kind == "map" else {}
         return dict(axes=self.axes, params=params, **mode, **state, **self.run)
 
@@ -83,12 +100,35 @@ max_periods = 2000
 """
 
 
+#: The built-in continuation of ``sweep continue`` with no file: the resonance curve of
+#: springs of unequal stiffness with a hysteresis band, through both folds.
+DEFAULT_CONTINUE_TOML = """
+[params]
+k1 = 4.0
+k2 = 8.0
+l = 0.5
+c = 0.2
+ffmax = 0.1
+f0 = 1.0
+
+[continuation]
+parameter = "omega"
+start = 0.5
+stop = 4.0
+step = 0.0175
+
+[run]
+tolerance = 1e-12
+"""
+
+
 def load(path: str | Path | None, kind: str = "map") -> SweepDefinition:
     """Read a sweep file (the built-in default of ``kind`` when ``path`` is None)."""
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
     if path is None:
-        default = DEFAULT_TOML if kind == "map" else DEFAULT_RESPONSE_TOML
+        default = {"map": DEFAULT_TOML, "response": DEFAULT_RESPONSE_TOML,
+                   "continue": DEFAULT_CONTINUE_TOML}[kind]
         return parse(default, "the built-in default", kind)
     path = Path(path)
     try:
@@ -112,6 +152,10 @@ def parse(text: str, where: str = "<string>", kind: str = "map") -> SweepDefinit
     for table in TABLES:
         if table in doc and not isinstance(doc[table], dict):
             raise ValueError(f"{where}: [{table}] must be a table")
+    if kind == "continue":
+        return _parse_continuation(doc, where)
+    if "continuation" in doc:
+        raise ValueError(f"{where}: [continuation] belongs to `sweep continue`")
     if ("sweep" in doc) == ("cases" in doc):
         raise ValueError(f"{where}: give exactly one of [sweep] (a grid) or [cases] "
                          "(a list of cases)")
@@ -143,6 +187,54 @@ def parse(text: str, where: str = "<string>", kind: str = "map") -> SweepDefinit
         definition.run[key] = _typed(value, run_keys[key], f"[run] {key}", where)
     if kind == "map":
         definition.run.setdefault("max_cycles", DEFAULT_MAX_CYCLES)
+    return definition
+
+
+def _parse_continuation(doc: dict, where: str) -> SweepDefinition:
+    """A ``sweep continue`` file: [params], [continuation], optional [sweep] and [run]."""
+    if "cases" in doc:
+        raise ValueError(f"{where}: a continuation takes [sweep] (other parameters, one "
+                         "branch each), not [cases]")
+    if "continuation" not in doc:
+        raise ValueError(f"{where}: a continuation needs a [continuation] table "
+                         "(parameter, start, stop)")
+    definition = SweepDefinition(kind="continue")
+    for key, value in doc["continuation"].items():
+        if key not in CONTINUATION_KEYS:
+            raise ValueError(f"{where}: unknown key [continuation] {key}; allowed: "
+                             + ", ".join(CONTINUATION_KEYS))
+        definition.continuation[key] = _typed(value, CONTINUATION_KEYS[key],
+                                              f"[continuation] {key}", where)
+    missing = [k for k in ("start", "stop") if k not in definition.continuation]
+    if missing:
+        raise ValueError(f"{where}: [continuation] needs {' and '.join(missing)}")
+    if ("from_point" in definition.continuation) != ("from_file" in definition.continuation):
+        raise ValueError(f"{where}: [continuation] from_point and from_file go together "
+                         "(a point of a branch file)")
+    parameter = definition.continuation.get("parameter", "omega")
+    if parameter not in ("omega", "f0"):
+        raise ValueError(f"{where}: [continuation] parameter must be one of omega, f0 (the "
+                         f"continued parameter), got {parameter!r}")
+    for name, value in doc.get("params", {}).items():
+        _check_name(name, where, "params")
+        if name == parameter:
+            raise ValueError(f"{where}: {name} is the continued parameter: give it in "
+                             "[continuation] (start, stop), not in [params]")
+        definition.params[name] = _number(value, f"[params] {name}", where)
+    for name, value in doc.get("sweep", {}).items():
+        _check_name(name, where, "sweep")
+        if name == parameter:
+            raise ValueError(f"{where}: {name} is the continued parameter: it cannot be "
+                             "in [sweep]")
+        if name in definition.params:
+            raise ValueError(f"{where}: {name} is set in both [params] and [sweep]; give "
+                             "it in one of them (fixed, or swept)")
+        definition.axes[name] = _axis(value, f"[sweep] {name}", where)
+    for key, value in doc.get("run", {}).items():
+        if key not in CONTINUE_RUN_KEYS:
+            raise ValueError(f"{where}: unknown key [run] {key}; allowed: "
+                             + ", ".join(CONTINUE_RUN_KEYS))
+        definition.run[key] = _typed(value, CONTINUE_RUN_KEYS[key], f"[run] {key}", where)
     return definition
 
 

@@ -6,7 +6,8 @@ paper and the gap crossings shaded), ``trajectories`` (the paper's Figs. 3, 5, 7
 3-D x-v-a over its x-v projection, x-a with the spring energies shaded, v-a),
 ``spectrum``, ``animate``.  Sweeps: ``period_amplitude`` (lines) and ``period_image``
 (colour map).  Frequency responses: ``resonance_curves`` (amplitude against omega, up
-and down) and ``bifurcation`` (the stroboscopic samples against omega or f0).
+and down) and ``bifurcation`` (the stroboscopic samples against omega or f0).  Branches
+of periodic orbits: ``branch`` and ``multipliers`` (``sweep.branchplot``).
 """
 
 from __future__ import annotations
@@ -628,3 +629,7 @@ def _strobe_points(ax, points, against, colour):
     points = points.transpose(against, "strobe")
     xs = np.repeat(points[against].values, points.sizes["strobe"])
     ax.plot(xs, points.values.ravel(), ".", ms=1.5, color=colour, alpha=0.7, mew=0)
+
+
+# branches of periodic orbits live in their own module; they are pictures of this set
+from .branchplot import branch, multipliers  # noqa: E402

@@ -31,6 +31,9 @@ def _files():
                                                 "l": [0.0, 0.5]},
                                                {"c": 0.2, "ffmax": 0.1, "f0": 1.0},
                                                poincare=4)
+    yield "periodic orbit", sweep.periodic_orbit(forced, poincare=4)
+    yield "branch", sweep.continuation({"c": 0.2, "ffmax": 0.1, "f0": 1.0, "l": 0.5}, 1.5, 2.5,
+                                       step=0.1, axes={"k2": [4.0, 8.0]})
 
 
 @pytest.mark.skipif(CHECKER is None, reason="compliance-checker is in the test extra")

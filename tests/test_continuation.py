@@ -274,3 +274,123 @@ def test_from_point_must_be_a_switching_point_in_range(hysteresis):
         sweep.continuation(HYSTERESIS, 1.7, 2.4, from_point=(branch, 10**6))
     with pytest.raises(ValueError, match="must be a period_doubling or branch_point"):
         sweep.continuation(HYSTERESIS, 1.7, 2.4, from_point=(branch, 1))
+
+
+# ------------------------------------------------------------------ the command line
+from sweep.cli import main  # noqa: E402
+from sweep.io import read_netcdf  # noqa: E402
+
+TOML = """
+[params]
+k1 = 4.0
+k2 = 8.0
+l = 0.5
+c = 0.2
+ffmax = 0.1
+f0 = 1.0
+
+[continuation]
+parameter = "omega"
+start = 2.3
+stop = 1.8
+step = 0.02
+
+[run]
+tolerance = 1e-12
+"""
+
+
+def test_sweep_continue_writes_the_branch_of_the_api(tmp_path, capsys):
+    config = tmp_path / "branch.toml"
+    config.write_text(TOML)
+    out = tmp_path / "branch.nc"
+    assert main(["continue", str(config), "-o", str(out)]) == 0
+    assert "special points" in capsys.readouterr().err
+    with read_netcdf(out) as ds:
+        assert ds.attrs["kind"] == "branch" and ds.attrs["parameter"] == "omega"
+        expected = sweep.continuation(HYSTERESIS, 2.3, 1.8, step=0.02)
+        n = int(expected.points)
+        np.testing.assert_array_equal(ds.amplitude.values[:n], expected.amplitude.values[:n])
+        assert list(ds.special.values[:n]) == list(expected.special.values[:n])
+        assert int(ds.stable.values[0]) in (0, 1)
+    for extra in ([], ["--kind", "multipliers"]):
+        picture = tmp_path / f"branch{len(extra)}.png"
+        assert main(["plot", str(out), "-o", str(picture), *extra]) == 0
+        assert picture.stat().st_size > 10_000
+
+
+def test_plot_over_a_brute_force_response(tmp_path):
+    branch = tmp_path / "branch.nc"
+    response = tmp_path / "response.nc"
+    from sweep.io import write_netcdf
+
+    write_netcdf(sweep.continuation(HYSTERESIS, 1.8, 2.3, step=0.05), branch)
+    write_netcdf(sweep.frequency_response({"omega": np.linspace(1.8, 2.3, 12)},
+                                          HYSTERESIS | {"omega": 1.8}), response)
+    picture = tmp_path / "over.png"
+    assert main(["plot", str(branch), "--over", str(response), "-o", str(picture)]) == 0
+    assert picture.stat().st_size > 10_000
+    assert main(["plot", str(response), "--over", str(branch), "-o", str(picture)]) == 2
+
+
+def test_switching_branches_from_a_file(tmp_path):
+    from sweep.io import write_netcdf
+
+    first = tmp_path / "one.nc"
+    branch = sweep.continuation(ONE_STOP, 2.0, 3.0, step=0.02)
+    write_netcdf(branch, first)
+    index = int(np.flatnonzero(specials(points(branch), "period_doubling"))[0])
+    config = tmp_path / "two.toml"
+    config.write_text(TOML.replace("k2 = 8.0", "k2 = 1.0").replace("k1 = 4.0", "k1 = 25.0")
+                      .replace("l = 0.5", "l = 0.0").replace("c = 0.2", "c = 0.05")
+                      .replace("ffmax = 0.1", "ffmax = 0.0")
+                      .replace("start = 2.3\nstop = 1.8", "start = 2.0\nstop = 3.0")
+                      .replace('parameter = "omega"',
+                               f'parameter = "omega"\nfrom_file = "{first}"\n'
+                               f"from_point = {index}"))
+    out = tmp_path / "two.nc"
+    assert main(["continue", str(config), "-o", str(out)]) == 0
+    with read_netcdf(out) as ds:
+        assert int(ds.attrs["order"]) == 2 and ds.special.values[0] == "period_doubling"
+
+
+@pytest.mark.parametrize("edit, message", [
+    (("f0 = 1.0", "f0 = 0.0"), "needs forcing"),
+    (("stop = 1.8", "stop = 2.3"), "start and stop must differ"),
+    (('parameter = "omega"', 'parameter = "c"'), "parameter must be one of"),
+    (("f0 = 1.0", "f0 = 1.0\nomega = 2.0"), "omega is the continued parameter"),
+    (("[run]", "[sweep]\nomega = [1.0, 2.0]\n[run]"), "omega is the continued parameter"),
+    (("[run]", "[sweep]\nc = [0.1]\n[run]"), "c is set in both"),
+    (("step = 0.02", "step = 0.02\nspeed = 3"), "unknown key \\[continuation\\] speed"),
+    (("step = 0.02", 'step = 0.02\nfrom_file = "x.nc"'), "go together"),
+])
+def test_bad_continue_input_is_one_line_exit_2_and_no_file(tmp_path, capsys, edit, message):
+    config = tmp_path / "bad.toml"
+    config.write_text(TOML.replace(*edit))
+    out = tmp_path / "branch.nc"
+    assert main(["continue", str(config), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "error:" in err
+    assert re_search(message, err)
+    assert not out.exists() and not list(tmp_path.glob("*.part"))
+
+
+def test_from_point_out_of_range_on_the_command_line(tmp_path, capsys):
+    from sweep.io import write_netcdf
+
+    first = tmp_path / "one.nc"
+    write_netcdf(sweep.continuation(HYSTERESIS, 2.3, 2.1, step=0.05), first)
+    config = tmp_path / "bad.toml"
+    config.write_text(TOML.replace('parameter = "omega"', f'parameter = "omega"\nfrom_file = '
+                                   f'"{first}"\nfrom_point = 999'))
+    out = tmp_path / "two.nc"
+    assert main(["continue", str(config), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "from_point index must be" in err and err.count("\n") == 1
+    assert not out.exists()
+
+
+def re_search(pattern, text):
+    import re
+
+    return re.search(pattern, text) is not None
