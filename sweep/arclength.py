@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ._kernels import corrector
 from ._kernels.record import Model
 from .orbits import (
     Image, centring_shift, family_range, in_gap, multipliers,
@@ -50,10 +51,11 @@ _CORRECTOR_ITERATIONS = 12
 _CHORD_ITERATIONS = 3
 #: Halvings of a corrector step at most while the residual does not fall.
 _HALVINGS = 6
+#: A corrected point farther than this many steps from its prediction is refused (the
+#: corrector's plane can meet another branch); the step is halved instead.
+_STRAY = 0.5
 #: Smallest arclength step (scaled) before the branch is given up.
 _SMALLEST_STEP = 1e-7
-#: Relative step of the central difference dH/dp.
-_DIFFERENCE = 1e-6
 #: Search iterations at most when a special point is located.
 _LOCATE_ITERATIONS = 40
 
@@ -79,6 +81,7 @@ class Tracer:
     def __init__(self, model: Model, parameter: str, order: int, tolerance: float,
                  step: float, length: float):
         self.model, self.parameter, self.order = model, parameter, order
+        self.which = corrector.OMEGA if parameter == "omega" else corrector.F0
         self.tolerance = tolerance
         omega0 = model.omega
         self.scale = np.array([length, length * omega0, step])
@@ -101,11 +104,7 @@ class Tracer:
 
     def h_p(self, u: np.ndarray) -> np.ndarray:
         """dH/dp by a central difference, scaled as u (rows x / L, v / (L omega0))."""
-        z, p = self.state(u)
-        dp = _DIFFERENCE * max(abs(p), self.scale[2])
-        up = Image.of(self.model_at(p + dp), z, self.order).end
-        down = Image.of(self.model_at(p - dp), z, self.order).end
-        return (up - down) / (2 * dp) * self.scale[2] / self.scale[:2]
+        return corrector.h_p(self.model, self.which, u, self.scale, self.order)
 
     def jacobian(self, image: Image, h_p: np.ndarray) -> np.ndarray:
         """[DP - I | dH/dp] in scaled units (2 x 3)."""
@@ -153,38 +152,14 @@ class Tracer:
         The first steps reuse ``h_p`` (a chord method: dH/dp costs two runs of the
         map); later ones recompute it, which a branch point needs (there the bordered
         system is nearly singular and the chord's error in dH/dp is amplified).  A step
-        is halved while it does not lower the residual.
+        is halved while it does not lower the residual (``_kernels.corrector``).
         """
-        def residuals(u):
-            image = self.image(u)
-            if family:
-                u, image = self.centre(u, image)
-            f = np.append(image.residual / self.scale[:2], tangent @ (u - predicted))
-            return u, image, f
-
-        u, image, f = residuals(predicted.copy())
-        for iteration in range(_CORRECTOR_ITERATIONS):
-            if not np.all(np.isfinite(f)):
-                return None
-            if self.error(u, image) <= self.tolerance and abs(f[2]) <= 1e-9:
-                return u, image, iteration
-            if iteration >= _CHORD_ITERATIONS:
-                h_p = self.h_p(u)
-            jac = self.jacobian(image, h_p)
-            du = np.zeros(3)
-            if family:
-                system = np.array([jac[1, 1:], tangent[1:]])
-                du[1:] = np.linalg.solve(system, -f[1:])
-            else:
-                du = np.linalg.solve(np.vstack([jac, tangent]), -f)
-            norm = np.linalg.norm(f[1:] if family else f)
-            for _ in range(_HALVINGS):
-                trial = residuals(u + du)
-                if np.linalg.norm(trial[2][1:] if family else trial[2]) < norm:
-                    break
-                du *= 0.5
-            u, image, f = trial
-        return None
+        converged, u, iterations, mapped = corrector.correct(
+            self.model, self.which, self.order, predicted, tangent, h_p, self.scale,
+            self.tolerance, family, _CORRECTOR_ITERATIONS, _CHORD_ITERATIONS, _HALVINGS)
+        if not converged:
+            return None
+        return u, Image.at(self.state(u)[0], mapped), iterations
 
     def advance(self, point: Point, step: float, tangent: np.ndarray | None = None,
                 family: bool | None = None) -> Point | None:
@@ -192,10 +167,13 @@ class Tracer:
         (its own by default), in ``family`` mode (its own by default)."""
         tangent = point.tangent if tangent is None else tangent
         family = point.family if family is None else family
-        found = self.correct(point.u + step * tangent, tangent, point.h_p, family)
+        predicted = point.u + step * tangent
+        found = self.correct(predicted, tangent, point.h_p, family)
         if found is None:
             return None
         u, image, iterations = found
+        if np.linalg.norm(u - predicted) > _STRAY * step:
+            return None  # converged on the plane, but far from the branch: another one
         return self.finish(u, image, family, tangent, iterations)
 
     def family_end(self, point: Point) -> Point | None:
@@ -290,6 +268,15 @@ class Branch:
     tracer: Tracer
 
 
+def _length(model: Model, image: Image) -> float:
+    """The length L [m] that scales x: the largest of the orbit's amplitude, the gap and
+    the static deflection f0 / k under the stiffer spring (so that a branch climbing a
+    resonance from a small orbit is not cut into steps of that orbit's size)."""
+    stiffest = max(model.k1, model.k2)
+    static = model.f0 / stiffest if stiffest > 0.0 else 0.0
+    return max(0.5 * (image.x_max - image.x_min), model.l, static, 1e-300)
+
+
 def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float],
           first: Image, order: int, tolerance: float, step: float, max_points: int,
           direction: np.ndarray | None = None, first_special: list[str] | None = None
@@ -301,7 +288,7 @@ def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float
     branch switched onto at a special point.  By default the branch sets off along its
     tangent into the interval.
     """
-    length = max(0.5 * (first.x_max - first.x_min), model.l, 1e-300)
+    length = _length(model, first)
     tracer = Tracer(model._replace(**{parameter: float(start)}), parameter, order,
                     tolerance, step, length)
     lo, hi = bounds[0] / step, bounds[1] / step
@@ -440,7 +427,7 @@ def branch_switch(model: Model, parameter: str, state: np.ndarray, p: float,
     if special == "period_doubling":
         order *= 2
     image = Image.of(model, state, order)
-    length = max(0.5 * (image.x_max - image.x_min), model.l, 1e-300)
+    length = _length(model, image)
     tracer = Tracer(model, parameter, order, tolerance, step, length)
     u = np.array([state[0] / length, state[1] / tracer.scale[1], p / step])
     jac = tracer.jacobian(image, tracer.h_p(u))

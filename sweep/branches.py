@@ -225,6 +225,7 @@ def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dat
     floats = {name: np.full((n_branches, n_points), np.nan) for name in
               (parameter, *_STEADY, "orbit_x0", "orbit_v0", "family_shift_min",
                "family_shift_max")}
+    iterations = np.full((n_branches, n_points), -1, dtype=np.int32)
     mu = np.full((n_branches, n_points, 2), np.nan, dtype=complex)
     flags = {name: np.full((n_branches, n_points), -1, dtype=np.int8)
              for name in ("stable", "family")}
@@ -252,6 +253,7 @@ def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dat
                 floats["family_shift_min"][b, i] = -half if model.k2 > 0 else -math.inf
                 floats["family_shift_max"][b, i] = half if model.k1 > 0 else math.inf
             special[b, i] = " ".join(point.special)
+            iterations[b, i] = point.iterations
     dims = [*checked, "point"]
 
     def arrange(a):
@@ -267,6 +269,9 @@ def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dat
     for name, values in flags.items():
         data[name] = (dims, arrange(values), attrs(name) | {
             "flag_values": np.array([0, 1], dtype=np.int8), "flag_meanings": "no yes"})
+    data["newton_iterations"] = (dims, arrange(iterations), {
+        "units": "1", "long_name": "corrector iterations at this point (-1: past the "
+                                   "branch's end)"})
     data["special"] = (dims, arrange(special), {
         "long_name": "special points: " + ", ".join(SPECIAL_POINTS) + " (space-separated; "
                      "empty: an ordinary point)"})
@@ -284,6 +289,7 @@ def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dat
     ds = xr.Dataset(data, coords=coords)
     for name in flags:
         ds[name].encoding["_FillValue"] = np.int8(-1)
+    ds["newton_iterations"].encoding["_FillValue"] = np.int32(-1)
     ds.attrs.update(global_attrs("branch"))
     ds.attrs.update({k: v for k, v in params.items() if k not in checked and k != parameter})
     ds.attrs.update(parameter=parameter, start=start, stop=stop, step=step,

@@ -112,8 +112,12 @@ class Image:
     @classmethod
     def of(cls, model: Model, z, order: int) -> "Image":
         z = np.array(z, dtype=float)
-        x, v, jac, det, x_max, x_min, reversals, sticks, margin = strobe_map(
-            model, z[0], z[1], order)
+        return cls.at(z, strobe_map(model, z[0], z[1], order))
+
+    @classmethod
+    def at(cls, z: np.ndarray, mapped: tuple) -> "Image":
+        """The Image of ``strobe_map``'s result ``mapped`` at the state z."""
+        x, v, jac, det, x_max, x_min, reversals, sticks, margin = mapped
         return cls(z, np.array([x, v]), jac, float(det), float(x_max), float(x_min),
                    int(reversals), int(sticks), float(margin))
 

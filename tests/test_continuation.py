@@ -162,7 +162,9 @@ def test_family_points_are_centred_and_their_amplitude_is_brute_forces(hysteresi
     assert list(ends) == ["grazing_1 grazing_2 family_end"]
     end = branch.isel(point=np.flatnonzero(specials(branch, "family_end")))
     np.testing.assert_allclose(2 * end.amplitude, l, rtol=1e-10)
-    omega = np.sort(family.omega.values)[::3]
+    # near the family's end a sweep's previous state, off centre, can touch a spring and
+    # be kicked onto a coexisting orbit with contacts: compare away from it
+    omega = np.sort(family.omega.values[family.omega.values > 2.0])[::3]
     brute = sweep.frequency_response({"omega": omega}, HYSTERESIS | {"omega": omega[0]},
                                      tolerance=1e-13, max_periods=20000)
     got = family.amplitude.values[np.isin(family.omega.values, omega)]
