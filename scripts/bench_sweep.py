@@ -1,10 +1,12 @@
 """Sweep throughput: cases per second for both steppers on 1 and 2 threads, peak memory,
 and scipy ``solve_ivp`` with event restarts on a sample, as a ratio measured in one run;
-then the forced frequency response (``--response-only`` runs only that part).
+then the forced frequency response (``--response-only`` runs only that part) and its
+continuation (``--continuation-only``).
 
     python scripts/bench_sweep.py [--cases 10000] [--scipy-sample 300] [--figure PATH]
                                   [--response-only] [--response-figure PATH]
                                   [--kernel-only] [--scaling-only]
+                                  [--continuation-only] [--continuation-figure PATH]
 
 ``--kernel-only``: the sweep kernel alone against ``sweep.run`` (a zip table and a
 product grid) and against a reduced kernel that keeps only periods and amplitudes, on
@@ -16,6 +18,13 @@ to its steady state (20 periods of transient, tolerance 1e-8, at most 2000 perio
 4000 steady states, timed on 1 and 2 threads, with the accuracy of the same settings
 on the linear case (l = 0, ffmax = 0) against the closed-form FRF, and scipy's time for
 the same number of forcing periods on a sample of frequencies.
+
+Continuation: the same 10 clearances traced over omega in [4, 0.5] rad/s by
+pseudo-arclength continuation (``sweep.continuation``, step at most 0.0175 rad/s, the
+brute-force grid's spacing, unstable parts and special points included, tolerance
+1e-12), against the brute-force response above measured in the same run on the same
+threads; with corrector iterations per point and both methods' accuracy on the linear
+case (l = 0, ffmax = 0).
 
 The cases are damped ones like the paper's case B: x0 in [1.5, 5] m times c in
 [0.1, 0.5] N s/m (a square grid), k1 = k2 = 4 N/m, l = 1 m, t_end = 30 s, dt = 1e-3 s.
@@ -315,6 +324,10 @@ def main(argv=None):
                         help="only the kernel against sweep.run and a reduced kernel")
     parser.add_argument("--response-figure",
                         default=str(ROOT / "docs" / "bench-response.png"))
+    parser.add_argument("--continuation-only", action="store_true",
+                        help="only continuation against the brute-force response")
+    parser.add_argument("--continuation-figure",
+                        default=str(ROOT / "docs" / "bench-continuation.png"))
     args = parser.parse_args(argv)
     print(f"# bench_sweep: {machine()}")
     if args.kernel_only:
@@ -324,10 +337,15 @@ def main(argv=None):
         print("\n| mode | where | cases | wall | cases/s | peak RSS |\n|---|---|---|---|---|---|")
         scaling(args.scaling_figure)
         return
+    if args.continuation_only:
+        continuation_table(args)
+        return
     if not args.response_only:
         free_vibration(args)
         kernel_table()
     response(args)
+    if not args.response_only:
+        continuation_table(args)
 
 
 FRF_PARAMS = dict(m=1.0, k1=4.0, k2=4.0, c=0.2, ffmax=0.1, f0=1.0)
@@ -391,6 +409,74 @@ def response(args):
         fig.savefig(args.response_figure, dpi=120)
         plt.close(fig)
         print(f"figure: {args.response_figure}")
+
+
+def continuation_table(args):
+    """Continuation of the response benchmark's branches against its brute force."""
+    from sweep import continuation
+
+    omega = np.linspace(0.5, 4.0, 200)
+    clearances = np.linspace(0.0, 1.0, 10)
+    step = float(omega[1] - omega[0])
+    continuation(FRF_PARAMS | {"l": 0.5}, 2.0, 2.2, step=0.05)  # load the kernels
+    frequency_response({"omega": [1.0, 2.0], "l": [0.5]}, FRF_PARAMS, **FRF_RUN)
+    rows = []
+    for threads in (1, 2):
+        t0 = time.perf_counter()
+        brute = frequency_response({"omega": omega, "l": clearances}, FRF_PARAMS,
+                                   threads=threads, **FRF_RUN)
+        brute_wall = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        branches = continuation(FRF_PARAMS, 4.0, 0.5, step=step, axes={"l": clearances},
+                                threads=threads)
+        wall = time.perf_counter() - t0
+        rows.append((threads, brute_wall, wall, branches))
+    branches = rows[-1][3]
+    used = branches.newton_iterations.values
+    used = used[used >= 0]
+    unstable = int((branches.stable.values == 0).sum())
+    special = [name for s in branches.special.values.ravel() for name in str(s).split()]
+    counts = {name: special.count(name) for name in sorted(set(special))}
+    linear_params = FRF_PARAMS | {"l": 0.0, "ffmax": 0.0}
+    k, m, c, f0 = FRF_PARAMS["k1"], FRF_PARAMS["m"], FRF_PARAMS["c"], FRF_PARAMS["f0"]
+    line = continuation(linear_params, 4.0, 0.5, step=step)
+    n = int(line.points)
+    w = line.omega.values[:n]
+    exact = f0 / np.sqrt((k - m * w**2) ** 2 + (c * w) ** 2)
+    cont_err = float(np.max(np.abs(line.amplitude.values[:n] / exact - 1)))
+    brute_line = frequency_response({"omega": omega}, linear_params, **FRF_RUN)
+    exact = f0 / np.sqrt((k - m * omega**2) ** 2 + (c * omega) ** 2)
+    brute_err = float(np.max(np.abs(brute_line.amplitude.values / exact[:, None] - 1)))
+    print(f"\n# continuation: 10 clearances, omega from 4 to 0.5 rad/s, step <= {step:.4f} "
+          f"rad/s, tolerance 1e-12: {int(branches.points.sum())} points "
+          f"({unstable} unstable), ends: "
+          + ", ".join(sorted(set(str(e) for e in branches.branch_end.values)))
+          + "; corrector iterations per point: mean "
+          f"{used.mean():.2f}, max {used.max()}; special points: "
+          + ", ".join(f"{k} {v}" for k, v in counts.items()))
+    print("\n| threads | brute force, 4000 steady states | continuation, 10 branches | "
+          "ratio |")
+    print("|---|---|---|---|")
+    for threads, brute_wall, wall, _ in rows:
+        print(f"| {threads} | {brute_wall:.2f} s | {wall:.2f} s | {brute_wall / wall:.1f} |")
+    print(f"\naccuracy, linear case (l = 0, ffmax = 0): continuation "
+          f"{cont_err:.1e} (tolerance 1e-12), brute force {brute_err:.1e} (tolerance "
+          f"{FRF_RUN['tolerance']:g}), largest relative amplitude error against the "
+          "closed-form FRF")
+    if args.continuation_figure:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        from sweep.plot import branch
+
+        fig, ax = plt.subplots(figsize=(7.5, 5))
+        branch(branches.isel(l=[0, 3, 6, 9]), ax, over=brute)
+        fig.tight_layout()
+        fig.savefig(args.continuation_figure, dpi=120)
+        plt.close(fig)
+        print(f"figure: {args.continuation_figure}")
 
 
 def free_vibration(args):

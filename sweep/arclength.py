@@ -118,7 +118,8 @@ class Tracer:
         if point.family:  # x is fixed by the phase condition: the row of v alone
             t = np.array([0.0, -jac[1, 2], jac[1, 1]])
         else:
-            t = np.cross(jac[0], jac[1])
+            (a, b, c), (d, e, f) = jac
+            t = np.array([b * f - c * e, c * d - a * f, a * e - b * d])  # rows' cross
         t /= np.linalg.norm(t)
         if previous is not None:
             # a family's tangent has no x: on the step into a family keep the sense of p
@@ -221,42 +222,35 @@ class Tracer:
     def locate(self, start: Point, step: float, test: Callable[[Point], float],
                f_start: float, f_end: float) -> Point | None:
         """The point between ``start`` and the point ``step`` further along its tangent
-        where ``test`` vanishes (Illinois' secant-bisection), to the tolerance in p."""
+        where ``test`` vanishes, to the tolerance in p: Illinois' secant steps kept in
+        the bracket (bisection when a step would leave it, or when the bracket has not
+        halved in three steps: a test with a kink, as at grazing or stick onset, stalls
+        a secant), ending when a step moves p by less than the tolerance."""
         lo, hi, f_lo, f_hi = 0.0, step, f_start, f_end
-        best = None
+        best, previous = None, None
+        widths = [math.inf] * 3
         for _ in range(_LOCATE_ITERATIONS):
             sigma = hi - f_hi * (hi - lo) / (f_hi - f_lo) if f_hi != f_lo else 0.5 * (lo + hi)
-            if not (min(lo, hi) < sigma < max(lo, hi)):
+            if not (lo < sigma < hi) or hi - lo > 0.5 * widths[-3]:
                 sigma = 0.5 * (lo + hi)
             point = self.advance(start, sigma)
             if point is None:
                 return best
             best = point
             f = test(point)
-            if f == 0.0 or abs(hi - lo) * abs(start.tangent[2]) * self.scale[2] <= \
-                    self.tolerance * max(abs(self.state(point.u)[1]), 1.0):
+            moved = abs(sigma - previous) if previous is not None else hi - lo
+            resolution = self.tolerance * max(abs(self.state(point.u)[1]), 1.0)
+            if f == 0.0 or min(moved, hi - lo) * self.scale[2] <= resolution:
                 return point
+            previous = sigma
             if (f < 0) == (f_hi < 0):
                 hi, f_hi = sigma, f
                 f_lo *= 0.5
             else:
                 lo, f_lo = sigma, f
                 f_hi *= 0.5
+            widths.append(hi - lo)
         return best
-
-
-def _orbit_fields(tracer: Tracer, point: Point) -> dict:
-    """What a branch file records of a point."""
-    image = point.image
-    z, p = tracer.state(point.u)
-    mu = multipliers(image.jac, image.det)
-    model = tracer.model_at(p)
-    moduli = np.abs(mu)
-    stable = np.all(moduli[1:] < 1.0) if point.family else np.all(moduli < 1.0)
-    return dict(parameter=p, x0=z[0], v0=z[1], x_max=image.x_max, x_min=image.x_min,
-                multipliers=mu, stable=bool(stable), family=point.family,
-                special=" ".join(point.special), sticks=image.sticks,
-                shift=family_range(model, image) if point.family else (math.nan, math.nan))
 
 
 @dataclass

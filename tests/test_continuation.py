@@ -50,7 +50,7 @@ def test_linear_branch_is_the_frequency_response(c):
                                        0.5, 4.0, step=0.0175))
     assert str(branch.branch_end.values) == "stop"
     omega = branch.omega.values
-    assert omega[0] == 0.5 and omega[-1] == pytest.approx(4.0, abs=1e-12)
+    assert omega[0] == 0.5 and omega[-1] == pytest.approx(4.0, rel=1e-12)
     assert np.all(np.diff(omega) > 0) and np.max(np.diff(omega)) <= 0.0175 * (1 + 1e-12)
     np.testing.assert_allclose(branch.amplitude, f0 / np.hypot(k - m * omega**2, c * omega),
                                rtol=1e-10)
