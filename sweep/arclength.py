@@ -30,9 +30,7 @@ import numpy as np
 
 from ._kernels import corrector
 from ._kernels.record import Model
-from .orbits import (
-    Image, centring_shift, family_range, in_gap, multipliers,
-)
+from .orbits import Image, centring_shift, in_gap
 
 #: The parameters a branch can be continued in.
 PARAMETERS = ("omega", "f0")
@@ -155,9 +153,11 @@ class Tracer:
         system is nearly singular and the chord's error in dH/dp is amplified).  A step
         is halved while it does not lower the residual (``_kernels.corrector``).
         """
+        start = np.array([predicted, tangent, [h_p[0], h_p[1], 0.0]])
+        settings = (float(self.tolerance), _CORRECTOR_ITERATIONS, _CHORD_ITERATIONS,
+                    _HALVINGS)
         converged, u, iterations, mapped = corrector.correct(
-            self.model, self.which, self.order, predicted, tangent, h_p, self.scale,
-            self.tolerance, family, _CORRECTOR_ITERATIONS, _CHORD_ITERATIONS, _HALVINGS)
+            self.model, self.which, self.order, start, self.scale, settings, family)
         if not converged:
             return None
         return u, Image.at(self.state(u)[0], mapped), iterations

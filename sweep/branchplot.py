@@ -9,9 +9,11 @@ from collections.abc import Mapping
 import numpy as np
 import xarray as xr
 
+from ._names import MODEL_FIELDS
 from ._names import label as _label
 from ._names import unit as _unit
 from .arclength import SPECIAL_POINTS
+from .figures import colours, new_axes, slice_of, title
 
 #: Marker of each special point.
 MARKERS = {"fold": "o", "period_doubling": "s", "branch_point": "D", "grazing_1": "^",
@@ -22,14 +24,12 @@ assert tuple(MARKERS) == SPECIAL_POINTS
 def _lines(ds: xr.Dataset, along, sel):
     """The branches to draw: [(label or None, one branch)], the name colouring them,
     and the notes of the slice."""
-    from .plot import _slice
-
     others = [d for d in ds.special.dims if d != "point"]
     if along is not None and along not in others:
         raise ValueError(f"along must be one of the swept dimensions {others}, got {along!r}")
     along = along if along is not None else (others[0] if others and others[0] not in
                                              (sel or {}) else None)
-    sub, notes = _slice(ds, [along, "point", "multiplier"], sel)
+    sub, notes = slice_of(ds, [along, "point", "multiplier"], sel)
     if along is None:
         return [(None, sub)], along, notes
     return [(f"{along} = {float(v):.4g} {_unit(along)}", sub.sel({along: v}))
@@ -50,14 +50,12 @@ def branch(ds: xr.Dataset, ax=None, *, over: xr.Dataset | None = None,
     ``along``; ``sel`` picks the slice of other swept parameters."""
     from matplotlib.lines import Line2D
 
-    from .plot import _axes, _colours, _title
-
-    ax = _axes(ax)
+    ax = new_axes(ax)
     parameter = ds.attrs["parameter"]
     lines, along, notes = _lines(ds, along, sel)
-    colours = ["C0"] if len(lines) == 1 else _colours(len(lines))
+    palette = ["C0"] if len(lines) == 1 else colours(len(lines))
     seen = set()
-    for (label, line), colour in zip(lines, colours):
+    for (label, line), colour in zip(lines, palette):
         line = _branch_points(line)
         p, amp = line[parameter].values, line.amplitude.values
         stable = line.stable.values == 1
@@ -74,8 +72,8 @@ def branch(ds: xr.Dataset, ax=None, *, over: xr.Dataset | None = None,
             _draw_over(ax, over, ds, line, parameter, along, colour)
     ax.set_xlabel(_label(parameter))
     ax.set_ylabel("amplitude (x_max - x_min) / 2 [m]")
-    title = f"Branch of period-{int(ds.attrs['order'])} orbits by continuation"
-    _title(ax, title, ds, notes, fontsize=10)
+    heading = f"Branch of period-{int(ds.attrs['order'])} orbits by continuation"
+    title(ax, heading, ds, notes, fontsize=10)
     ax.grid(True, alpha=0.3)
     handles = [Line2D([], [], color="k", ls="-", label="stable"),
                Line2D([], [], color="k", ls="--", label="unstable")]
@@ -95,6 +93,12 @@ def _draw_over(ax, over, ds, line, parameter, along, colour):
     if over.attrs.get("kind") != "response" or over.attrs.get("continued") != parameter:
         raise ValueError(f"--over needs a response file continued in {parameter} (sweep "
                          "response)")
+    for name in MODEL_FIELDS:
+        mine, theirs = ds.attrs.get(name), over.attrs.get(name)
+        if name != parameter and mine is not None and theirs is not None \
+                and not np.isclose(float(mine), float(theirs), rtol=1e-12, atol=0.0):
+            raise ValueError(f"--over: the response has {name} = {float(theirs):g}, the "
+                             f"branch {name} = {float(mine):g}: not the same oscillator")
     sub = over
     for name in [d for d in over.amplitude.dims if d not in (parameter, "direction")]:
         value = float(line[name]) if name in line.coords else float(
@@ -114,9 +118,7 @@ def multipliers(ds: xr.Dataset, ax=None, *, sel: Mapping[str, float] | None = No
     (inside: stable), coloured by the continued parameter; special points ringed."""
     import matplotlib
 
-    from .plot import _axes, _title
-
-    ax = _axes(ax)
+    ax = new_axes(ax)
     parameter = ds.attrs["parameter"]
     lines, _, notes = _lines(ds, None, sel)
     theta = np.linspace(0, 2 * np.pi, 361)
@@ -139,7 +141,7 @@ def multipliers(ds: xr.Dataset, ax=None, *, sel: Mapping[str, float] | None = No
     ax.set_aspect("equal", adjustable="datalim")
     ax.set_xlabel("Re multiplier")
     ax.set_ylabel("Im multiplier")
-    _title(ax, "Floquet multipliers along the branch", ds, notes, fontsize=10)
+    title(ax, "Floquet multipliers along the branch", ds, notes, fontsize=10)
     ax.legend(fontsize=8, loc="upper left")
     ax.grid(True, alpha=0.3)
     return ax

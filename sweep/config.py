@@ -100,21 +100,20 @@ max_periods = 2000
 """
 
 
-#: The built-in continuation of ``sweep continue`` with no file: the resonance curve of
-#: springs of unequal stiffness with a hysteresis band, through both folds.
+#: The built-in continuation of ``sweep continue`` with no file: the oscillator of the
+#: built-in frequency response at l = 0.5, its resonance curve through both folds, from
+#: high omega (where the orbit is small and unique) down.
 DEFAULT_CONTINUE_TOML = """
 [params]
-k1 = 4.0
-k2 = 8.0
-l = 0.5
+f0 = 1.0
 c = 0.2
 ffmax = 0.1
-f0 = 1.0
+l = 0.5
 
 [continuation]
 parameter = "omega"
-start = 0.5
-stop = 4.0
+start = 4.0
+stop = 0.5
 step = 0.0175
 
 [run]

@@ -13,7 +13,6 @@ of periodic orbits: ``branch`` and ``multipliers`` (``sweep.branchplot``).
 from __future__ import annotations
 
 import string
-import textwrap
 from collections.abc import Mapping
 
 import numpy as np
@@ -21,20 +20,19 @@ import xarray as xr
 
 from ._names import label as _label
 from ._names import unit as _unit
+from .figures import colours as _colours
+from .figures import fixed_title as _fixed_title
+from .figures import new_axes as _axes
+from .figures import slice_of as _slice
+from .figures import swept as _swept
+from .figures import title as _title
+from .figures import wrap as _wrap
 from .maps import MAP_DIM, MAP_VAR, period_map
 from .model import is_turning_point, net_force, spring_force, spring_forces, undamped_period
 
 LABELS = {"x": "x [m]", "v": "dx/dt [m/s]", "a": "d²x/dt² [m/s²]", "time": "t [s]"}
 #: How many events get a letter (the rest are marked without one).
 LETTERED = 16
-
-
-def _axes(ax=None, **subplot_kw):
-    if ax is None:
-        import matplotlib.pyplot as plt
-
-        _, ax = plt.subplots(figsize=(6.4, 4.4), **subplot_kw)
-    return ax
 
 
 def period_amplitude(ds: xr.Dataset, ax=None, *, along: str | None = None, eq8: bool = True,
@@ -132,34 +130,6 @@ def _range(values):
     return (lo, hi) if hi > lo else (lo - 0.5, hi + 0.5)
 
 
-def _swept(ds: xr.Dataset) -> list[str]:
-    """The swept inputs of a sweep or response file, in order."""
-    return [n for n in str(ds.attrs.get("swept", "")).split() if n in ds.coords]
-
-
-def _slice(obj, keep, sel):
-    """``obj`` at the ``sel`` values (nearest) and every other dimension not in ``keep``
-    at its first value: (the slice, notes saying which values were used)."""
-    sel = dict(sel or {})
-    notes = []
-    for name, value in sel.items():
-        if name not in obj.dims:
-            raise ValueError(f"--sel {name}: not a dimension of this picture's data "
-                             f"(dimensions: {', '.join(map(str, obj.dims))})")
-        chosen = float(obj[name].sel({name: value}, method="nearest"))
-        notes.append(f"{name} = {chosen:.4g} {_unit(name)}"
-                     + ("" if chosen == value else f" (nearest to {value:g})"))
-        obj = obj.sel({name: chosen})
-    rest = [d for d in obj.dims if d not in keep and d not in sel]
-    for name in rest:
-        if name in ("cycle", "strobe", "direction", "case"):
-            continue
-        notes.append(f"{name} = {float(obj[name][0]):.4g} {_unit(name)} (first of "
-                     f"{obj.sizes[name]}; --sel {name}=VALUE picks another)")
-        obj = obj.isel({name: 0})
-    return obj, notes
-
-
 #: Most lines that get a legend entry each; more get a colour bar.
 MAX_LEGEND = 8
 
@@ -210,28 +180,6 @@ def _log_period_axis(ax, values=None):
         ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
         ax.yaxis.set_minor_formatter(NullFormatter())
     ax.yaxis.set_major_formatter(plain)
-
-
-def _colours(n):
-    import matplotlib
-
-    cmap = matplotlib.colormaps["viridis"]
-    return [cmap(x) for x in np.linspace(0.0, 0.85, max(n, 1))]
-
-
-def _wrap(text: str, where, fontsize: float) -> str:
-    """``text`` wrapped to the width of ``where`` (a Figure, or Axes for their own
-    title): a title is never cut at the figure's edge."""
-    fig = getattr(where, "figure", where)
-    share = where.get_position().width if where is not fig else 0.95
-    chars = max(30, int(share * fig.get_figwidth() * 72 / (0.62 * fontsize)))
-    return "\n".join(textwrap.fill(line, chars) for line in text.split("\n"))
-
-
-def _title(ax, heading: str, ds, notes=(), fontsize: float = 9):
-    """A wrapped title: the heading, the fixed parameters and the slices chosen."""
-    text = heading + "\n" + "; ".join([_fixed_title(ds), *notes]).strip("; ")
-    ax.set_title(_wrap(text, ax, fontsize), fontsize=fontsize)
 
 
 # ------------------------------------------------------------------ simulations
@@ -522,16 +470,6 @@ def period_image(ds: xr.Dataset, ax=None, *, along: str | None = None,
     ax.set_ylabel(_label(along))
     _title(ax, f"Period over amplitude and {along} (white: not covered)", ds, notes)
     return ax
-
-
-def _fixed_title(ds: xr.Dataset) -> str:
-    """The fixed inputs of a file (those not swept), for a title."""
-    swept = set(_swept(ds)) | set(ds.dims)
-    names = [n for n in ("m", "k1", "k2", "l", "c", "ffmax", "f0", "omega", "x0", "v0")
-             if n in ds.attrs and n not in swept]
-    if float(ds.attrs.get("f0", 0.0)) == 0.0 and "f0" not in swept:
-        names = [n for n in names if n not in ("f0", "omega")]
-    return ", ".join(f"{n} = {float(ds.attrs[n]):.4g} {_unit(n)}" for n in names)
 
 
 def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None,

@@ -129,12 +129,15 @@ def _norm(f, family):
 
 
 @njit(cache=True, nogil=True)
-def correct(model, which, order, predicted, tangent, h, scale, tolerance, family,
-            iterations, chord, halvings):
+def correct(model, which, order, start, scale, settings, family):
     """Newton on H(u) = 0, tangent . (u - predicted) = 0 from ``predicted`` (a family on
-    (v, p) with x centred): the first ``chord`` steps with the given dH/dp ``h``, later
-    ones with a fresh one; each step halved up to ``halvings`` times while the residual
-    does not fall.  Returns (converged, u, iterations used, the map's image at u)."""
+    (v, p) with x centred), ``start`` = (predicted, tangent, (dH/dp, 0)) as rows of a
+    3 x 3 array and ``settings`` = (tolerance, iterations, chord, halvings): the first
+    ``chord`` steps with the given dH/dp, later ones with a fresh one; each step halved
+    up to ``halvings`` times while the residual does not fall.  Returns (converged, u,
+    iterations used, the map's image at u)."""
+    predicted, tangent, h = start[0], start[1], start[2, :2].copy()
+    tolerance, iterations, chord, halvings = settings
     u, image, omega, f = _residuals(model, which, predicted.copy(), scale, order,
                                     predicted, tangent, family)
     for it in range(iterations):

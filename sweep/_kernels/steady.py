@@ -58,10 +58,11 @@ def one_period(model, x, v, period, bound):
 
 
 @njit(cache=True)
-def _fill_outputs(out, highs, lows, stuck, turns, n, window, order, period, l):
-    """``out`` from the per-period extremes, stuck times and turns of the last ``window``
-    periods (ring buffers indexed by period number modulo their length) up to period n;
-    order 0: no orbit found."""
+def _fill_outputs(out, per_period, n, window, order, period, l):
+    """``out`` from ``per_period`` = (extremes high and low, stuck time, turns) of the last
+    ``window`` periods (ring buffers indexed by period number modulo their length) up to
+    period n; order 0: no orbit found."""
+    highs, lows, stuck, turns = per_period
     size = highs.shape[0]
     high, low, st, nt = -math.inf, math.inf, 0.0, 0.0
     for p in range(window):
@@ -97,7 +98,8 @@ def orbit_outputs(model, x, v, order, out, strobe):
     for n in range(order):
         xs[n], vs[n] = x, v
         x, v, highs[n], lows[n], stuck[n], turns[n] = one_period(model, x, v, period, bound)
-    _fill_outputs(out, highs, lows, stuck, turns, order - 1, order, order, period, model.l)
+    _fill_outputs(out, (highs, lows, stuck, turns), order - 1, order, order, period,
+                  model.l)
     out[PERIODS_RUN] = order
     for i in range(strobe.shape[1]):
         strobe[0, i], strobe[1, i] = xs[i % order], vs[i % order]
@@ -183,7 +185,7 @@ def steady_state(model, x0, v0, settings, out, strobe):
                 order = p
                 break
     window = order if order > 0 else min(max_order, n)
-    _fill_outputs(out, highs, lows, stuck, turns, n, window, order, period, l)
+    _fill_outputs(out, (highs, lows, stuck, turns), n, window, order, period, l)
     for i in range(n_strobe):
         if order > 0:  # the p points of the orbit, repeated
             j = (n - order + 1 + i % order) % size

@@ -1,0 +1,80 @@
+"""What every picture shares: a new Axes, the slice of a Dataset a picture shows, its
+colours and its title (used by ``sweep.plot`` and ``sweep.branchplot``)."""
+
+from __future__ import annotations
+
+import textwrap
+
+import numpy as np
+import xarray as xr
+
+from ._names import unit as _unit
+
+
+def new_axes(ax=None, **subplot_kw):
+    """``ax``, or the Axes of a new figure of the usual size."""
+    if ax is None:
+        import matplotlib.pyplot as plt
+
+        _, ax = plt.subplots(figsize=(6.4, 4.4), **subplot_kw)
+    return ax
+
+
+def swept(ds: xr.Dataset) -> list[str]:
+    """The swept inputs of a sweep or response file, in order."""
+    return [n for n in str(ds.attrs.get("swept", "")).split() if n in ds.coords]
+
+
+def slice_of(obj, keep, sel):
+    """``obj`` at the ``sel`` values (nearest) and every other dimension not in ``keep``
+    at its first value: (the slice, notes saying which values were used)."""
+    sel = dict(sel or {})
+    notes = []
+    for name, value in sel.items():
+        if name not in obj.dims:
+            raise ValueError(f"--sel {name}: not a dimension of this picture's data "
+                             f"(dimensions: {', '.join(map(str, obj.dims))})")
+        chosen = float(obj[name].sel({name: value}, method="nearest"))
+        notes.append(f"{name} = {chosen:.4g} {_unit(name)}"
+                     + ("" if chosen == value else f" (nearest to {value:g})"))
+        obj = obj.sel({name: chosen})
+    rest = [d for d in obj.dims if d not in keep and d not in sel]
+    for name in rest:
+        if name in ("cycle", "strobe", "direction", "case"):
+            continue
+        notes.append(f"{name} = {float(obj[name][0]):.4g} {_unit(name)} (first of "
+                     f"{obj.sizes[name]}; --sel {name}=VALUE picks another)")
+        obj = obj.isel({name: 0})
+    return obj, notes
+
+
+def colours(n):
+    import matplotlib
+
+    cmap = matplotlib.colormaps["viridis"]
+    return [cmap(x) for x in np.linspace(0.0, 0.85, max(n, 1))]
+
+
+def wrap(text: str, where, fontsize: float) -> str:
+    """``text`` wrapped to the width of ``where`` (a Figure, or Axes for their own
+    title): a title is never cut at the figure's edge."""
+    fig = getattr(where, "figure", where)
+    share = where.get_position().width if where is not fig else 0.95
+    chars = max(30, int(share * fig.get_figwidth() * 72 / (0.62 * fontsize)))
+    return "\n".join(textwrap.fill(line, chars) for line in text.split("\n"))
+
+
+def fixed_title(ds: xr.Dataset) -> str:
+    """The fixed inputs of a file (those not swept), for a title."""
+    varied = set(swept(ds)) | set(ds.dims)
+    names = [n for n in ("m", "k1", "k2", "l", "c", "ffmax", "f0", "omega", "x0", "v0")
+             if n in ds.attrs and n not in varied]
+    if float(ds.attrs.get("f0", 0.0)) == 0.0 and "f0" not in varied:
+        names = [n for n in names if n not in ("f0", "omega")]
+    return ", ".join(f"{n} = {float(ds.attrs[n]):.4g} {_unit(n)}" for n in names)
+
+
+def title(ax, heading: str, ds, notes=(), fontsize: float = 9):
+    """A wrapped title: the heading, the fixed parameters and the slices chosen."""
+    text = heading + "\n" + "; ".join([fixed_title(ds), *notes]).strip("; ")
+    ax.set_title(wrap(text, ax, fontsize), fontsize=fontsize)
