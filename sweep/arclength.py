@@ -47,6 +47,8 @@ ENDS = {"stop": "the parameter left [start, stop]",
 _CORRECTOR_ITERATIONS = 12
 #: Corrector iterations with the dH/dp of the point it started from.
 _CHORD_ITERATIONS = 3
+#: Points that share one dH/dp at most along a branch.
+_H_REUSE = 3
 #: Halvings of a corrector step at most while the residual does not fall.
 _HALVINGS = 6
 #: A corrected point farther than this many steps from its prediction is refused (the
@@ -70,6 +72,7 @@ class Point:
     h_p: np.ndarray | None = None
     special: list[str] = field(default_factory=list)
     iterations: int = 0
+    h_age: int = 0
 
 
 class Tracer:
@@ -129,9 +132,12 @@ class Tracer:
         return t
 
     def finish(self, u: np.ndarray, image: Image, family: bool, previous: np.ndarray | None,
-               iterations: int = 0) -> Point:
+               iterations: int = 0, h_p: np.ndarray | None = None, age: int = 0) -> Point:
+        """The Point at a converged u, with its tangent oriented along ``previous``:
+        from dH/dp ``h_p`` when given (``age`` points old), else a fresh one."""
         point = Point(u, image, family, iterations=iterations)
-        point.h_p = self.h_p(u)
+        point.h_p = self.h_p(u) if h_p is None else h_p
+        point.h_age = 0 if h_p is None else age
         point.tangent = self.tangent(point, previous)
         return point
 
@@ -163,9 +169,12 @@ class Tracer:
         return u, Image.at(self.state(u)[0], mapped), iterations
 
     def advance(self, point: Point, step: float, tangent: np.ndarray | None = None,
-                family: bool | None = None) -> Point | None:
+                family: bool | None = None, fresh: bool = True) -> Point | None:
         """The corrected point an arclength ``step`` from ``point`` along ``tangent``
-        (its own by default), in ``family`` mode (its own by default)."""
+        (its own by default), in ``family`` mode (its own by default).  Unless
+        ``fresh``, the new point keeps ``point``'s dH/dp when the corrector converged
+        within its chord steps and that dH/dp is less than ``_H_REUSE`` points old (it
+        costs two runs of the map; a located special point always gets a fresh one)."""
         tangent = point.tangent if tangent is None else tangent
         family = point.family if family is None else family
         predicted = point.u + step * tangent
@@ -175,6 +184,9 @@ class Tracer:
         u, image, iterations = found
         if np.linalg.norm(u - predicted) > _STRAY * step:
             return None  # converged on the plane, but far from the branch: another one
+        if not fresh and iterations <= _CHORD_ITERATIONS and point.h_age + 1 < _H_REUSE:
+            return self.finish(u, image, family, tangent, iterations, point.h_p,
+                               point.h_age + 1)
         return self.finish(u, image, family, tangent, iterations)
 
     def family_end(self, point: Point) -> Point | None:
@@ -302,7 +314,7 @@ def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float
     end = "max_points"
     while len(points) < max_points:
         current = points[-1]
-        new = tracer.advance(current, ds)
+        new = tracer.advance(current, ds, fresh=False)
         if new is None:
             ds *= 0.5
             if ds < _SMALLEST_STEP:
