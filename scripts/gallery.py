@@ -27,6 +27,7 @@ FILES = [
     ("cases.toml", []),
     ("cases.nc", ["sweep map cases.toml -o cases.nc"]),
     ("frf.nc", ["sweep response -o frf.nc"]),
+    ("branch.nc", ["sweep continue -o branch.nc"]),
     ("shaken.nc", ["sweep simulate --f0 6 --omega 3 --k1 9 --k2 4 --c 0.1 --ffmax 0.2 "
                    "--x0 0 --t-end 30 -o shaken.nc"]),
 ]
@@ -62,6 +63,11 @@ PICTURES = [
      "sweep plot frf.nc -o resonance.png"),
     ("bifurcation.png", "the bifurcation diagram of the stroboscopic samples, one colour "
      "per clearance", "sweep plot frf.nc --kind bifurcation --along l -o bifurcation.png"),
+    ("branch.png", "a branch of periodic orbits by continuation through its folds (stable "
+     "solid, unstable dashed, special points marked) over the brute-force up and down "
+     "sweeps of the same oscillator", "sweep plot branch.nc --over frf.nc -o branch.png"),
+    ("multipliers.png", "the Floquet multipliers of every orbit of that branch, with the "
+     "unit circle", "sweep plot branch.nc --kind multipliers -o multipliers.png"),
     ("fit.png", "a fit's diagnostics: the restoring force the data show against x with "
      "the fitted spring law over it, and the residuals",
      "identify c.nc -o fit.json --plot fit.png --intervals wald"),

@@ -320,16 +320,16 @@ def test_identify_on_a_sweep_file_says_what_it_needs(tmp_path):
 def test_the_gallery_shows_every_plot_kind(tmp_path):
     import runpy
 
-    from sweep.cli import RESPONSE_PLOTS, SIMULATION_PLOTS, SWEEP_PLOTS
+    from sweep.cli import BRANCH_PLOTS, RESPONSE_PLOTS, SIMULATION_PLOTS, SWEEP_PLOTS
 
     spec = runpy.run_path(os.path.join(os.path.dirname(__file__), "..", "scripts",
                                        "gallery.py"))
     page = spec["main"](tmp_path)
     text = page.read_text()
     commands = [line.strip() for line in text.splitlines() if line.startswith("    sweep")]
-    for kind in SIMULATION_PLOTS + SWEEP_PLOTS + RESPONSE_PLOTS:
+    for kind in SIMULATION_PLOTS + SWEEP_PLOTS + RESPONSE_PLOTS + BRANCH_PLOTS:
         assert any(f"--kind {kind}" in c for c in commands) or kind in (
-            "history", "map", "resonance"), kind  # the defaults
+            "history", "map", "resonance", "branch"), kind  # the defaults
     import matplotlib.image as mpimg
 
     for picture, _, _ in spec["PICTURES"]:
