@@ -26,6 +26,11 @@ TURN_FRACTION = 1.0 / 8.0
 TURN_SPEED = 0.05
 #: White noise of variance s^2 gives a fourth difference of variance 70 s^2.
 _D4 = math.sqrt(70.0)
+#: The filter's own rounding, as a noise on x relative to max |x|: the FFT convolution
+#: leaves about 2 eps max|x| times the filter's gain on v (measured: 2e-13 m/s on a stick
+#: at x = -1.05 m, window 7 at dt = 1e-3 s), so noise-free data are never taken for
+#: noiseless ones and a filtered stick's rounding is not taken for motion.
+ROUNDING = 8.0 * 2.220446049250313e-16
 
 
 @dataclass(frozen=True)
@@ -104,9 +109,9 @@ def choose_window(x: np.ndarray, dt: float, sigma: float) -> int:
 
 
 def estimate_velocity(x: np.ndarray, dt: float, window: int | None = None) -> VelocityEstimate:
-    """Estimate v from x sampled every dt [s]; the window follows the noise level
-    unless given."""
-    sigma = noise_level(x)
+    """Estimate v from x sampled every dt [s]; the window follows the noise level (at
+    least the filter's own rounding, ``ROUNDING``) unless given."""
+    sigma = max(noise_level(x), ROUNDING * float(np.max(np.abs(x))))
     if window is None:
         window = choose_window(x, dt, sigma)
     return VelocityEstimate(savgol(x, window, 1, dt), savgol(x, window, 0, dt), window,

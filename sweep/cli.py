@@ -340,6 +340,8 @@ def _continue(args: argparse.Namespace) -> None:
             if name == parameter:
                 raise ValueError(f"--{name}: {name} is the continued parameter (give "
                                  "--start and --stop)")
+            if name in kwargs.get("axes", {}):
+                raise ValueError(f"--{name}: {name} is swept in [sweep] of the file")
             params[name] = getattr(args, name)
     kwargs["params"] = params
     overrides = {"start": args.start, "stop": args.stop, "step": args.step,

@@ -235,6 +235,30 @@ def test_coulomb_friction_branch_is_den_hartogs():
     np.testing.assert_allclose(branch.amplitude, expected, rtol=1e-8)
 
 
+def test_continued_in_f0():
+    # linear: the amplitude is proportional to f0
+    line = points(sweep.continuation(dict(m=1.0, k1=1.0, k2=1.0, l=0.0, c=0.1, ffmax=0.0,
+                                          omega=1.3), 0.5, 3.0, parameter="f0", step=0.05))
+    f0 = line.f0.values
+    assert f0[0] == 0.5 and f0[-1] == pytest.approx(3.0, rel=1e-12)
+    np.testing.assert_allclose(line.amplitude, f0 / math.hypot(1 - 1.3**2, 0.1 * 1.3),
+                               rtol=1e-10)
+    # with a clearance: two folds in f0, bounding the jumps of a brute-force f0 sweep
+    params = {k: v for k, v in HYSTERESIS.items() if k != "f0"} | {"omega": 2.05}
+    branch = points(sweep.continuation(params, 0.3, 2.0, parameter="f0", step=0.02))
+    folds = np.sort(branch.f0.values[specials(branch, "fold")])
+    assert folds.size == 2
+    grid = np.round(np.arange(0.3, 2.0001, 0.02), 10)
+    brute = sweep.frequency_response({"f0": grid}, params, tolerance=1e-12,
+                                     max_periods=20000)
+    up = brute.amplitude.sel(direction="up").values
+    down = brute.amplitude.sel(direction="down").values
+    band = np.flatnonzero(np.abs(up - down) > 1e-6 * up)
+    assert band.size > 3 and np.all(np.diff(band) == 1)
+    assert grid[band[-1]] < folds[1] < grid[band[-1] + 1]
+    assert grid[band[0] - 1] < folds[0] < grid[band[0]]
+
+
 def test_several_branches_in_parallel_equal_one_at_a_time():
     together = sweep.continuation(HYSTERESIS, 2.3, 2.0, step=0.03,
                                   axes={"c": [0.2, 0.3]}, threads=2)

@@ -280,3 +280,20 @@ def test_cli_missing_netcdf_variable(tmp_path):
     xr.Dataset({"x": ("time", np.zeros(20)), "time": ("time", np.arange(20.0))}).to_netcdf(path)
     res = run_cli(str(path), "-o", str(tmp_path / "f.json"))
     assert res.returncode == 2 and "has no variable 'a'" in res.stderr
+
+
+
+def test_a_filtered_stick_recorded_without_noise_is_at_rest():
+    # the filter's rounding on a long noise-free stick (about 1e-13 m/s) is not motion,
+    # even when the stick is most of the record (the noise of x estimates as 0 then)
+    from identify.derivative import estimate_velocity
+
+    for p, x0 in ((Params(ffmax=0.9), 3.0),
+                  (Params(m=1.5, k1=4.0, k2=3.0, l=3.0, c=0.08, ffmax=0.25), -0.8)):
+        ds = simulate(p, x0, 0.0, t_end=30.0, dt=1e-3)
+        assert ds.status.item() == "stuck"
+        est = estimate_velocity(ds.x.values, 1e-3)
+        t, margin = ds.time.values, est.window * 1e-3
+        inside = (t > float(ds.rest_time) + margin) & (t < t[-1] - margin)
+        assert inside.sum() > 20_000
+        assert np.all(np.abs(est.v[inside]) <= 3.0 * est.noise_v)

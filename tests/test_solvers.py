@@ -74,11 +74,15 @@ def test_edge_search_matches_scipy_nelder_mead(seed):
         return design.solve(edges[0], edges[1], allowed)[1]
 
     ours = design.minimize_edges(start, 0.1, allowed, 1e-10)
+    # fatol is absolute: 1e-12 of a profile of about 5 is 50 times its rounding (sums of
+    # 2000 squares); at 1e-14 the simplex can stall on rounding and never converge
     ref = optimize.minimize(profile, start, method="Nelder-Mead",
-                            options={"xatol": 1e-10, "fatol": 1e-14, "maxiter": 4000,
+                            options={"xatol": 1e-10, "fatol": 1e-12, "maxiter": 4000,
                                      "initial_simplex": [start, (start[0] + 0.1, start[1]),
                                                          (start[0], start[1] + 0.1)]})
     assert ref.success
-    # the same minimum: edges to 1e-7, and no worse a profile than scipy's
-    np.testing.assert_allclose(ours, ref.x, atol=1e-7)
+    # the same minimum: no worse a profile than scipy's, and the edges to 2e-7 (the
+    # profile rises by only about 2e-11 over 1e-7 of an edge here, measured: below that
+    # the two searches stop where rounding of the profile lets them)
+    np.testing.assert_allclose(ours, ref.x, rtol=0, atol=2e-7)
     assert profile(ours) <= ref.fun * (1 + 1e-10)
