@@ -324,6 +324,9 @@ def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float
         found, new = _step_points(tracer, current, new, ds)
         if new is None:
             ds *= 0.5
+            if ds < _SMALLEST_STEP:
+                end = "corrector"
+                break
             continue
         p_new = new.u[2]
         if not lo <= p_new <= hi:
@@ -344,6 +347,8 @@ def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float
             ds = min(1.5 * ds, 1.0)
         elif new.iterations >= 7:
             ds *= 0.7
+    if len(points) > max_points:  # special points located on the last step
+        points, end = points[:max_points], "max_points"
     return Branch(points, end, tracer)
 
 

@@ -69,7 +69,7 @@ def branch(ds: xr.Dataset, ax=None, *, over: xr.Dataset | None = None,
                 ax.plot(p[i], amp[i], MARKERS[name], color=colour, mec="k", ms=7, zorder=5)
                 seen.add(name)
         if over is not None:
-            _draw_over(ax, over, ds, line, parameter, along, colour)
+            _draw_over(ax, over, ds, line, parameter)
     ax.set_xlabel(_label(parameter))
     ax.set_ylabel("amplitude (x_max - x_min) / 2 [m]")
     heading = f"Branch of period-{int(ds.attrs['order'])} orbits by continuation"
@@ -88,7 +88,7 @@ def branch(ds: xr.Dataset, ax=None, *, over: xr.Dataset | None = None,
     return ax
 
 
-def _draw_over(ax, over, ds, line, parameter, along, colour):
+def _draw_over(ax, over, ds, line, parameter):
     """The brute-force response at the branch's parameters (nearest values)."""
     if over.attrs.get("kind") != "response" or over.attrs.get("continued") != parameter:
         raise ValueError(f"--over needs a response file continued in {parameter} (sweep "

@@ -106,7 +106,7 @@ def test_two_folds_bound_the_jumps_of_the_brute_force_sweeps(hysteresis):
 
 
 def test_the_middle_orbit_is_unstable_and_confirmed_by_scipy(hysteresis):
-    branch, grid, sweeps = hysteresis
+    branch, _, sweeps = hysteresis
     omega = 2.06
     fold_at = np.flatnonzero(specials(branch, "fold"))
     middle = branch.isel(point=slice(fold_at[0], fold_at[1] + 1))
