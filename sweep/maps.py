@@ -34,17 +34,42 @@ def _pooled(ds: xr.Dataset):
     return pooled, others
 
 
+#: Bytes of per-cycle data read at once when a map is computed from a file.
+READ_BUDGET = 64 * 1024**2
+
+
 def _slices(ds: xr.Dataset):
     """(amplitude, period) of each combination of the swept inputs other than x0, as
-    (x0, cycle) arrays, read one at a time (a sweep opened from its file stays on disk)."""
+    (x0, cycle) arrays, in order.  They are read in groups along the last of those inputs,
+    as many slices at a time as ``READ_BUDGET`` holds: a file's chunks run along the
+    case order, so a slice alone touches every chunk of the pooled axis, and reading the
+    slices one by one would decompress each chunk once per slice."""
     pooled, others = _pooled(ds)
-    amp = ds["amplitude"].transpose(*others, *pooled)
-    per = ds["period"].transpose(*others, *pooled)
-    shape = tuple(ds.sizes[d] for d in others)
-    for index in np.ndindex(*shape):
-        sel = dict(zip(others, index))
-        a = amp.isel(sel).values.reshape(-1, ds.sizes["cycle"])
-        yield a, per.isel(sel).values.reshape(a.shape)
+    # a file written as the sweep went has max_cycles slots, NaN past the used ones
+    slots = min(int(ds.attrs.get("cycle_slots_used", ds.sizes["cycle"])), ds.sizes["cycle"])
+
+    def read(name, part):
+        # select on the file's own axes, then transpose in memory: a lazy transpose
+        # before the selection makes xarray index the file point by point
+        part = part | {"cycle": slice(0, slots)}
+        data = ds[name].isel(part).load()
+        return data.transpose(*(d for d in (*others, *pooled) if d in data.dims)).values
+
+    if not others:
+        a = read("amplitude", {}).reshape(-1, slots)
+        yield a, read("period", {}).reshape(a.shape)
+        return
+    outer, last = others[:-1], others[-1]
+    slice_bytes = 8 * int(np.prod([ds.sizes[d] for d in pooled]))
+    group = max(1, READ_BUDGET // (2 * slice_bytes))
+    for index in np.ndindex(*(ds.sizes[d] for d in outer)):
+        sel = dict(zip(outer, index))
+        for start in range(0, ds.sizes[last], group):
+            part = sel | {last: slice(start, start + group)}
+            a_part, p_part = read("amplitude", part), read("period", part)
+            for a, p in zip(a_part, p_part):
+                a = a.reshape(-1, slots)
+                yield a, p.reshape(a.shape)
 
 
 def period_map(ds: xr.Dataset, amplitude: np.ndarray | None = None, *,
