@@ -71,7 +71,7 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
         With ``output``: zlib compression of the NaN-padded per-cycle variables.
     period_map : bool
         With ``output``: add the amplitude-period map (``map_period``), computed from
-        the file one slice at a time.
+        the file in groups of slices.
 
     Returns
     -------
