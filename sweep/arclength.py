@@ -315,13 +315,7 @@ def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float
     while len(points) < max_points:
         current = points[-1]
         new = tracer.advance(current, ds, fresh=False)
-        if new is None:
-            ds *= 0.5
-            if ds < _SMALLEST_STEP:
-                end = "corrector"
-                break
-            continue
-        found, new = _step_points(tracer, current, new, ds)
+        found, new = ([], None) if new is None else _step_points(tracer, current, new, ds)
         if new is None:
             ds *= 0.5
             if ds < _SMALLEST_STEP:

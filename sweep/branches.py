@@ -9,7 +9,6 @@ threads: the map's kernel releases the GIL) and lays the points out on a dimensi
 
 from __future__ import annotations
 
-import math
 import os
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -26,7 +25,7 @@ from .cases import axis_coord, check_axes, fixed_params
 from .common import finite_float, model_record
 from .io import global_attrs
 from .model import Params
-from .orbits import Image, multipliers, solve_orbit, warm_start
+from .orbits import Image, family_range, is_stable, multipliers, solve_orbit, warm_start
 
 #: Points of a branch at most, by default.
 MAX_POINTS = 2000
@@ -244,14 +243,11 @@ def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dat
             floats["orbit_x0"][b, i], floats["orbit_v0"][b, i] = z
             image = point.image
             mu[b, i] = multipliers(image.jac, image.det)
-            moduli = np.abs(mu[b, i])
-            stable = np.all(moduli[1:] < 1) if point.family else np.all(moduli < 1)
-            flags["stable"][b, i] = stable
+            flags["stable"][b, i] = is_stable(mu[b, i], point.family)
             flags["family"][b, i] = point.family
             if point.family:
-                half = 0.5 * (model.l - (image.x_max - image.x_min))
-                floats["family_shift_min"][b, i] = -half if model.k2 > 0 else -math.inf
-                floats["family_shift_max"][b, i] = half if model.k1 > 0 else math.inf
+                floats["family_shift_min"][b, i], floats["family_shift_max"][b, i] = \
+                    family_range(model, image)
             special[b, i] = " ".join(point.special)
             iterations[b, i] = point.iterations
     dims = [*checked, "point"]

@@ -68,8 +68,14 @@ class Orbit:
     @property
     def stable(self) -> bool:
         """Every multiplier inside the unit circle (a family's multiplier 1 aside)."""
-        moduli = np.abs(self.multipliers)
-        return bool(np.all(moduli[1:] < 1.0) if self.family else np.all(moduli < 1.0))
+        return is_stable(self.multipliers, self.family)
+
+
+def is_stable(mu: np.ndarray, family: bool) -> bool:
+    """Whether multipliers ``mu`` (largest modulus first) make an orbit stable: all
+    inside the unit circle, a family's multiplier 1 aside."""
+    moduli = np.abs(mu)
+    return bool(np.all(moduli[1:] < 1.0) if family else np.all(moduli < 1.0))
 
 
 def multipliers(jac: np.ndarray, det: float) -> np.ndarray:
