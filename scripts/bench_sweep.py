@@ -141,11 +141,11 @@ from sweep._names import CASE_COLUMNS, PER_CYCLE, RUN_SUMMARY
 from sweep._kernels.drive import LOG_DIR, LOG_KIND, LOG_T, LOG_X, run as drive
 from sweep._kernels.events import EXACT, event_bound, is_turning_point
 from sweep._kernels.grid import run_cases
-from sweep._kernels.record import V0, X0, model_of
+from sweep._kernels.record import V0, X0, free_model_of
 from sweep._kernels.sampled import no_force
 from sweep.common import check_time_grid
 
-threads, n, max_cycles = int(sys.argv[1]), int(sys.argv[2]), 64
+threads, n, max_cycles, ROUNDS = int(sys.argv[1]), int(sys.argv[2]), 64, int(sys.argv[3])
 numba.set_num_threads(threads)
 rng = np.random.default_rng(0)
 axes = {"c": rng.uniform(0.05, 0.5, n), "ffmax": rng.uniform(0.0, 0.5, n),
@@ -160,11 +160,12 @@ grid = check_time_grid(Params(), 30.0, 1e-3, "exact")
 
 @njit(parallel=True)
 def reduced(cases, grid, max_cycles, periods, amplitudes):
-    # the same event-to-event driver, keeping only each cycle's period and amplitude
+    # the same event-to-event driver (its free-vibration specialisation, as the sweep
+    # kernel runs these cases), keeping only each cycle's period and amplitude
     empty = np.empty(0)
     none = no_force()
     for i in prange(cases.shape[0]):
-        model = model_of(cases[i])
+        model = free_model_of(cases[i])
         log, n_ev, _, _, _, _ = drive(EXACT, model, cases[i, X0], cases[i, V0], grid,
                                       (empty, empty, empty),
                                       (event_bound(model, grid.t_end), max_cycles), none)
@@ -181,15 +182,6 @@ def reduced(cases, grid, max_cycles, periods, amplitudes):
                 t_max = log[LOG_T, e]
             else:
                 x_min = log[LOG_X, e]
-
-
-def best_of(fn, repeats=3):
-    walls = []
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        walls.append(time.perf_counter() - t0)
-    return sorted(walls)[len(walls) // 2]
 
 
 # the kernels run on blocks of BLOCK cases into reused buffers, as sweep.run does (one
@@ -226,16 +218,29 @@ reduced_kernel(table[:64])
 run({k: v[:64] for k, v in axes.items()}, mode="zip", max_cycles=max_cycles,
     threads=threads)
 run({"c": [0.1], "x0": [2.0]}, {"ffmax": 0.2}, max_cycles=max_cycles, threads=threads)
-out = {
-    "kernel": best_of(lambda: kernel(table)),
-    "reduced": best_of(lambda: reduced_kernel(table)),
-    "zip": best_of(lambda: run(axes, mode="zip", max_cycles=max_cycles, threads=threads)),
-    "kernel_grid": best_of(lambda: kernel(grid_table)) * n / (side * side),
-    "grid": best_of(lambda: run(grid_axes, {"ffmax": 0.2}, max_cycles=max_cycles,
-                                threads=threads)) * n / (side * side),
+work = {
+    "kernel": (lambda: kernel(table), 1.0),
+    "reduced": (lambda: reduced_kernel(table), 1.0),
+    "zip": (lambda: run(axes, mode="zip", max_cycles=max_cycles, threads=threads), 1.0),
+    "kernel_grid": (lambda: kernel(grid_table), n / (side * side)),
+    "grid": (lambda: run(grid_axes, {"ffmax": 0.2}, max_cycles=max_cycles, threads=threads),
+             n / (side * side)),
 }
+# the five alternate, ROUNDS times, and each keeps its best: a slow spell of the machine
+# then falls on all of them rather than on one
+walls = {name: [] for name in work}
+for _ in range(ROUNDS):
+    for name, (fn, scale) in work.items():
+        t0 = time.perf_counter()
+        fn()
+        walls[name].append((time.perf_counter() - t0) * scale)
+out = {name: min(times) for name, times in walls.items()}
 print(json.dumps(out))
 """
+
+
+#: Alternated rounds of the kernel table (each figure the best of its rounds).
+ROUNDS = 7
 
 
 def kernel_table(n=100_000):
@@ -244,13 +249,14 @@ def kernel_table(n=100_000):
     cases; its kernel timed on its own cases), on 1 and 2 threads (rates in cases/s)."""
     print(f"\n## the kernel and the Python layer: {n:,} damped cases with friction (k1 = k2 "
           "= 4, l = 1, c in [0.05, 0.5], ffmax in [0, 0.5], x0 in [1.5, 5], t_end = 30 s, "
-          "max_cycles = 64); medians of 3\n")
+          f"max_cycles = 64); best of {ROUNDS} alternated rounds\n")
     print("| threads | reduced kernel | kernel | sweep.run, zip | kernel, grid | "
           "sweep.run, grid | kernel / reduced | run / kernel, zip | run / kernel, grid |")
     print("|---|---|---|---|---|---|---|---|---|")
     rates = {}
     for threads in (1, 2):
-        out = subprocess.run([sys.executable, "-c", _KERNEL_CHILD, str(threads), str(n)],
+        out = subprocess.run([sys.executable, "-c", _KERNEL_CHILD, str(threads), str(n),
+                              str(ROUNDS)],
                              capture_output=True, text=True, check=True, cwd=ROOT)
         walls = json.loads(out.stdout.strip().splitlines()[-1])
         rate = {k: n / w for k, w in walls.items()}

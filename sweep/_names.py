@@ -72,10 +72,6 @@ PER_CYCLE: dict[str, tuple[str, str]] = {
     "impact_speed_1": ("m/s", "speed at the first entry into spring 1 in the cycle"),
     "impact_speed_2": ("m/s", "speed at the first entry into spring 2 in the cycle"),
 }
-#: How many of the per-cycle outputs the cycle-shape kernel fills (the rest: the
-#: per-spring kernel).
-N_CYCLE_SHAPE = 4
-
 #: Per-run summaries beside the per-cycle outputs.
 RUN_SUMMARY: dict[str, tuple[str, str]] = {
     "n_cycles": ("1", "number of complete cycles"),

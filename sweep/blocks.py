@@ -41,13 +41,11 @@ def compute_chunk(cases: np.ndarray, settings: tuple,
     n = cases.shape[0]
     if work is None or work.shape[1] < n or work.shape[2] != max_cycles:
         work = np.empty((len(PER_CYCLE), n, max_cycles))
-    per_cycle = work[:, :n]
     summary = np.empty((len(RUN_SUMMARY), n))
-    run_cases(cases, grid, method, max_cycles, per_cycle, summary)
+    per_cycle = run_cases(cases, grid, method, max_cycles, work[:, :n], summary)
     out = {name: summary[j].astype(dtype) for j, (name, dtype) in
            enumerate(SUMMARY_DTYPES.items())}
-    n_maxima = np.sum(~np.isnan(per_cycle[tuple(PER_CYCLE).index("x_max")]), axis=-1)
-    out["per_cycle"] = per_cycle[:, :, : int(n_maxima.max(initial=0))].copy()
+    out["per_cycle"] = per_cycle
     return out
 
 
@@ -56,12 +54,18 @@ def concatenate(parts: Sequence[dict[str, np.ndarray]]) -> dict[str, np.ndarray]
     width = max(1, max(p["per_cycle"].shape[2] for p in parts))
     joined = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]
               if key != "per_cycle"}
-    per_cycle = np.full((len(PER_CYCLE), len(joined["n_cycles"]), width), np.nan)
+    if len(parts) == 1 and parts[0]["per_cycle"].shape[2] == width:
+        joined["per_cycle"] = parts[0]["per_cycle"]
+        return joined
+    # each value is written once: the blocks, then NaN only past each block's width
+    per_cycle = np.empty((len(PER_CYCLE), len(joined["n_cycles"]), width))
     start = 0
     for p in parts:
         block = p["per_cycle"]
-        per_cycle[:, start:start + block.shape[1], : block.shape[2]] = block
-        start += block.shape[1]
+        stop = start + block.shape[1]
+        per_cycle[:, start:stop, : block.shape[2]] = block
+        per_cycle[:, start:stop, block.shape[2]:] = np.nan
+        start = stop
     joined["per_cycle"] = per_cycle
     return joined
 

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from ._kernels.metrics import count_maxima, cycle_metrics, spring_metrics
-from ._names import N_CYCLE_SHAPE, PER_CYCLE, STATUSES, attrs
+from ._kernels.metrics import count_maxima, cycle_outputs
+from ._names import PER_CYCLE, STATUSES, attrs
 
 
 def cycle_dataset(log: np.ndarray, *, l: float, status: int, rest_time: float,
@@ -36,8 +36,7 @@ def cycle_dataset(log: np.ndarray, *, l: float, status: int, rest_time: float,
     """
     n = log.shape[1]
     out = np.empty((len(PER_CYCLE), count_maxima(log, n)))
-    n_cycles = cycle_metrics(log, n, out[:N_CYCLE_SHAPE])
-    spring_metrics(log, n, l, out[N_CYCLE_SHAPE:])
+    n_cycles, _ = cycle_outputs(log, n, l, out)
     data = {name: ("cycle", out[j], attrs(name)) for j, name in enumerate(PER_CYCLE)}
     data.update(
         n_cycles=((), np.int32(n_cycles), attrs("n_cycles")),

@@ -8,7 +8,7 @@ import numpy as np
 import xarray as xr
 
 from ._kernels.drive import DRIVERS, LOG_KIND, LOG_T, LOG_V, LOG_X
-from ._kernels.record import TimeGrid
+from ._kernels.record import FreeModel, TimeGrid
 from ._names import EVENT_KINDS, HISTORY, PARAMETERS, RUN_DEFAULTS, TIME_UNITS, attrs, units_summary
 from .common import METHODS, check_time_grid, event_bound, finite_float, model_record
 from .io import global_attrs
@@ -32,6 +32,8 @@ def run_kernel(params: Params, x0: float, v0: float, grid: TimeGrid, method_code
     size = grid.n_out if store else 0
     samples = (np.empty(size), np.empty(size), np.empty(size))
     model = model_record(params)
+    if params.f0 == 0.0 and force.shape[1] == 0:
+        model = FreeModel(*model)  # free vibration: the driver compiled without forcing
     # each segment of a sampled force may hold a stick, a release and two crossings
     limits = (event_bound(model, grid.t_end) + 4 * force.shape[1], max_maxima)
     log, n_ev, status, rest_t, rest_x, limit_hit = DRIVERS[method_code](

@@ -15,6 +15,7 @@ from baselines import scipy_events
 from sweep import Params, simulate
 from sweep._kernels.drive import _REANCHOR, DRIVERS, LOG_KIND
 from sweep._kernels.events import END, EXACT, RK4
+from sweep._kernels.record import FreeModel
 from sweep._names import EVENT_KINDS
 from sweep.common import check_time_grid, model_record
 from sweep.model import energy, is_turning_point
@@ -258,6 +259,33 @@ def test_the_event_bound_stops_both_steppers_alike_and_says_so(stored):
             assert np.isfinite(samples[0][:k - 1]).all() and np.isnan(samples[0][k + 1:]).all()
     np.testing.assert_array_equal(logs[EXACT][LOG_KIND], logs[RK4][LOG_KIND])
     np.testing.assert_allclose(logs[EXACT][0], logs[RK4][0], atol=1e-9)
+
+
+@pytest.mark.parametrize("method", [EXACT, RK4])
+@pytest.mark.parametrize("params, x0, v0", [
+    (Params(), 3.0, 0.0), (Params(c=0.3, ffmax=0.2), 3.0, 0.0), (Params(ffmax=0.9), 3.0, 0.0),
+    (Params(ffmax=0.3), 1.0 + 0.075, 0.0),  # stick at the threshold |Fs| = ffmax
+    (Params(k2=0.0, c=0.1), -0.5, -1.0),  # creeps away on the side without spring
+    (Params(k1=0.0, k2=0.0, ffmax=0.1), 0.5, 1.0),  # friction stops it in the open
+    (Params(c=2.5), 3.0, 0.0), (Params(c=4.0), 3.0, 0.0),  # over-damped, critical
+    (Params(l=0.0, c=0.05, ffmax=0.05), 2.0, 0.5),
+])
+def test_the_free_vibration_kernel_is_the_driver_with_forcing_folded_away(method, params,
+                                                                          x0, v0):
+    # FreeModel compiles the same driver with the forcing branches removed: on these
+    # cases it gives the general driver's events, samples and outcome to the last bit
+    grid = check_time_grid(params, 12.0, 0.01, "exact" if method == EXACT else "rk4")
+    results = []
+    for model in (model_record(params), FreeModel(*model_record(params))):
+        samples = (np.empty(grid.n_out), np.empty(grid.n_out), np.empty(grid.n_out))
+        log, n_ev, status, rest_t, rest_x, hit = DRIVERS[method](
+            model, x0, v0, grid, samples, (10_000, 2**62), np.empty((2, 0)))
+        results.append((log[:, :n_ev], np.array(samples), status, rest_t, rest_x, hit))
+    general, free = results
+    np.testing.assert_array_equal(general[0], free[0])
+    np.testing.assert_array_equal(general[1], free[1])
+    # status, rest time and position, event-limit flag (NaN equal to NaN)
+    np.testing.assert_array_equal(np.array(general[2:], float), np.array(free[2:], float))
 
 
 @pytest.mark.parametrize("params, x0", [

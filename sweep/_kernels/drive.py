@@ -35,8 +35,10 @@ from .events import (
 )
 from . import sampled
 from .record import sample_time
-from .regions import UNFORCED, acceleration, closed_form, make_region, step_map
+from .regions import UNFORCED, acceleration, closed_form, make_region, step_map, unforced
 
+#: The force ramp of a region without a sampled force.
+NO_RAMP = (0.0, 0.0)
 #: Samples advanced by the step map between two evaluations of the closed form.
 _REANCHOR = 256
 #: A velocity below this is flushed to zero for the arithmetic of later samples: a
@@ -132,7 +134,7 @@ def _fill_segment(r, x0, v0, t0, t_stop, k, grid, samples):
     t0_hi, t0_lo = t0
     if k >= n_out or not sample_time(k, grid) < t_stop:
         return k
-    forced = r.forced != UNFORCED
+    forced = not unforced(r) and r.forced != UNFORCED
     dt, n_regular = grid.dt, grid.n_regular
     shift, d11, d12, d21, d22, b1, b2 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
     if not forced:  # with forcing every sample is the closed form
@@ -167,20 +169,17 @@ def _fill_segment(r, x0, v0, t0, t_stop, k, grid, samples):
 def _phase(model, t):
     """omega t [rad] at the compensated time t, reduced to [0, 2 pi) before the low part
     is added (0 without forcing, so that free vibration pays nothing for it)."""
-    if model.f0 == 0.0:
+    if unforced(model) or model.f0 == 0.0:
         return 0.0
     return (model.omega * t[0]) % (2.0 * math.pi) + model.omega * t[1]
 
 
 @njit(cache=True)
-def _region(model, x, s, t, force, seg):
-    """The region at x moving in direction s at time t (in segment seg of a sampled
-    force), and its constants."""
+def _region(model, x, s, t, ramp):
+    """The region at x moving in direction s at time t under the force ramp ``ramp``
+    ((0, 0): none), and its constants."""
     region = region_of(x, s, model.l)
     k, xo = active_spring(region, model.k1, model.k2, model.l)
-    ramp = (0.0, 0.0)
-    if force.shape[1] > 0:
-        ramp = sampled.ramp(force, seg, t[0] + t[1])
     return region, make_region(model, k, xo, s, _phase(model, t), ramp)
 
 
@@ -218,6 +217,8 @@ def _stick_end(model, x, t, t_end, force, seg):
     """When and how a stick at x begun at time t (compensated pair) ends: (release time
     as a compensated pair, direction the mass slides off in, outcome, segment of a
     sampled force then)."""
+    if unforced(model):
+        return (math.inf, 0.0), 0.0, _FOR_GOOD, seg
     if force.shape[1] > 0:
         t_rel, direction, seg = sampled.release(model, x, force, seg, t[0] + t[1])
         # the samples cover the run: no release before their end is none before t_end
@@ -251,8 +252,8 @@ def run(method, model, x0, v0, grid, samples, limits, force):
     max_events, max_maxima = limits
     xs, vs, acc = samples
     store = xs.shape[0] > 0
-    has_samples = force.shape[1] > 0
-    forced = model.f0 > 0.0 or has_samples
+    has_samples = not unforced(model) and force.shape[1] > 0
+    forced = not unforced(model) and (model.f0 > 0.0 or has_samples)
     seg = sampled.segment_of(force, 0.0, 0) if has_samples else 0
     t_limit = grid.t_end if forced else math.inf
     if has_samples:
@@ -265,7 +266,10 @@ def run(method, model, x0, v0, grid, samples, limits, force):
     t = (0.0, 0.0)
     t_stop, x_end, v_end, x_limit = grid.t_end, x0, v0, math.nan
     status, rest_t, rest_x, limit_hit = MOVING, math.nan, math.nan, False
-    region, r = _region(model, x, s, t, force, seg)
+    # the force array is passed on only where there is one: passing an array costs
+    # reference counting at every event
+    ramp = sampled.ramp(force, seg, 0.0) if has_samples else NO_RAMP
+    region, r = _region(model, x, s, t, ramp)
     k = 0
     if method == RK4 and not stuck:  # rk4 writes the state at the start of each step
         if store:
@@ -295,7 +299,8 @@ def run(method, model, x0, v0, grid, samples, limits, force):
             x_end, v_end = x, v  # the last sample, at t_end
             break
         if fresh or forced:  # the region changes only at events (and its phase in time)
-            region, r = _region(model, x, s, t, force, seg)
+            ramp = sampled.ramp(force, seg, t[0] + t[1]) if has_samples else NO_RAMP
+            region, r = _region(model, x, s, t, ramp)
             fresh = False
         tau, kind, x_e, v_e = locate(method, r, region, model.l, x, v,
                                      _horizon(method, model, t, k, grid, t_limit))
@@ -320,7 +325,7 @@ def run(method, model, x0, v0, grid, samples, limits, force):
             x_end, v_end = propagate(method, r, x, v, (grid.t_end - t[0]) - t[1])
             x_limit = x_e
             break
-        if method == EXACT:
+        if method == EXACT and store:  # a sweep passes no arrays on at each event
             k = _fill_segment(r, x, v, t, t_e[0], k, grid, samples)
         if n_ev >= max_events:
             limit_hit = True
@@ -329,8 +334,8 @@ def run(method, model, x0, v0, grid, samples, limits, force):
         seg = sampled.segment_of(force, t_e[0], seg) if has_samples else seg
         if has_samples:
             t_limit = min(grid.t_end, force[0, seg + 1])
-        kind, v, s_new, stuck = settle(model, kind, x_e, v_e, s,
-                                       _external(model, force, seg, t_e))
+        f_ext = _external(model, force, seg, t_e) if forced else 0.0
+        kind, v, s_new, stuck = settle(model, kind, x_e, v_e, s, f_ext)
         log = _push(log, n_ev, t_e[0], kind, x_e, v, s)
         n_ev += 1
         if is_turning_point(kind) and s > 0.0:

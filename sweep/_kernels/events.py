@@ -15,7 +15,8 @@ from numba import njit
 from .._names import EVENT_KINDS, STATUSES
 from ..model import SPRING1, SPRING2, slide_direction, spring_force, sticks
 from .regions import (
-    FREE, UNFORCED, acceleration, closed_form, limit_position, time_scale, velocity_zero_time,
+    FREE, UNFORCED, acceleration, closed_form, limit_position, time_scale, unforced,
+    velocity_zero_time,
 )
 
 # Steppers.
@@ -265,7 +266,7 @@ def locate(method, r, region, l, x0, v0, horizon):
     s = r.s
     x_h, v_h = math.nan, math.nan
     have_h = False
-    if r.forced != UNFORCED:
+    if not unforced(r) and r.forced != UNFORCED:
         t_v = forced_velocity_zero(method, r, x0, v0, horizon)
     elif method == EXACT:
         t_v = velocity_zero_time(r, x0, v0)
@@ -296,7 +297,7 @@ def locate(method, r, region, l, x0, v0, horizon):
                 t_hi, x_hi = _crossing_bracket_end(method, r, x0, v0, edge)
         if crosses:
             if (r.regime == FREE and r.c == 0.0 and r.ffmax == 0.0
-                    and r.forced == UNFORCED):
+                    and (unforced(r) or r.forced == UNFORCED)):
                 tau = (edge - x0) / v0  # uniform motion: exact
                 v_e = v0
             else:

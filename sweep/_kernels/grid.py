@@ -6,14 +6,16 @@ metric kernels.  Cases are independent, so the result of a case does not depend 
 number of threads or on how cases are cut into chunks.
 """
 
+import math
+
 import numpy as np
 from numba import njit, prange
 
-from .._names import N_CYCLE_SHAPE, RUN_SUMMARY
+from .._names import RUN_SUMMARY
 from .drive import run
 from .events import EXACT, RK4, event_bound
-from .metrics import cycle_metrics, spring_metrics
-from .record import X0, V0, model_of
+from .metrics import cycle_outputs
+from .record import F0, L, X0, V0, free_model_of, model_of
 from .sampled import no_force
 
 # Rows of the per-case summary: positions in ``sweep._names.RUN_SUMMARY``.
@@ -22,31 +24,56 @@ N_CYCLES, REST_TIME, REST_POSITION, STATUS, EVENT_LIMIT_HIT = (
     ("n_cycles", "rest_time", "rest_position", "status", "event_limit_hit"))
 
 
-@njit(cache=True, parallel=True)
-def run_cases(cases, grid, method, max_cycles, per_cycle, summary):
-    """Run every row of ``cases`` (columns ``sweep._names.CASE_COLUMNS``) on the time
-    grid ``grid`` by the stepper ``method`` and fill the summaries.
+@njit(cache=True)
+def _run_case(method, model, row, grid, max_cycles, samples, none):
+    """One case of the sweep: the driver on ``model`` from the row's start, with the
+    empty ``samples`` and no sampled force."""
+    limits = (event_bound(model, grid.t_end), max_cycles)
+    if method == RK4:  # the stepper as a constant: one specialised driver each
+        return run(RK4, model, row[X0], row[V0], grid, samples, limits, none)
+    return run(EXACT, model, row[X0], row[V0], grid, samples, limits, none)
 
-    per_cycle has shape (len(PER_CYCLE), n_cases, max_cycles), ``summary``
-    (len(RUN_SUMMARY), n_cases): the number of cycles, rest time [s], rest position [m],
-    status code and event-limit flag of each case, as floats (one array: numba's
-    parallel loops do not write through a tuple of arrays).  Cycles are counted up to
-    ``max_cycles`` complete ones.
+
+@njit(cache=True, parallel=True)
+def run_cases(cases, grid, method, max_cycles, work, summary):
+    """Run every row of ``cases`` (columns ``sweep._names.CASE_COLUMNS``) on the time
+    grid ``grid`` by the stepper ``method``, fill the summaries and return the per-cycle
+    outputs, shape (len(PER_CYCLE), n_cases, slots): one slot per maximum, as many as
+    the case with the most has (at most ``max_cycles``), NaN where a case has none.
+
+    ``work`` is a buffer of at least (len(PER_CYCLE), n_cases, max_cycles) the metrics
+    are written into first (reused between calls, only the slots a case uses are
+    touched); ``summary`` has shape (len(RUN_SUMMARY), n_cases): the number of cycles,
+    rest time [s], rest position [m], status code and event-limit flag of each case, as
+    floats (one array: numba's parallel loops do not write through a tuple of arrays).
+    Cycles are counted up to ``max_cycles`` complete ones.
     """
     empty = np.empty(0)
-    none = no_force()
-    for i in prange(cases.shape[0]):
-        model = model_of(cases[i])
-        limits = (event_bound(model, grid.t_end), max_cycles)
-        samples = (empty, empty, empty)
-        if method == RK4:  # the stepper as a constant: one specialised driver each
-            out = run(RK4, model, cases[i, X0], cases[i, V0], grid, samples, limits, none)
+    samples, none = (empty, empty, empty), no_force()
+    n = cases.shape[0]
+    filled = np.empty(n, np.int64)
+    for i in prange(n):
+        row = cases[i]
+        if row[F0] == 0.0:  # free vibration: the driver compiled without forcing
+            out = _run_case(method, free_model_of(row), row, grid, max_cycles, samples, none)
         else:
-            out = run(EXACT, model, cases[i, X0], cases[i, V0], grid, samples, limits, none)
+            out = _run_case(method, model_of(row), row, grid, max_cycles, samples, none)
         log, n_ev, st, r_t, r_x, hit = out
-        summary[N_CYCLES, i] = cycle_metrics(log, n_ev, per_cycle[:N_CYCLE_SHAPE, i])
-        spring_metrics(log, n_ev, model.l, per_cycle[N_CYCLE_SHAPE:, i])
+        summary[N_CYCLES, i], filled[i] = cycle_outputs(log, n_ev, row[L], work[:, i])
         summary[REST_TIME, i] = r_t
         summary[REST_POSITION, i] = r_x
         summary[STATUS, i] = st
         summary[EVENT_LIMIT_HIT, i] = 1.0 if hit else 0.0
+    used = 0
+    for i in range(n):
+        used = max(used, filled[i])
+    # the copy out of the buffer, NaN past each case's slots, in parallel and in one
+    # pass: the buffer is read once and no slot is written twice
+    per_cycle = np.empty((work.shape[0], n, used))
+    for i in prange(n):
+        for j in range(work.shape[0]):
+            for slot in range(filled[i]):
+                per_cycle[j, i, slot] = work[j, i, slot]
+            for slot in range(filled[i], used):
+                per_cycle[j, i, slot] = math.nan
+    return per_cycle

@@ -16,14 +16,23 @@ from .._names import CASE_COLUMNS, MODEL_FIELDS
 Model = namedtuple("Model", MODEL_FIELDS)
 Model.__doc__ = "The oscillator's parameters, as the kernels take them."
 
+#: The same fields as ``Model`` for a run that no force drives (f0 = 0, no force
+#: samples).  It is a type of its own so that numba compiles every kernel it reaches a
+#: second time, from the same source, with the forcing branches folded away
+#: (``regions.unforced``): free vibration then pays nothing for forcing.
+FreeModel = namedtuple("FreeModel", MODEL_FIELDS)
+FreeModel.__doc__ = "The parameters of an oscillator that no force drives (f0 = 0)."
+
 #: The output grid: samples at k dt for k < n_regular, then t_end when dt does not
 #: divide it; n_out samples in all.
 TimeGrid = namedtuple("TimeGrid", ("t_end", "dt", "n_regular", "n_out"))
 TimeGrid.__doc__ = "Output grid of a run: t_end [s], dt [s], n_regular, n_out."
 
-#: Columns of the initial state in a case row.
+#: Columns of the initial state, the clearance and the forcing amplitude in a case row.
 X0 = CASE_COLUMNS.index("x0")
 V0 = CASE_COLUMNS.index("v0")
+L = CASE_COLUMNS.index("l")
+F0 = CASE_COLUMNS.index("f0")
 # the model's fields are the first columns of a row, in the same order
 assert CASE_COLUMNS[:len(MODEL_FIELDS)] == MODEL_FIELDS
 
@@ -32,6 +41,12 @@ assert CASE_COLUMNS[:len(MODEL_FIELDS)] == MODEL_FIELDS
 def model_of(row):
     """The ``Model`` of a case row (a float64 array in ``CASE_COLUMNS`` order)."""
     return Model(row[0], row[1], row[2], row[3], row[4], row[5], row[6], row[7])
+
+
+@njit(cache=True)
+def free_model_of(row):
+    """The ``FreeModel`` of a case row whose f0 is 0."""
+    return FreeModel(*model_of(row))
 
 
 @njit(cache=True)

@@ -22,9 +22,11 @@ import math
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
+from numba.extending import overload
 
 from ..model import region_force
+from .record import FreeModel
 
 FREE = 0  # no spring: exponential or parabola
 UNDER = 1
@@ -62,6 +64,38 @@ lam : the eigenvalue -g + i b (DUHAMEL).
 r0, r1 : a force linear in time over the mass (RAMP): (r0 + r1 t) [m/s^2], t from entry.
 """
 
+#: The region of a ``record.FreeModel``: the same fields, forced always UNFORCED.
+FreeRegion = namedtuple("FreeRegion", Region._fields)
+FreeRegion.__doc__ = "Constants of the motion in one region of an oscillator no force drives."
+
+_FREE_RECORDS = (FreeModel, FreeRegion)
+
+
+def unforced(record):
+    """Whether a model or region record is of a type no force drives (``FreeModel``,
+    ``FreeRegion``): a constant at compile time, so that the forcing branches it guards
+    fold away in the free-vibration specialisation of every kernel."""
+    return isinstance(record, _FREE_RECORDS)
+
+
+@overload(unforced)
+def _unforced(record):
+    free = isinstance(record, types.BaseNamedTuple) and record.instance_class in _FREE_RECORDS
+    return lambda record: free
+
+
+def _region_record(model, fields):
+    """A ``Region`` (``FreeRegion`` for a ``FreeModel``) of the given fields."""
+    cls = FreeRegion if isinstance(model, FreeModel) else Region
+    return cls(*fields)
+
+
+@overload(_region_record)
+def _region_record_typed(model, fields):
+    free = isinstance(model, types.BaseNamedTuple) and model.instance_class is FreeModel
+    cls = FreeRegion if free else Region
+    return lambda model, fields: cls(*fields)
+
 
 @njit(cache=True)
 def make_region(model, k, xo, s, phase, ramp):
@@ -88,7 +122,9 @@ def make_region(model, k, xo, s, phase, ramp):
             regime, root = OVER, math.sqrt(-b2)
             lam1 = w2 / (g + root)
     forced, pc, lam = UNFORCED, 0j, 0j
-    if f0 == 0.0 and (ramp[0] != 0.0 or ramp[1] != 0.0):
+    if unforced(model):  # a constant: what follows is not compiled into free vibration
+        pass
+    elif f0 == 0.0 and (ramp[0] != 0.0 or ramp[1] != 0.0):
         forced = RAMP
     elif f0 != 0.0:
         force = (f0 / m) * cmath.exp(1j * phase)
@@ -102,8 +138,9 @@ def make_region(model, k, xo, s, phase, ramp):
         else:
             # |w2 - omega^2 + 2 i g omega| >= w2 here: no resonance, no cancellation.
             forced, pc = PARTICULAR, force / (w2 - omega * omega + 2.0 * g * iw)
-    return Region(regime, s, m, c, ffmax, k, xo, xq, g, w2, root, lam1, vt, a0, forced,
-                  f0 / m, omega, phase, pc, lam, ramp[0] / m, ramp[1] / m)
+    return _region_record(model, (regime, s, m, c, ffmax, k, xo, xq, g, w2, root, lam1, vt,
+                                  a0, forced, f0 / m, omega, phase, pc, lam, ramp[0] / m,
+                                  ramp[1] / m))
 
 
 @njit(cache=True)
@@ -225,10 +262,11 @@ def _ramp_closed_form(r, x0, v0, t):
 @njit(cache=True)
 def closed_form(r, x0, v0, t):
     """State (x [m], v [m/s]) a time t [s] after entering the region at (x0, v0)."""
-    if r.forced == RAMP:
-        return _ramp_closed_form(r, x0, v0, t)
-    if r.forced != UNFORCED:
-        return _forced_closed_form(r, x0, v0, t)
+    if not unforced(r):
+        if r.forced == RAMP:
+            return _ramp_closed_form(r, x0, v0, t)
+        if r.forced != UNFORCED:
+            return _forced_closed_form(r, x0, v0, t)
     if r.regime == FREE:
         if r.c > 0.0:
             tau_c = r.m / r.c
@@ -268,7 +306,7 @@ def step_map(r, h):
 def forcing(r, t):
     """The forcing over the mass, f0 cos(phase + omega t) / m or r0 + r1 t [m/s^2], t [s]
     after entry."""
-    if r.forced == UNFORCED:
+    if unforced(r) or r.forced == UNFORCED:
         return 0.0
     if r.forced == RAMP:
         return r.r0 + r.r1 * t
