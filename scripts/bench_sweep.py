@@ -5,12 +5,16 @@ continuation (``--continuation-only``).
 
     python scripts/bench_sweep.py [--cases 10000] [--scipy-sample 300] [--figure PATH]
                                   [--response-only] [--response-figure PATH]
-                                  [--kernel-only] [--scaling-only]
+                                  [--kernel-only] [--scaling-only] [--startup-only]
                                   [--continuation-only] [--continuation-figure PATH]
 
 ``--kernel-only``: the sweep kernel alone against ``sweep.run`` (a zip table and a
 product grid) and against a reduced kernel that keeps only periods and amplitudes, on
 100 000 damped cases with friction, on 1 and 2 threads.
+
+``--startup-only``: ``sweep --help`` and ``sweep map -o map.nc`` (numba's cache warm)
+against importing numpy, numba, xarray, netCDF4 and scipy.optimize in a bare
+interpreter, each in fresh processes.
 
 Frequency response: 200 frequencies swept up and down for 10 clearances l in [0, 1] m
 (k1 = k2 = 4 N/m, c = 0.2 N s/m, ffmax = 0.1 N, f0 = 1 N, omega in [0.5, 4] rad/s), each
@@ -39,6 +43,7 @@ import argparse
 import json
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -332,6 +337,8 @@ def main(argv=None):
                         default=str(ROOT / "docs" / "bench-response.png"))
     parser.add_argument("--continuation-only", action="store_true",
                         help="only continuation against the brute-force response")
+    parser.add_argument("--startup-only", action="store_true",
+                        help="only the start-up of the command against bare imports")
     parser.add_argument("--continuation-figure",
                         default=str(ROOT / "docs" / "bench-continuation.png"))
     args = parser.parse_args(argv)
@@ -346,12 +353,51 @@ def main(argv=None):
     if args.continuation_only:
         continuation_table(args)
         return
+    if args.startup_only:
+        startup_table()
+        return
     if not args.response_only:
         free_vibration(args)
         kernel_table()
+        startup_table()
     response(args)
     if not args.response_only:
         continuation_table(args)
+
+
+#: What the command's start-up is measured against: the libraries it needs, imported in
+#: a bare interpreter.
+BARE_IMPORTS = "import numpy, numba, xarray, netCDF4, scipy.optimize"
+
+
+def startup_table(repeats=7):
+    """Wall time of ``sweep --help`` and of ``sweep map -o map.nc`` on built-in defaults
+    (numba's cache warm: one run first), each in a fresh process, against the bare
+    imports; the best of ``repeats``, taking turns."""
+    sweep_command = [str(Path(sys.executable).with_name("sweep"))]
+    with tempfile.TemporaryDirectory() as folder:
+        runs = {
+            "bare imports": [sys.executable, "-c", BARE_IMPORTS],
+            "sweep --help": sweep_command + ["--help"],
+            "sweep map -o map.nc": sweep_command + ["map", "-o", str(Path(folder) / "map.nc")],
+        }
+        aims = {"sweep --help": 0.7, "sweep map -o map.nc": 1.35}
+        for command in runs.values():  # warm-up: the first run after an install compiles
+            subprocess.run(command, capture_output=True, check=True)
+        walls = {name: [] for name in runs}
+        for _ in range(repeats):
+            for name, command in runs.items():
+                t0 = time.perf_counter()
+                subprocess.run(command, capture_output=True, check=True)
+                walls[name].append(time.perf_counter() - t0)
+    best = {name: min(times) for name, times in walls.items()}
+    print(f"\n## start-up, numba's cache warm: best of {repeats} fresh processes, taking "
+          "turns\n")
+    print("| command | wall | / bare imports | aim |\n|---|---|---|---|")
+    for name, wall in best.items():
+        ratio = wall / best["bare imports"]
+        aim = f"<= {aims[name]}" if name in aims else "-"
+        print(f"| {name} | {wall:.2f} s | {ratio:.2f} | {aim} |", flush=True)
 
 
 FRF_PARAMS = dict(m=1.0, k1=4.0, k2=4.0, c=0.2, ffmax=0.1, f0=1.0)
