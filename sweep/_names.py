@@ -55,7 +55,7 @@ EVENT_KINDS: tuple[str, ...] = (
     "start", "start_turn", "start_stick", "turn", "stick",
     "cross_l_up", "cross_l_down", "cross_0_up", "cross_0_down", "end", "release",
 )
-#: The events that are turning points of the cycle metrics (``docs/numerics.md``).
+#: The events that are turning points of the cycle metrics (``docs/numerical-methods.md``).
 TURNING_POINTS: tuple[str, ...] = ("start_turn", "turn", "stick")
 
 #: Outcomes of a run, the first that applies; a status's kernel code is its position.

@@ -1,4 +1,4 @@
-"""Amplitude-period maps from sweep Datasets (``docs/numerics.md``, "Cycle metrics")."""
+"""Amplitude-period maps from sweep Datasets (``docs/numerical-methods.md``, "Cycle metrics")."""
 
 from __future__ import annotations
 

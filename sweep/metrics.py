@@ -1,5 +1,5 @@
 """Cycle metrics as a Dataset: a thin wrapper around ``_kernels.metrics``
-(``docs/numerics.md``, "Cycle metrics")."""
+(``docs/numerical-methods.md``, "Cycle metrics")."""
 
 from __future__ import annotations
 

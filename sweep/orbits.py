@@ -1,5 +1,5 @@
 """Forced periodic orbits by shooting: Newton's method on the stroboscopic map with its
-exact Jacobian, and the orbit's Floquet multipliers (``docs/numerics.md``, "Periodic
+exact Jacobian, and the orbit's Floquet multipliers (``docs/numerical-methods.md``, "Periodic
 orbits and their stability").
 
 The map P takes the state at forcing phase 0 to the state ``order`` forcing periods

@@ -1,7 +1,7 @@
 """Frequency-response sweeps against closed forms and independent solutions.
 
 References: the linear frequency-response function; Den Hartog's 1931 closed form for
-Coulomb friction without stops (``docs/numerics.md``); scipy solutions with their own
+Coulomb friction without stops (``docs/numerical-methods.md``); scipy solutions with their own
 force law and stick rule (scripts/baselines.scipy_forced) for subharmonic orbits.
 """
 

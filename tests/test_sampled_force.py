@@ -1,4 +1,4 @@
-"""The model driven by a force given as samples, linear between them (``docs/numerics.md``,
+"""The model driven by a force given as samples, linear between them (``docs/numerical-methods.md``,
 "A sampled force"): each stretch between two samples is a force ramp with an exact
 closed form in every region; the whole run is held against scipy restarted at every
 event and at every sample of the force, and against the harmonic closed forms when the

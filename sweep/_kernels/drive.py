@@ -19,7 +19,7 @@ only its small parts, in the spirit of scipy's ``OdeSolver``:
 
 Output samples are at t_k = k dt for k < n_regular, plus t_end as a last sample when
 dt does not divide t_end (``record.TimeGrid``).  Time is accumulated with a
-compensated sum, so thousands of event times do not drift (``docs/numerics.md``).
+compensated sum, so thousands of event times do not drift (``docs/numerical-methods.md``).
 """
 
 import math

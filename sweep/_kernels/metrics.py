@@ -1,4 +1,4 @@
-"""Cycle metrics from the event log (``docs/numerics.md``, "Cycle metrics"), on plain
+"""Cycle metrics from the event log (``docs/numerical-methods.md``, "Cycle metrics"), on plain
 arrays.
 
 The turning points are the events START_TURN, TURN and STICK; a turning point is a

@@ -1,4 +1,4 @@
-"""The stroboscopic map of the forced motion and its exact Jacobian (``docs/numerics.md``,
+"""The stroboscopic map of the forced motion and its exact Jacobian (``docs/numerical-methods.md``,
 "Periodic orbits and their stability").
 
 ``strobe_map`` runs the exact stepper (``drive.run``) from (x0, v0) at forcing phase 0 over

@@ -1,4 +1,4 @@
-"""Closed-form motion inside one region (``docs/numerics.md``, "One region").
+"""Closed-form motion inside one region (``docs/numerical-methods.md``, "One region").
 
 In a region the active spring (k, xo) and the sliding direction s are fixed, so
 
@@ -286,7 +286,7 @@ def step_map(r, h):
 
     Returns (shift, d11, d12, d21, d22, b1, b2).  D = M - I is formed from expm1 and
     sin so that applying it for millions of steps keeps the closed form's accuracy
-    (``docs/numerics.md``, "One region": M z + b itself loses accuracy over many
+    (``docs/numerical-methods.md``, "One region": M z + b itself loses accuracy over many
     steps).
     """
     if r.regime == FREE:
