@@ -6,6 +6,7 @@ Public API: :func:`fit`, :func:`fit_records`, :func:`fit_dataset`, :func:`load`,
 
 import numpy as np
 
+from sweep._names import TIME
 from sweep._version import __version__
 
 from .data import load
@@ -14,9 +15,10 @@ from .result import Estimate, FitResult
 
 
 def fit_dataset(ds, **kwargs) -> FitResult:
-    """Fit a Dataset written by ``sweep simulate`` (time, x, a and v; m from its
+    """Fit a Dataset written by ``sweep simulate`` (t, x, a and v; m from its
     attribute m unless given; forced by f0 cos(omega t) when its attributes say so)."""
-    for name in ("time", "x", "a"):
+    time = TIME if TIME in ds.variables else "time"  # older files name it time
+    for name in (time, "x", "a"):
         if name not in ds.variables:
             raise ValueError(f"the Dataset has no variable {name!r}: not a simulation")
     source = "given"
@@ -25,7 +27,7 @@ def fit_dataset(ds, **kwargs) -> FitResult:
             raise ValueError("the Dataset has no attribute m: give the mass, m=...")
         kwargs["m"], source = float(ds.attrs["m"]), "the Dataset's attribute m"
     v = ds["v"].values if "v" in ds.variables and kwargs.pop("use_v", True) else None
-    t = ds["time"].values
+    t = ds[time].values
     if "f" not in kwargs and float(ds.attrs.get("f0", 0.0)) > 0.0:
         kwargs["f"] = float(ds.attrs["f0"]) * np.cos(float(ds.attrs["omega"]) * t)
     result = fit(t, ds["x"].values, ds["a"].values, v, **kwargs)

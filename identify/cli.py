@@ -8,7 +8,7 @@ from collections.abc import Sequence
 
 from sweep._version import __version__
 from sweep.cliutil import OneLineParser as _Parser
-from sweep.cliutil import join_negative_values
+from sweep.cliutil import join_negative_values, print_quietly
 
 from .data import load
 from .fit import DEFAULT_BOOT, INTERVALS, fit_records
@@ -46,8 +46,10 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="ignore a velocity column and estimate v from x")
     p.add_argument("--intervals", choices=INTERVALS, default="bootstrap",
                    help="interval method (default bootstrap over noise)")
-    p.add_argument("--n-boot", type=int, default=DEFAULT_BOOT, help="bootstrap refits")
-    p.add_argument("--seed", type=int, default=0, help="seed of the bootstrap's noise")
+    p.add_argument("--n-boot", type=int, default=DEFAULT_BOOT,
+                   help="bootstrap refits (default %(default)s)")
+    p.add_argument("--seed", type=int, default=0,
+                   help="seed of the bootstrap's noise (default %(default)s)")
     p.add_argument("--output-error", action="store_true",
                    help="also refine by output error (simulate and match x(t))")
     p.add_argument("--plot", metavar="FIT.png",
@@ -73,7 +75,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         if args.m is not None and not args.fit_m:
             result.m_source = "given by --m"
         result.to_json(args.output)
-        print(result.table())
         if args.plot:
             import matplotlib
 
@@ -83,6 +84,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             first = records[0]
             fit_diagnostics(result, first.t, first.x, first.a, first.f).savefig(
                 args.plot, dpi=120)
+        # the files first: a reader that closes the pipe early (| head) loses none
+        print_quietly(result.table())
     except ValueError as err:
         print(f"identify: error: {err}", file=sys.stderr)
         return 2

@@ -90,8 +90,10 @@ def load(path: str | Path, *, time: str = "t", x: str = "x", a: str = "a",
          v: str | None = "v", f: str | None = None) -> Signals:
     """Read signals from a CSV file (header row) or a netCDF file.
 
-    In a netCDF file the time is the variable or coordinate ``time`` (as ``sweep
-    simulate`` writes it) unless ``time`` names another; ``v`` is used when present.
+    In a netCDF file the time is the variable or coordinate ``t`` (as ``sweep
+    simulate`` writes it; ``time`` where the file has no ``t``) unless ``time`` names
+    another, in seconds from the first sample when it is counted against an epoch
+    ("seconds since ..."); ``v`` is used when present.
     The force is the column or variable ``f`` when present (``f`` names another, which
     must then exist); a netCDF file without one whose attributes say it was forced
     (f0 > 0, as ``sweep simulate`` writes) gets f0 cos(omega t).
@@ -111,9 +113,6 @@ def _load_csv(path, time, x, a, v, f_col):
     if missing:
         raise ValueError(f"{str(path)!r} has no column {missing[0]!r} (columns: "
                          f"{', '.join(header)})")
-    if table.size and table.shape[1] != len(header):
-        raise ValueError(f"{str(path)!r} has {table.shape[1]} values per row for "
-                         f"{len(header)} columns in its header")
     optional = [(key, col) for key, col in (("v", v), ("f", f_col or "f")) if col in header]
     columns = {key: table[:, header.index(col)] for key, col in
                list(wanted.items()) + optional}
@@ -176,9 +175,15 @@ _TIME_UNITS = {"s": 1.0, "sec": 1.0, "second": 1.0, "seconds": 1.0, "ms": 1e-3,
 
 
 def _seconds(time) -> np.ndarray:
-    """A time variable read without decoding, in seconds (CF "<unit> since <epoch>",
-    as ``sweep`` writes it, or plain seconds)."""
+    """A time variable read without decoding, in seconds: plain seconds (or another unit
+    of ``_TIME_UNITS``) as they are, a CF time counted against an epoch ("<unit> since
+    <epoch>", as loggers and older files of ``sweep`` write it) in seconds from its
+    first sample."""
     units = str(time.attrs.get("units", "s")).strip()
-    head = units.split(" since ")[0].strip().lower() if " since " in units else units
+    since = " since " in units
+    head = units.split(" since ")[0].strip().lower() if since else units
     scale = _TIME_UNITS.get(head, 1.0)
-    return np.asarray(time.values, dtype=float) * scale
+    seconds = np.asarray(time.values, dtype=float)
+    if since and seconds.size:
+        seconds = seconds - seconds[0]
+    return seconds * scale

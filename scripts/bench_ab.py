@@ -51,7 +51,7 @@ print(rate(lambda: sweep.frequency_response(axes, p, threads=1), 3, 480))""",
 import identify
 truth = sweep.Params(m=2.0, k1=9.0, k2=2.0, l=1.1, c=0.02, ffmax=0.05)
 sim = sweep.simulate(truth, x0=12.0, t_end=100.0)
-t, x, a = sim.time.values, sim.x.values - 0.4, sim.a.values
+t, x, a = sim.t.values, sim.x.values - 0.4, sim.a.values
 identify.fit(t[:2000], x[:2000], a[:2000], m=2.0, intervals="wald")
 print(rate(lambda: identify.fit(t, x, a, m=2.0, intervals="wald"), 15))""",
 }

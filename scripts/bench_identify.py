@@ -39,7 +39,7 @@ TRUTH = {"k1": 9.0, "k2": 2.0, "l": 1.1, "c": 0.02, "ffmax": 0.05, "x_gap": GAP}
 
 def data(n, level, seed=0):
     ds = simulate(PARAMS, 12.0, 0.0, t_end=(n - 1) * 1e-3, dt=1e-3)
-    t, x, a = ds.time.values, ds.x.values + GAP, ds.a.values
+    t, x, a = ds.t.values, ds.x.values + GAP, ds.a.values
     rng = np.random.default_rng(seed)
     return (t, x + level * np.sqrt(np.mean(x**2)) * rng.standard_normal(n),
             a + level * np.sqrt(np.mean(a**2)) * rng.standard_normal(n))
@@ -55,7 +55,7 @@ def forced_record(p, n, drive, x0=0.0, seed=0):
     t = np.arange(n) * 1e-3
     ds = simulate(p, x0 - FORCED_GAP, 0.0, t_end=t_end, dt=1e-3, force=(t, drive(t)))
     rng = np.random.default_rng(seed)
-    return dict(t=ds.time.values, x=_noisy(ds.x.values + FORCED_GAP, rng),
+    return dict(t=ds.t.values, x=_noisy(ds.x.values + FORCED_GAP, rng),
                 a=_noisy(ds.a.values, rng), f=_noisy(ds.f.values, rng))
 
 

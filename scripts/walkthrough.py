@@ -73,11 +73,11 @@ x = sim.x.values - 0.4  # the measured gap is at [-0.4, 0.7]
 a = sim.a.values
 x_noisy = x + 0.01 * np.sqrt(np.mean(x**2)) * rng.standard_normal(x.size)
 a_noisy = a + 0.01 * np.sqrt(np.mean(a**2)) * rng.standard_normal(a.size)
-result = identify.fit(sim.time.values, x_noisy, a_noisy, m=2.0, n_boot=40)
+result = identify.fit(sim.t.values, x_noisy, a_noisy, m=2.0, n_boot=40)
 print(result.table())
 
 # %%
 from identify.plot import fit_diagnostics  # noqa: E402
 
-fit_diagnostics(result, sim.time.values, x_noisy, a_noisy).savefig(out / "fit.png", dpi=100)
+fit_diagnostics(result, sim.t.values, x_noisy, a_noisy).savefig(out / "fit.png", dpi=100)
 print("pictures and files in", out)

@@ -23,6 +23,11 @@ PARAMETER_DEFAULTS: dict[str, float] = {"m": 1.0, "k1": 4.0, "k2": 4.0, "l": 1.0
                                         "ffmax": 0.0, "f0": 0.0, "omega": 0.0}
 assert tuple(PARAMETER_DEFAULTS) == tuple(PARAMETERS)
 
+#: Compressions of a streamed sweep's per-cycle variables (``stream.COMPRESSIONS``), the
+#: default first.
+COMPRESSION_NAMES: tuple[str, ...] = ("zstd", "zlib", "none")
+DEFAULT_COMPRESSION = COMPRESSION_NAMES[0]
+
 #: The steppers, by name (``sweep.METHODS`` gives their kernel codes).
 METHOD_NAMES: tuple[str, ...] = ("exact", "rk4")
 
@@ -124,11 +129,13 @@ IDENTIFIED: dict[str, str] = {
 #: File kinds (global attribute ``kind``) this package writes.
 FILE_KINDS: tuple[str, ...] = ("simulation", "sweep", "response", "branch")
 
-#: Units of the time coordinate.  CF requires a time coordinate to be counted from a
-#: reference time; a run's t = 0 is written as that epoch, so the values are the
-#: seconds since the start of the run (read them with ``decode_times=False``, as
-#: ``sweep.io.open_file`` does, to get plain seconds).
-TIME_UNITS = "seconds since 1970-01-01 00:00:00"
+#: The time axis of every history: plain seconds from the start of the run, named ``t``
+#: (as in a CSV header and scipy's ``solve_ivp``), so that ``xarray.open_dataset`` reads
+#: it as floats; CF checkers take a variable named ``time``, or one with the standard
+#: name ``time``, for a calendar axis.  Files written before kept it as ``time`` in
+#: seconds since 1970-01-01 (``sweep.io.open_file`` renames it).
+TIME = "t"
+TIME_ATTRS: dict[str, str] = {"units": "s", "long_name": "time since the start of the run"}
 
 #: Index dimensions: name -> long name (units "1").
 INDEX_DIMS: dict[str, str] = {

@@ -285,10 +285,11 @@ def _length(model: Model, image: Image) -> float:
 
 def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float],
           first: Image, order: int, tolerance: float, step: float, max_points: int,
-          direction: np.ndarray | None = None, first_special: list[str] | None = None
-          ) -> Branch:
+          direction: np.ndarray | None = None, first_special: list[str] | None = None,
+          on_point=None) -> Branch:
     """Follow the branch through the converged orbit ``first`` (at p = start) until p
-    leaves ``bounds`` (lo, hi), it closes, or it has ``max_points`` points.
+    leaves ``bounds`` (lo, hi), it closes, or it has ``max_points`` points;
+    ``on_point(p)`` (optional) is called with the parameter of each new point.
 
     ``direction`` (x [m], v [m/s], p; optional) is the first predictor's direction: a
     branch switched onto at a special point.  By default the branch sets off along its
@@ -334,6 +335,8 @@ def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float
             break
         points.extend(found)
         points.append(new)
+        if on_point is not None:
+            on_point(new.u[2] * step)
         if len(points) > 8 and np.linalg.norm(new.u - points[0].u) < 0.5 * ds:
             end = "isola"
             break

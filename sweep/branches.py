@@ -10,6 +10,7 @@ threads: the map's kernel releases the GIL) and lays the points out on a dimensi
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any
@@ -17,12 +18,13 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
+from ._kernels.monodromy import strobe_map
 from ._kernels.steady import orbit_outputs
 from ._names import INPUTS, MODEL_FIELDS, ORBIT_DEFAULTS, RESPONSE_START, STEADY_OUTPUTS, \
     attrs, units_summary
 from .arclength import ENDS, PARAMETERS, SPECIAL_POINTS, Branch, branch_switch, trace
 from .cases import axis_coord, check_axes, fixed_params
-from .common import finite_float, model_record
+from .common import before_kernels, finite_float, model_record
 from .io import global_attrs
 from .model import Params
 from .orbits import Image, family_range, is_stable, multipliers, solve_orbit, warm_start
@@ -86,6 +88,10 @@ def _from_point(from_point) -> tuple[float, np.ndarray, str, int, np.ndarray]:
             points[1] - points[0])
 
 
+#: Units of a branch's progress: [start, stop] in this many parts.
+PROGRESS_STEPS = 1000
+
+
 def continuation(params: Params | Mapping[str, float], start: float, stop: float, *,
                  parameter: str = "omega", step: float | None = None,
                  max_points: int = MAX_POINTS, order: int = 1,
@@ -93,7 +99,7 @@ def continuation(params: Params | Mapping[str, float], start: float, stop: float
                  from_point: tuple[xr.Dataset, int] | None = None,
                  guess: Sequence[float] | None = None,
                  axes: Mapping[str, Sequence[float]] | None = None,
-                 threads: int | None = None) -> xr.Dataset:
+                 threads: int | None = None, progress=None) -> xr.Dataset:
     """Follow a branch of forced periodic orbits in omega (or f0) by pseudo-arclength
     continuation, through folds, with the stability and special points of each orbit.
 
@@ -129,6 +135,9 @@ def continuation(params: Params | Mapping[str, float], start: float, stop: float
         parallel, on a dimension of each (never the continued parameter).
     threads : int, optional
         Threads running branches at once (all cores by default).
+    progress : callable(done, total), optional
+        Called as the branches go, with the parts of [start, stop] they have covered
+        (``PROGRESS_STEPS`` per branch; a branch that ends counts whole).
 
     Returns
     -------
@@ -188,17 +197,31 @@ def continuation(params: Params | Mapping[str, float], start: float, stop: float
     combos = [dict(zip(checked, (float(checked[n][i]) for n, i in zip(checked, index))))
               for index in np.ndindex(*shape)] if checked else [{}]
     settings = (parameter, start, stop, step, max_points, order, tolerance)
+    covered = [0] * len(combos)
+    lock = threading.Lock()
 
-    def one(values):
-        return _branch(Params(**(params | values)), settings, guess, switch)
+    def report(k, part):
+        with lock:
+            covered[k] = max(covered[k], min(part, PROGRESS_STEPS))
+            if progress is not None:
+                progress(sum(covered), PROGRESS_STEPS * len(combos))
+
+    def one(k):
+        def on_point(p):
+            report(k, int(PROGRESS_STEPS * abs(p - start) / abs(stop - start)))
+
+        branch = _branch(Params(**(params | combos[k])), settings, guess, switch, on_point)
+        report(k, PROGRESS_STEPS)
+        return branch
 
     workers = _whole("threads", threads, 1) if threads is not None else os.cpu_count() or 1
+    before_kernels(strobe_map)
     with ThreadPoolExecutor(max_workers=min(workers, len(combos))) as pool:
-        branches = list(pool.map(one, combos))
+        branches = list(pool.map(one, range(len(combos))))
     return _dataset(branches, checked, shape, params, settings)
 
 
-def _branch(params: Params, settings, guess, switch) -> Branch:
+def _branch(params: Params, settings, guess, switch, on_point=None) -> Branch:
     parameter, start, stop, step, max_points, order, tolerance = settings
     model = model_record(params)
     bounds = (min(start, stop), max(start, stop))
@@ -207,14 +230,16 @@ def _branch(params: Params, settings, guess, switch) -> Branch:
         first, direction, order = branch_switch(model, parameter, state, p, kind, order,
                                                 tolerance, step, along)
         return trace(model, parameter, p, bounds, first, order, tolerance, step,
-                     max_points, direction=direction, first_special=[kind])
+                     max_points, direction=direction, first_special=[kind],
+                     on_point=on_point)
     model = model._replace(**{parameter: start})
     if guess is None:
         guess = warm_start(model, RESPONSE_START["x0"], RESPONSE_START["v0"],
                            ORBIT_DEFAULTS["warm_up"] * order)
     orbit = solve_orbit(model, guess, order, tolerance)
     first = Image.of(model, (orbit.x0, orbit.v0), order)
-    return trace(model, parameter, start, bounds, first, order, tolerance, step, max_points)
+    return trace(model, parameter, start, bounds, first, order, tolerance, step, max_points,
+                 on_point=on_point)
 
 
 def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dataset:
@@ -263,8 +288,11 @@ def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dat
     data["multiplier_imag"] = ((*dims, "multiplier"), arrange(mu.imag),
                                attrs("multiplier_imag"))
     for name, values in flags.items():
+        # -1 past the branch's end, a value of its own rather than a fill value, so
+        # that the flag reads back as the small integer it is
         data[name] = (dims, arrange(values), attrs(name) | {
-            "flag_values": np.array([0, 1], dtype=np.int8), "flag_meanings": "no yes"})
+            "flag_values": np.array([-1, 0, 1], dtype=np.int8),
+            "flag_meanings": "past_the_branch_end no yes"})
     data["newton_iterations"] = (dims, arrange(iterations), {
         "units": "1", "long_name": "corrector iterations at this point (-1: past the "
                                    "branch's end)"})
@@ -283,9 +311,8 @@ def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dat
                        {"units": "1", "long_name": "point index along the branch"})
     coords["multiplier"] = ("multiplier", np.arange(2, dtype=np.int32), attrs("multiplier"))
     ds = xr.Dataset(data, coords=coords)
-    for name in flags:
-        ds[name].encoding["_FillValue"] = np.int8(-1)
-    ds["newton_iterations"].encoding["_FillValue"] = np.int32(-1)
+    for name in (*flags, "newton_iterations"):
+        ds[name].encoding["_FillValue"] = None
     ds.attrs.update(global_attrs("branch"))
     ds.attrs.update({k: v for k, v in params.items() if k not in checked and k != parameter})
     ds.attrs.update(parameter=parameter, start=start, stop=stop, step=step,

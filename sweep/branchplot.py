@@ -69,7 +69,7 @@ def branch(ds: xr.Dataset, ax=None, *, over: xr.Dataset | None = None,
                 ax.plot(p[i], amp[i], MARKERS[name], color=colour, mec="k", ms=7, zorder=5)
                 seen.add(name)
         if over is not None:
-            _draw_over(ax, over, ds, line, parameter)
+            notes = list(dict.fromkeys([*notes, *_draw_over(ax, over, ds, line, parameter)]))
     ax.set_xlabel(_label(parameter))
     ax.set_ylabel("amplitude (x_max - x_min) / 2 [m]")
     heading = f"Branch of period-{int(ds.attrs['order'])} orbits by continuation"
@@ -88,8 +88,9 @@ def branch(ds: xr.Dataset, ax=None, *, over: xr.Dataset | None = None,
     return ax
 
 
-def _draw_over(ax, over, ds, line, parameter):
-    """The brute-force response at the branch's parameters (nearest values)."""
+def _draw_over(ax, over, ds, line, parameter) -> list[str]:
+    """The brute-force response at the branch's parameters (nearest values); returns
+    the notes that say which slice of it was drawn."""
     if over.attrs.get("kind") != "response" or over.attrs.get("continued") != parameter:
         raise ValueError(f"--over needs a response file continued in {parameter} (sweep "
                          "response)")
@@ -99,7 +100,7 @@ def _draw_over(ax, over, ds, line, parameter):
                 and not np.isclose(float(mine), float(theirs), rtol=1e-12, atol=0.0):
             raise ValueError(f"--over: the response has {name} = {float(theirs):g}, the "
                              f"branch {name} = {float(mine):g}: not the same oscillator")
-    sub = over
+    sub, drawn = over, []
     for name in [d for d in over.amplitude.dims if d not in (parameter, "direction")]:
         value = float(line[name]) if name in line.coords else float(
             ds.attrs.get(name, np.nan))
@@ -107,10 +108,12 @@ def _draw_over(ax, over, ds, line, parameter):
             raise ValueError(f"--over: the response sweeps {name}, which the branch file "
                              "does not set")
         sub = sub.sel({name: value}, method="nearest")
+        drawn.append(f"brute force at {name} = {float(sub[name]):.4g} {_unit(name)}")
     x = sub[parameter].values
     ax.plot(x, sub.amplitude.sel(direction="up").values, ".", color="0.45", ms=4, zorder=1)
     ax.plot(x, sub.amplitude.sel(direction="down").values, "o", color="0.45", ms=4.5,
             mfc="none", mew=0.7, zorder=1)
+    return drawn or [f"brute force: {over.attrs.get('swept', parameter)} as in its file"]
 
 
 def multipliers(ds: xr.Dataset, ax=None, *, sel: Mapping[str, float] | None = None):

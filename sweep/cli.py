@@ -14,8 +14,8 @@ import warnings
 from collections.abc import Sequence
 
 from ._names import (
-    DEFAULT_MAX_CYCLES, DISTRIBUTION, METHOD_NAMES, PARAMETER_DEFAULTS, PARAMETERS,
-    RESPONSE_DEFAULTS, RESPONSE_START, RUN_DEFAULTS,
+    COMPRESSION_NAMES, DEFAULT_COMPRESSION, DEFAULT_MAX_CYCLES, DISTRIBUTION, METHOD_NAMES, PARAMETER_DEFAULTS, PARAMETERS,
+    RESPONSE_DEFAULTS, RESPONSE_START, RUN_DEFAULTS, TIME,
 )
 from ._version import __version__
 from .cliutil import OneLineParser as _Parser
@@ -124,6 +124,10 @@ def _build_parser() -> argparse.ArgumentParser:
         ("--max-cycles", int, "N", f"[run] max_cycles (default {DEFAULT_MAX_CYCLES})"),
     ])
     smap.add_argument("--method", choices=METHOD_NAMES, help="overrides [run] method")
+    smap.add_argument("--compression", choices=COMPRESSION_NAMES,
+                      help=f"compression of the per-cycle variables (overrides [run] "
+                           f"compression; default {DEFAULT_COMPRESSION}: zlib for readers "
+                           "without the zstd filter)")
     _add_run_flags(smap)
     smap.set_defaults(handler=_map)
 
@@ -151,6 +155,12 @@ def _build_parser() -> argparse.ArgumentParser:
         ("--max-order", int, "N", "[run] max_order: longest response period sought"),
         ("--poincare", int, "N", "[run] poincare: stroboscopic samples kept per step"),
     ])
+    for end, kind, help_text in (("start", float, "first omega [rad/s]"),
+                                 ("stop", float, "last omega [rad/s]"),
+                                 ("num", int, "number of frequencies")):
+        sresp.add_argument(f"--omega-{end}", type=kind, metavar="N" if kind is int else
+                           "RAD_S", help=f"{help_text} of the omega axis (overrides [sweep] "
+                                         "omega; the others keep its values)")
     _add_run_flags(sresp)
     sresp.set_defaults(handler=_response)
 
@@ -181,6 +191,7 @@ def _build_parser() -> argparse.ArgumentParser:
     ])
     scont.add_argument("--threads", type=int, metavar="N",
                        help="branches run at once (default: all cores)")
+    scont.add_argument("--quiet", action="store_true", help="no progress bar")
     scont.add_argument("-o", "--output", required=True, metavar="FILE.nc",
                        help="netCDF file to write")
     scont.set_defaults(handler=_continue)
@@ -224,10 +235,7 @@ def _build_parser() -> argparse.ArgumentParser:
 
 
 def _simulate(args: argparse.Namespace) -> None:
-    from ._kernels.drive import DRIVERS
-    from .common import METHODS
-
-    _say_if_compiling("simulate", DRIVERS[METHODS[args.method][0]])
+    _notice_compiling("simulate")
     from .io import write_netcdf
     from .model import Params
     from .response import steady_state
@@ -257,15 +265,15 @@ def _simulate(args: argparse.Namespace) -> None:
                       method=args.method, output="events" if args.events_only else "full",
                       force=force)
     write_netcdf(ds, args.output)
-    print(f"wrote {args.output}: {ds.sizes.get('time', 0)} samples, "
-          f"{ds.sizes['event']} events, {int(ds.n_cycles)} cycles, "
-          f"status {ds.status.item()}", file=sys.stderr)
+    summary = (f"amplitude {float(ds.steady_amplitude):g} m" if args.steady_state else
+               f"{int(ds.n_cycles)} cycles, status {ds.status.item()}")
+    print(f"wrote {args.output}: {ds.sizes.get(TIME, 0)} samples, "
+          f"{ds.sizes['event']} events, {summary}", file=sys.stderr)
 
 
 def _definition_kwargs(args: argparse.Namespace, kind: str, overrides: dict) -> dict:
     """The API's keyword arguments: the TOML file's, then the command line's overrides."""
     from . import config
-    from .progress import ProgressBar
 
     kwargs = config.load(args.config, kind).run_kwargs()
     params = dict(kwargs.pop("params"))
@@ -274,8 +282,20 @@ def _definition_kwargs(args: argparse.Namespace, kind: str, overrides: dict) -> 
             params[name] = getattr(args, name)
     kwargs["params"] = params
     kwargs |= {k: v for k, v in overrides.items() if v is not None}
-    bar = None if args.quiet else ProgressBar(
-        f"sweep {kind}", unit="cases" if kind == "map" else "steady states", disable=None)
+    kwargs["progress"] = _progress_bar(args, kind, "cases" if kind == "map" else
+                                       "steady states")
+    if args.scheduler or args.local_cluster:
+        kwargs["scheduler"] = args.scheduler or "local"
+        kwargs.pop("threads", None)
+    return kwargs
+
+
+def _progress_bar(args: argparse.Namespace, kind: str, unit: str):
+    """The ``progress`` callable of a long command: a tqdm bar on a terminal (none with
+    --quiet), and the place where an interrupt that a library swallowed is raised again."""
+    from .progress import ProgressBar
+
+    bar = None if args.quiet else ProgressBar(f"sweep {kind}", unit=unit, disable=None)
 
     def progress(done: int, total: int) -> None:
         if bar is not None:
@@ -283,40 +303,35 @@ def _definition_kwargs(args: argparse.Namespace, kind: str, overrides: dict) -> 
         if _INTERRUPTED:  # the KeyboardInterrupt was swallowed (numba's compiler does)
             raise KeyboardInterrupt
 
-    kwargs["progress"] = progress
-    if args.scheduler or args.local_cluster:
-        kwargs["scheduler"] = args.scheduler or "local"
-        kwargs.pop("threads", None)
-    return kwargs
+    return progress
 
 
 def _map(args: argparse.Namespace) -> None:
-    from ._kernels.grid import run_cases
+    _notice_compiling("map")
     from .grid import run
 
-    _say_if_compiling("map", run_cases)
     kwargs = _definition_kwargs(args, "map", {
         "x0": args.x0, "v0": args.v0, "t_end": args.t_end, "dt": args.dt,
-        "method": args.method, "max_cycles": args.max_cycles, "threads": args.threads})
+        "method": args.method, "max_cycles": args.max_cycles, "threads": args.threads,
+        "compression": args.compression})
     # written block by block as the sweep goes (memory does not grow with the cases),
     # under a temporary name until complete
     with run(**kwargs, output=args.output, period_map=True) as ds:
-        print(f"wrote {args.output}: {dict(ds.sizes)} ({int(ds.attrs['cycle_slots_used'])}"
-              f" of {ds.sizes['cycle']} cycle slots used)", file=sys.stderr)
+        print(f"wrote {args.output}: {dict(ds.sizes)}", file=sys.stderr)
 
 
 def _response(args: argparse.Namespace) -> None:
+    _notice_compiling("response")
     import numpy as np
 
-    from ._kernels.steady import continue_chains
     from .io import write_netcdf
     from .response import frequency_response
 
-    _say_if_compiling("response", continue_chains)
     kwargs = _definition_kwargs(args, "response", {
         "x0": args.x0, "v0": args.v0, "transient": args.transient,
         "tolerance": args.tolerance, "max_periods": args.max_periods,
         "max_order": args.max_order, "poincare": args.poincare, "threads": args.threads})
+    _omega_axis(args, kwargs)
     ds = frequency_response(**kwargs)
     _unless_interrupted()
     write_netcdf(ds, args.output)
@@ -325,13 +340,33 @@ def _response(args: argparse.Namespace) -> None:
           f"{ds.period_ratio.size} steady states sought", file=sys.stderr)
 
 
+def _omega_axis(args: argparse.Namespace, kwargs: dict) -> None:
+    """--omega-start, --omega-stop, --omega-num: the omega axis of a response, each
+    part not given kept from the definition's axis."""
+    import numpy as np
+
+    given = {"start": args.omega_start, "stop": args.omega_stop, "num": args.omega_num}
+    if all(v is None for v in given.values()):
+        return
+    axes = kwargs["axes"]
+    if "omega" not in axes or next(iter(axes)) != "omega":
+        raise ValueError("--omega-start/--omega-stop/--omega-num set the continued omega "
+                         "axis; this response continues f0")
+    old = np.asarray(axes["omega"], dtype=float)
+    start = old[0] if given["start"] is None else given["start"]
+    stop = old[-1] if given["stop"] is None else given["stop"]
+    num = len(old) if given["num"] is None else given["num"]
+    if num < 1:
+        raise ValueError(f"--omega-num must be >= 1, got {num}")
+    axes["omega"] = np.linspace(start, stop, num)
+
+
 def _continue(args: argparse.Namespace) -> None:
+    _notice_compiling("continue")
     from . import config
-    from ._kernels.monodromy import strobe_map
     from .branches import continuation
     from .io import read_netcdf, write_netcdf
 
-    _say_if_compiling("continue", strobe_map)
     kwargs = config.load(args.config, "continue").run_kwargs()
     params = dict(kwargs.pop("params"))
     parameter = kwargs.get("parameter", "omega")
@@ -357,7 +392,7 @@ def _continue(args: argparse.Namespace) -> None:
             raise ValueError(f"from_file {source!r} is a {branch.attrs['kind']} file, not a "
                              "branch (sweep continue)")
         kwargs["from_point"] = (branch, index)
-    ds = continuation(**kwargs)
+    ds = continuation(**kwargs, progress=_progress_bar(args, "continue", "parts"))
     _unless_interrupted()
     write_netcdf(ds, args.output)
     ends = ", ".join(sorted(set(str(e) for e in ds.branch_end.values.ravel())))
@@ -397,6 +432,9 @@ def _plot(args: argparse.Namespace) -> None:
             raise ValueError("--over applies to a branch file (sweep continue)")
         with read_netcdf(args.over) as over:
             over.load()
+    if kind == "map-image" and "case" in ds.dims:
+        raise ValueError("--kind map-image needs a grid with an axis to pool along; a list "
+                         "of cases has none: --kind map draws its per-cycle pairs")
     sel = _selection(args.sel)
     if sel and file_kind == "simulation":
         raise ValueError("--sel applies to sweep and response files (a run has no axes)")
@@ -450,13 +488,16 @@ def _selection(items) -> dict[str, float]:
 _INTERRUPTED = False
 
 
-def _say_if_compiling(command: str, *kernels) -> None:
-    """A line on stderr when the kernels this command needs are not compiled yet."""
-    from .common import cached_on_disk
+def _notice_compiling(command: str) -> None:
+    """Have the API say on stderr when it compiles the kernels: only when they are not
+    cached yet, and only once it has checked the inputs."""
+    from . import common
 
-    if not cached_on_disk(*kernels):
+    def notice() -> None:
         print(f"sweep {command}: compiling the numba kernels (the first run after an "
               "install; cached for later runs)", file=sys.stderr, flush=True)
+
+    common.compile_notice = notice
 
 
 def _unless_interrupted() -> None:
@@ -499,6 +540,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     finally:
         warnings.formatwarning = formatwarning
+        if "sweep.common" in sys.modules:  # the notice belongs to this command only
+            sys.modules["sweep.common"].compile_notice = None
     return 0
 
 

@@ -1,10 +1,14 @@
-"""What both commands share: a parser whose errors are one line, and option values that
-are negative numbers in any notation."""
+"""What both commands share: a parser whose errors are one line (an unknown flag named
+with its sub-command and the nearest known one), option values that are negative
+numbers in any notation, and output to a pipe that may close early."""
 
 from __future__ import annotations
 
 import argparse
+import difflib
+import os
 import re
+import sys
 from collections.abc import Sequence
 
 #: A negative number in any notation argparse would take for an option (-1e-2, -.5e3).
@@ -16,6 +20,25 @@ class OneLineParser(argparse.ArgumentParser):
 
     def error(self, message: str) -> None:  # noqa: D102 - argparse's hook
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+    def parse_args(self, args=None, namespace=None):  # noqa: D102 - argparse's hook
+        parsed, unknown = self.parse_known_args(args, namespace)
+        if unknown:
+            parser = self._chosen(parsed)
+            flags = [f for action in parser._actions for f in action.option_strings]
+            near = difflib.get_close_matches(unknown[0].split("=")[0], flags, n=1)
+            parser.error(f"unrecognized arguments: {' '.join(unknown)}"
+                         + (f" (did you mean {near[0]}?)" if near else ""))
+        return parsed
+
+    def _chosen(self, parsed) -> argparse.ArgumentParser:
+        """The sub-command's parser the arguments chose (this one when none)."""
+        for action in self._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                chosen = action.choices.get(getattr(parsed, action.dest, None))
+                if chosen is not None:
+                    return chosen._chosen(parsed) if hasattr(chosen, "_chosen") else chosen
+        return self
 
 
 def join_negative_values(argv: Sequence[str]) -> list[str]:
@@ -30,3 +53,13 @@ def join_negative_values(argv: Sequence[str]) -> list[str]:
         else:
             out.append(token)
     return out
+
+
+def print_quietly(text: str) -> None:
+    """Print ``text`` to standard output; a reader that closed the pipe (``| head``) ends
+    it quietly (the rest goes nowhere, no traceback at exit)."""
+    try:
+        print(text, flush=True)
+    except BrokenPipeError:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())

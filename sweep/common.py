@@ -106,6 +106,20 @@ def event_bound(params: Params | Model | FreeModel, t_end: float) -> int:
     return int(_event_bound(model, float(t_end)))
 
 
+#: Called with no arguments before kernels that numba's cache on disk does not hold are
+#: compiled (after the inputs are checked); the command line sets it to say so.
+compile_notice = None
+
+
+def before_kernels(*kernels) -> None:
+    """Give ``compile_notice`` once when any of these jitted functions is to be compiled
+    (the first run after an install)."""
+    global compile_notice
+    if compile_notice is not None and not cached_on_disk(*kernels):
+        notice, compile_notice = compile_notice, None
+        notice()
+
+
 def cached_on_disk(*kernels) -> bool:
     """Whether numba's cache on disk already holds compiled code of these jitted
     functions (False on the first run after an install, which compiles them)."""

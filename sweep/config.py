@@ -27,7 +27,8 @@ import numpy as np
 from ._names import DEFAULT_MAX_CYCLES, INPUTS
 
 TABLES = ("params", "sweep", "cases", "run", "continuation")
-RUN_KEYS = {"t_end": float, "dt": float, "method": str, "max_cycles": int, "threads": int}
+RUN_KEYS = {"t_end": float, "dt": float, "method": str, "max_cycles": int, "threads": int,
+            "compression": str}
 RESPONSE_RUN_KEYS = {"transient": int, "tolerance": float, "max_periods": int,
                      "max_order": int, "poincare": int, "threads": int}
 CONTINUE_RUN_KEYS = {"tolerance": float, "threads": int}

@@ -3,6 +3,7 @@ colours and its title (used by ``sweep.plot`` and ``sweep.branchplot``)."""
 
 from __future__ import annotations
 
+import re
 import textwrap
 
 import numpy as np
@@ -55,13 +56,25 @@ def colours(n):
     return [cmap(x) for x in np.linspace(0.0, 0.85, max(n, 1))]
 
 
+#: A space that is no place to break a line (textwrap breaks at ASCII white space only).
+_KEEP = "\u00a0"
+
+
 def wrap(text: str, where, fontsize: float) -> str:
     """``text`` wrapped to the width of ``where`` (a Figure, or Axes for their own
-    title): a title is never cut at the figure's edge."""
+    title): a title is never cut at the figure's edge.  A line of settings ("c = 0.2 N
+    s/m, ffmax = 0.1 N") breaks only after a comma or semicolon, never inside
+    "name = value unit"."""
     fig = getattr(where, "figure", where)
     share = where.get_position().width if where is not fig else 0.95
     chars = max(30, int(share * fig.get_figwidth() * 72 / (0.62 * fontsize)))
-    return "\n".join(textwrap.fill(line, chars) for line in text.split("\n"))
+
+    def fill(line: str) -> str:
+        if "=" in line:
+            line = re.sub(r"(?<![,;]) ", _KEEP, line)
+        return textwrap.fill(line, chars, break_long_words=False).replace(_KEEP, " ")
+
+    return "\n".join(fill(line) for line in text.split("\n"))
 
 
 def fixed_title(ds: xr.Dataset) -> str:

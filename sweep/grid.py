@@ -14,7 +14,8 @@ from ._kernels.events import EXACT
 from ._names import DEFAULT_MAX_CYCLES, INPUTS, RUN_DEFAULTS, PER_CYCLE, RUN_SUMMARY, STATUSES, attrs, units_summary
 from .blocks import Progress, run_local
 from .cases import CaseTable, axis_coord, check_axes, check_forcing, fixed_params, worst_case
-from .common import METHODS, check_time_grid, finite_float
+from ._kernels.grid import run_cases
+from .common import METHODS, before_kernels, check_time_grid, finite_float
 from .io import global_attrs
 from .model import Params
 
@@ -28,7 +29,7 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
         method: str = RUN_DEFAULTS["method"], max_cycles: int = DEFAULT_MAX_CYCLES, mode: str = "grid",
         threads: int | None = None, chunk: int | None = None,
         progress: Progress | None = None, scheduler: Any = None,
-        output: str | os.PathLike | None = None, compression: bool = True,
+        output: str | os.PathLike | None = None, compression: bool | str = True,
         period_map: bool = False) -> xr.Dataset:
     """Sweep the oscillator over a grid (or a list) of cases; keep cycle summaries only.
 
@@ -65,13 +66,16 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
     output : path, optional
         Write the sweep into this netCDF file block by block as the blocks finish (so
         that memory does not grow with the cases; atomically: under a temporary name
-        until complete) and return it opened lazily from the file.  Its ``cycle``
-        dimension has ``max_cycles`` slots (attribute ``cycle_slots_used``).
-    compression : bool
-        With ``output``: zlib compression of the NaN-padded per-cycle variables.
+        until complete) and return it opened lazily from the file.  The file is the one
+        ``sweep.io.write_netcdf`` makes of the same sweep run in memory.
+    compression : bool or {"zstd", "zlib", "none"}
+        With ``output``: compression of the NaN-padded per-cycle variables (True: zstd at
+        level 1, the default; ``"zlib"`` for readers whose HDF5 lacks the zstd filter;
+        False: none).
     period_map : bool
-        With ``output``: add the amplitude-period map (``map_period``), computed from
-        the file in groups of slices.
+        Add the amplitude-period map (``map_period`` on ``map_amplitude``,
+        ``sweep.period_map``), in memory or, with ``output``, built from the blocks as
+        they arrive.  A list of cases (``mode="zip"``) has none.
 
     Returns
     -------
@@ -97,13 +101,17 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
     grid = check_time_grid(worst_case(cases), t_end, dt, method)
     settings = (grid, METHODS[method][0], int(max_cycles))
     layout = _layout(checked, fixed, mode, settings, method)
+    if period_map and "case" in layout[0]:
+        period_map = False  # a list of cases has no axis to pool along: its pairs are the map
     writer = None
     if output is not None:
-        from .stream import SweepWriter
+        from .stream import SweepWriter, compression_of
 
-        writer = SweepWriter(output, layout, int(max_cycles), compression=compression)
+        writer = SweepWriter(output, layout, compression=compression_of(compression),
+                             period_map=period_map)
     try:
         if scheduler is None:
+            before_kernels(run_cases)
             results = run_local(cases, settings, threads_=threads, chunk=chunk,
                                 progress=progress, sink=writer and writer.write)
         else:
@@ -114,12 +122,17 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
         if writer is not None:
             from .io import open_file
 
-            return open_file(writer.finish(period_map=period_map))
+            return open_file(writer.finish())
     except BaseException:
         if writer is not None:
             writer.abandon()
         raise
-    return _dataset(results, layout)
+    ds = _dataset(results, layout)
+    if period_map:
+        from .maps import with_period_map
+
+        ds = with_period_map(ds)
+    return ds
 
 
 def _layout(axes, fixed, mode, settings, method):

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import xarray as xr
 
-from ._names import DISTRIBUTION, FILE_KINDS
+from ._names import DISTRIBUTION, FILE_KINDS, TIME, TIME_ATTRS
 from ._version import __version__
 #: The ``title`` of each file kind.
 TITLES = {
@@ -60,7 +60,9 @@ def write_netcdf(ds: xr.Dataset, path: str | os.PathLike, *,
 
     The global attribute ``history`` records when and by what command the file was
     written (``history``, by default the running command line).  Coordinates are
-    written without ``_FillValue`` (CF: a coordinate has no missing values).  An
+    written without ``_FillValue`` (CF: a coordinate has no missing values).  Strings
+    are written as character arrays, as a streamed sweep writes its status, so that
+    every string variable of every file reads back with one dtype.  An
     interrupted or failed write never leaves a truncated file under ``path``: the data
     go to a temporary file in the same folder, which replaces ``path`` only when
     complete, and is removed on any error (KeyboardInterrupt included).
@@ -70,6 +72,8 @@ def write_netcdf(ds: xr.Dataset, path: str | os.PathLike, *,
     ds.attrs["history"] = history_attr(history)
     encoding = {name: {"_FillValue": None} for name in ds.coords
                 if ds[name].dtype.kind == "f"}
+    encoding |= {name: {"dtype": "S1"} for name in ds.variables
+                 if ds[name].dtype.kind in "OUS"}
     tmp = temporary_path(path)
     try:
         ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
@@ -103,9 +107,17 @@ def publish(tmp: str, path: Path) -> None:
 
 
 def open_file(path: str | os.PathLike) -> xr.Dataset:
-    """``xarray.open_dataset`` as this package's files are meant to be read: times as
-    plain seconds from the start of the run (CF writes them against an epoch)."""
-    return xr.open_dataset(path, engine="netcdf4", decode_times=False)
+    """``xarray.open_dataset`` of one of this package's files (plain
+    ``xarray.open_dataset`` reads them as well).  A history whose time axis is named
+    ``time`` and counted in seconds since 1970-01-01, as older files of this package
+    have it, comes back on ``t`` in plain seconds, as a new file's."""
+    ds = xr.open_dataset(path, engine="netcdf4", decode_times=False)
+    old = ds.variables.get("time")
+    if (old is not None and TIME not in ds.variables and ds.attrs.get("kind") in FILE_KINDS
+            and "since 1970-01-01" in str(old.attrs.get("units", ""))):
+        ds = ds.rename({"time": TIME})
+        ds[TIME].attrs = dict(TIME_ATTRS)
+    return ds
 
 
 def read_netcdf(path: str | os.PathLike) -> xr.Dataset:

@@ -6,6 +6,8 @@ import numpy as np
 import xarray as xr
 from scipy.interpolate import CubicSpline, PchipInterpolator
 
+from ._names import PER_CYCLE
+
 #: Name of the regular amplitude axis and of the map variable in a sweep file (they must
 #: not clash with the per-cycle variable ``amplitude``).
 MAP_DIM = "map_amplitude"
@@ -124,8 +126,13 @@ def period_map(ds: xr.Dataset, amplitude: np.ndarray | None = None, *,
     result = np.full((len(axis), int(np.prod(other_shape))), np.nan)
     for j, (amp, per) in enumerate(_slices(ds)):
         result[:, j] = _one_curve(amp, per, axis, interpolation)
-    coords = {MAP_DIM: (MAP_DIM, axis, MAP_AXIS_ATTRS)}
-    coords |= {d: ds[d] for d in others if d in ds.coords}
+    return _map_array(result, axis, others, other_shape,
+                      {d: ds[d] for d in others if d in ds.coords}, interpolation)
+
+
+def _map_array(result, axis, others, other_shape, coords, interpolation) -> xr.DataArray:
+    """The map variable: ``result`` (amplitude, combination) on its axes."""
+    coords = {MAP_DIM: (MAP_DIM, axis, MAP_AXIS_ATTRS)} | coords
     return xr.DataArray(
         result.reshape(len(axis), *other_shape), dims=(MAP_DIM, *others), coords=coords,
         name=MAP_VAR, attrs=MAP_ATTRS | {"interpolation": interpolation})
@@ -137,17 +144,28 @@ MAP_AXIS_ATTRS = {"units": "m", "long_name": "amplitude (x_max - following x_min
 
 
 def _one_curve(amp: np.ndarray, per: np.ndarray, axis: np.ndarray, interpolation: str):
-    """Interpolate the pooled pairs (rows: cases along x0, columns: cycles)."""
+    """Interpolate the pooled pairs of a slice (rows: cases along x0, columns: cycles)."""
     ok = np.isfinite(amp) & np.isfinite(per)
+    return curve_from_pairs(amp[ok], per[ok], np.nonzero(ok)[1], axis, interpolation)
+
+
+def curve_from_pairs(a: np.ndarray, p: np.ndarray, cycle: np.ndarray, axis: np.ndarray,
+                     interpolation: str) -> np.ndarray:
+    """The period on ``axis`` from the finite (amplitude ``a``, period ``p``) pairs of one
+    combination, with the cycle index of each, in the order x0 first, then cycle.
+
+    The curve is defined where the axis lies in the range of amplitude[i] over x0 for
+    some cycle i; the pairs are sorted by amplitude (stably), pairs with one amplitude
+    to rounding are averaged into one point, and the interpolant runs through them."""
     out = np.full(len(axis), np.nan)
-    if not ok.any():
+    if a.size == 0:
         return out
-    covered = np.zeros(len(axis), bool)
-    for i in range(amp.shape[1]):
-        col = amp[ok[:, i], i]
-        if col.size:
-            covered |= (axis >= col.min()) & (axis <= col.max())
-    a, p = amp[ok], per[ok]
+    by_cycle = np.argsort(cycle, kind="stable")
+    sorted_cycles = cycle[by_cycle]
+    starts = np.flatnonzero(np.r_[True, sorted_cycles[1:] != sorted_cycles[:-1]])
+    lows = np.minimum.reduceat(a[by_cycle], starts)
+    highs = np.maximum.reduceat(a[by_cycle], starts)
+    covered = ((axis[:, None] >= lows) & (axis[:, None] <= highs)).any(axis=1)
     order = np.argsort(a, kind="stable")
     a, p = a[order], p[order]
     # pairs with the same amplitude (to rounding) are the same point of the curve
@@ -178,20 +196,145 @@ def with_period_map(ds: xr.Dataset, amplitude: np.ndarray | None = None) -> xr.D
     return ds.assign({MAP_VAR: period_map(ds, amplitude)})
 
 
-def append_period_map(path) -> None:
-    """Add the amplitude-period map to a sweep file, computed from the file one slice at
-    a time (``period_map``), with the encodings ``io.write_netcdf`` gives it."""
-    import netCDF4
+def write_map(nc, pm: xr.DataArray) -> None:
+    """Write the map ``pm`` into the open netCDF4 Dataset ``nc``, with the encodings
+    ``io.write_netcdf`` gives it (no fill value on the axis)."""
+    nc.createDimension(MAP_DIM, pm.sizes[MAP_DIM])
+    axis = nc.createVariable(MAP_DIM, "f8", (MAP_DIM,))
+    axis[:] = pm[MAP_DIM].values
+    axis.setncatts(MAP_AXIS_ATTRS)
+    var = nc.createVariable(MAP_VAR, "f8", pm.dims, fill_value=np.nan)
+    var[:] = pm.values
+    var.setncatts(pm.attrs)
 
-    with xr.open_dataset(path, engine="netcdf4", decode_times=False) as ds:
-        if "case" in ds.dims:
+
+#: Bytes of (amplitude, period) pairs that a streamed sweep keeps in memory to build its
+#: map from the blocks as they arrive (about 4.8 M cycles); past them the pairs go to
+#: scratch files by groups of combinations, each read back alone at the end, so that
+#: memory stays bounded at any size.
+PAIR_BUDGET = 128 * 1024**2
+#: Groups of combinations the pairs are spilled into, at most.
+SPILL_GROUPS = 256
+#: One pair as kept: the row of the case table, the cycle, amplitude [m], period [s].
+PAIR = np.dtype([("row", np.int64), ("cycle", np.int32), ("a", np.float64),
+                 ("p", np.float64)])
+_PERIOD, _AMPLITUDE = (tuple(PER_CYCLE).index(n) for n in ("period", "amplitude"))
+
+
+class MapBuilder:
+    """The amplitude-period map of a sweep built from its blocks as they arrive (in any
+    order), equal to ``period_map`` of the whole sweep.
+
+    Each block (``add``) leaves only its finite (amplitude, period) pairs with their row
+    and cycle; the map (``result``) gathers each combination of the other swept inputs
+    in the grid's order (x0, then cycle) and interpolates it as ``period_map`` does.
+    Past ``budget`` bytes the pairs are written to unnamed scratch files in ``scratch``
+    by groups of combinations, and each group is read back alone.
+
+    Parameters
+    ----------
+    dims, shape : sequence
+        The sweep's dimensions (``x0`` among them or not) and their sizes.
+    coords : mapping
+        Coordinates of the dimensions, name -> (dim, values, attrs).
+    scratch : path, optional
+        Folder of the scratch files (the system's temporary folder by default).
+    """
+
+    def __init__(self, dims, shape, coords, scratch=None, budget: int = PAIR_BUDGET):
+        self.shape = tuple(int(n) for n in shape)
+        self.others = [i for i, d in enumerate(dims) if d != "x0"]
+        self.other_dims = [dims[i] for i in self.others]
+        self.other_shape = tuple(self.shape[i] for i in self.others)
+        self.n_combinations = int(np.prod(self.other_shape))
+        self.coords = {d: coords[d] for d in self.other_dims if d in coords}
+        self.scratch, self.budget = scratch, budget
+        self.kept: list[np.ndarray] = []
+        self.nbytes = 0
+        self.spilled: list | None = None
+        self.per_group = -(-self.n_combinations // SPILL_GROUPS)
+        self.low, self.high = np.inf, -np.inf
+
+    def _combination(self, rows: np.ndarray) -> np.ndarray:
+        if not self.others:
+            return np.zeros(rows.size, np.int64)
+        index = np.unravel_index(rows, self.shape)
+        return np.ravel_multi_index([index[i] for i in self.others], self.other_shape)
+
+    def add(self, start: int, per_cycle: np.ndarray) -> None:
+        """Keep the pairs of the block of rows from ``start`` (per-cycle outputs of shape
+        (len(PER_CYCLE), rows, slots))."""
+        amp, per = per_cycle[_AMPLITUDE], per_cycle[_PERIOD]
+        ok = np.isfinite(amp) & np.isfinite(per)
+        rows, cycle = np.nonzero(ok)
+        pairs = np.empty(rows.size, PAIR)
+        pairs["row"], pairs["cycle"], pairs["a"], pairs["p"] = start + rows, cycle, \
+            amp[ok], per[ok]
+        if pairs.size:
+            self.low = min(self.low, pairs["a"].min())
+            self.high = max(self.high, pairs["a"].max())
+        if self.spilled is not None:
+            self._spill(pairs)
             return
-        pm = period_map(ds)
-    with netCDF4.Dataset(path, "a") as nc:
-        nc.createDimension(MAP_DIM, pm.sizes[MAP_DIM])
-        axis = nc.createVariable(MAP_DIM, "f8", (MAP_DIM,))
-        axis[:] = pm[MAP_DIM].values
-        axis.setncatts(MAP_AXIS_ATTRS)
-        var = nc.createVariable(MAP_VAR, "f8", pm.dims, fill_value=np.nan)
-        var[:] = pm.values
-        var.setncatts(pm.attrs)
+        self.kept.append(pairs)
+        self.nbytes += pairs.nbytes
+        if self.nbytes > self.budget:
+            import tempfile
+
+            groups = -(-self.n_combinations // self.per_group)
+            self.spilled = [tempfile.TemporaryFile(dir=self.scratch, buffering=2**16)
+                            for _ in range(groups)]
+            kept, self.kept = self.kept, []
+            for part in kept:
+                self._spill(part)
+
+    def _spill(self, pairs: np.ndarray) -> None:
+        group = self._combination(pairs["row"]) // self.per_group
+        order = np.argsort(group, kind="stable")
+        pairs, group = pairs[order], group[order]
+        bounds = np.searchsorted(group, np.arange(len(self.spilled) + 1))
+        for g in np.flatnonzero(np.diff(bounds)):
+            self.spilled[g].write(pairs[bounds[g]:bounds[g + 1]].tobytes())
+
+    def _groups(self):
+        if self.spilled is None:
+            yield np.concatenate(self.kept) if self.kept else np.empty(0, PAIR)
+            self.kept = []
+            return
+        for handle in self.spilled:
+            handle.flush()
+            handle.seek(0)
+            yield np.frombuffer(handle.read(), PAIR)
+            handle.close()
+        self.spilled = None
+
+    def result(self, interpolation: str = "pchip") -> xr.DataArray:
+        """The map on the default amplitude axis (``default_amplitude_axis``)."""
+        low, high = self.low, self.high
+        axis = np.zeros(0) if low > high else np.linspace(low, high, DEFAULT_POINTS)
+        result = np.full((len(axis), self.n_combinations), np.nan)
+        for pairs in self._groups():
+            rows = pairs["row"]
+            if rows.size > 1 and np.any(rows[1:] < rows[:-1]):  # blocks out of order
+                # stable: a row's pairs come from one block, in the order of its cycles
+                pairs = pairs[np.argsort(rows, kind="stable")]
+            combination = self._combination(pairs["row"])
+            # the grid's order within each combination (x0, then the cycle) kept by a
+            # stable sort, a radix sort where the combinations fit in 16 bits
+            key = (combination.astype(np.uint16) if self.n_combinations <= 2**16
+                   else combination)
+            order = np.argsort(key, kind="stable")
+            pairs, combination = pairs[order], combination[order]
+            starts = np.flatnonzero(np.r_[True, combination[1:] != combination[:-1]])
+            for lo, hi in zip(starts, np.r_[starts[1:], combination.size]):
+                part = pairs[lo:hi]
+                result[:, combination[lo]] = curve_from_pairs(
+                    part["a"], part["p"], part["cycle"], axis, interpolation)
+        return _map_array(result, axis, self.other_dims, self.other_shape, self.coords,
+                          interpolation)
+
+    def close(self) -> None:
+        """Drop the pairs (and their scratch files)."""
+        for handle in self.spilled or ():
+            handle.close()
+        self.spilled, self.kept = None, []

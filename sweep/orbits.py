@@ -312,7 +312,6 @@ def orbit_dataset(params: Params, orbit: Orbit, tolerance: float, dt: float,
     orbit_outputs(model_record(params), orbit.x0, orbit.v0, orbit.order, out, strobe)
     ds = steady_dataset(params, orbit.x0, orbit.v0, orbit.order, out, strobe, dt)
     values = {
-        "orbit_x0": orbit.x0, "orbit_v0": orbit.v0,
         "multiplier_real": ("multiplier", orbit.multipliers.real),
         "multiplier_imag": ("multiplier", orbit.multipliers.imag),
         "stable": np.int8(orbit.stable), "family": np.int8(orbit.family),

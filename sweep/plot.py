@@ -18,6 +18,7 @@ from collections.abc import Mapping
 import numpy as np
 import xarray as xr
 
+from ._names import TIME
 from ._names import label as _label
 from ._names import unit as _unit
 from .figures import colours as _colours
@@ -30,7 +31,7 @@ from .figures import wrap as _wrap
 from .maps import MAP_DIM, MAP_VAR, period_map
 from .model import is_turning_point, net_force, spring_force, spring_forces, undamped_period
 
-LABELS = {"x": "x [m]", "v": "dx/dt [m/s]", "a": "d²x/dt² [m/s²]", "time": "t [s]"}
+LABELS = {"x": "x [m]", "v": "dx/dt [m/s]", "a": "d²x/dt² [m/s²]", TIME: "t [s]"}
 #: How many events get a letter (the rest are marked without one).
 LETTERED = 16
 
@@ -166,19 +167,24 @@ def _draw_eq8(ax, ds, along, value, amp, colour) -> bool:
 
 
 def _log_period_axis(ax, values=None):
-    """Log scale (the period diverges as the amplitude falls to l / 2), plain numbers;
-    within one decade the ticks are spread as on a linear axis, so several are labelled."""
+    """Log scale (the period diverges as the amplitude falls to l / 2), plain numbers,
+    ticks dense enough that every line has a labelled one near it: within a factor of
+    3, evenly spaced ones (3.5, 4, 4.5, ...); within two decades every digit of each
+    decade (1, 1.5, 2, 2.5, 3, 4, ... 9); wider, 1, 2 and 5 of each decade."""
     from matplotlib.ticker import FuncFormatter, LogLocator, MaxNLocator, NullFormatter
 
     ax.set_yscale("log")
     plain = FuncFormatter(lambda y, _: f"{y:g}")
     lo, hi = _range(values if values is not None else [])
-    if values is not None and 0 < lo and hi / lo < 10:
-        ax.yaxis.set_major_locator(MaxNLocator(nbins=6))
-        ax.yaxis.set_minor_formatter(NullFormatter())
+    ratio = hi / lo if values is not None and 0 < lo else np.inf
+    if ratio < 3:
+        locator = MaxNLocator(nbins=6, steps=[1, 2, 2.5, 5, 10])
     else:
-        ax.yaxis.set_major_locator(LogLocator(base=10, subs=(1.0, 2.0, 5.0)))
-        ax.yaxis.set_minor_formatter(NullFormatter())
+        locator = LogLocator(base=10, numticks=40, subs=(
+            (1.0, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0) if ratio < 100
+            else (1.0, 2.0, 5.0)))
+    ax.yaxis.set_major_locator(locator)
+    ax.yaxis.set_minor_formatter(NullFormatter())
     ax.yaxis.set_major_formatter(plain)
 
 
@@ -200,7 +206,7 @@ LETTER_SPACING = 0.03
 
 
 def _need_history(ds):
-    if "time" not in ds.dims or "x" not in ds:
+    if TIME not in ds.dims or "x" not in ds:
         raise ValueError("the Dataset has no time history (x, v, a on time): not a "
                          "simulation written with its samples")
 
@@ -213,7 +219,7 @@ def time_history(ds: xr.Dataset, fig=None, *, title: str | None = None):
     _need_history(ds)
     fig = fig or plt.figure(figsize=(8, 7))
     axes = fig.subplots(3, 1, sharex=True)
-    t = ds.time.values
+    t = ds[TIME].values
     in_gap = (ds.x.values >= 0.0) & (ds.x.values <= float(ds.attrs.get("l", 0.0)))
     events = _event_letters(ds)
     for ax, var, colour in zip(axes, ("x", "v", "a"), ("C0", "C1", "C2")):
@@ -231,7 +237,7 @@ def time_history(ds: xr.Dataset, fig=None, *, title: str | None = None):
             axes[0].plot(te, xe, "o", ms=3, color="C3")
     axes[0].margins(y=0.15)  # room for the letters under the title
     axes[0].legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel(LABELS["time"])
+    axes[-1].set_xlabel(LABELS[TIME])
     axes[0].set_title(_wrap(_titled(title, ds), axes[0], 9), fontsize=9)
     fig.tight_layout()
     return fig
@@ -245,9 +251,12 @@ def _case_title(ds):
     a = ds.attrs
     forcing = (f", F0={a['f0']:g} N, ω={a.get('omega'):g} rad/s" if a.get("f0", 0) > 0
                else "")
+    # a steady state starts at its orbit's state at phase 0, a run at its given one
+    x0, v0 = ((float(ds.orbit_x0), float(ds.orbit_v0)) if "orbit_x0" in ds
+              else (a.get("x0"), a.get("v0")))
     return (f"m={a.get('m'):g} kg, k1={a.get('k1'):g} N/m, k2={a.get('k2'):g} N/m, "
             f"l={a.get('l'):g} m, c={a.get('c'):g} N s/m, Ffmax={a.get('ffmax'):g} N"
-            f"{forcing}, x(0)={a.get('x0'):g} m, dx/dt(0)={a.get('v0'):g} m/s")
+            f"{forcing}, x(0)={x0:g} m, dx/dt(0)={v0:g} m/s")
 
 
 def phase_plane(ds: xr.Dataset, ax=None, x: str = "x", y: str = "v"):
@@ -255,7 +264,7 @@ def phase_plane(ds: xr.Dataset, ax=None, x: str = "x", y: str = "v"):
     _need_history(ds)
     ax = _axes(ax)
     ax.plot(ds[x].values, ds[y].values, color="C0", lw=1.1)
-    times = ds.time.values
+    times = ds[TIME].values
     span = np.array([np.ptp(ds[x].values) or 1.0, np.ptp(ds[y].values) or 1.0])
     lettered = []
     for te, _, _, letter in _event_letters(ds):
@@ -317,9 +326,10 @@ def trajectory_3d(ds: xr.Dataset, ax=None, *, surface: bool = False):
         xg, vg = np.meshgrid(np.linspace(x.min(), x.max(), 40), np.linspace(v.min(), v.max(), 40))
         ag = net_force(xg, vg, a["k1"], a["k2"], a["l"], a["c"], a["ffmax"]) / a["m"]
         ax.plot_wireframe(xg, vg, ag, rstride=3, cstride=3, color="C2", lw=0.5, alpha=0.45)
-    ax.set_xlabel(LABELS["x"])
-    ax.set_ylabel(LABELS["v"])
-    ax.set_zlabel(LABELS["a"])
+    # labels set off from their tick labels, which a 3-D axis draws close to the line
+    ax.set_xlabel(LABELS["x"], labelpad=8)
+    ax.set_ylabel(LABELS["v"], labelpad=10)
+    ax.set_zlabel(LABELS["a"], labelpad=8)
     ax.legend(fontsize=7, loc="upper left")
     if standalone:
         ax.set_title(_wrap(_case_title(ds), ax, 8), fontsize=8)
@@ -351,7 +361,7 @@ def spectrum(ds: xr.Dataset, fig=None):
     _need_history(ds)
     fig = fig or plt.figure(figsize=(7.5, 5.5))
     axes = fig.subplots(2, 1, sharex=True)
-    t = ds.time.values
+    t = ds[TIME].values
     dt = float(t[1] - t[0])
     for ax, var in zip(axes, ("x", "a")):
         y = ds[var].values - np.mean(ds[var].values)
@@ -381,9 +391,9 @@ def animate(ds: xr.Dataset, path, *, frames: int = 120, fps: int = 20, trail: fl
 
     _need_history(ds)
     writer = _video_writer(str(path), fps)
-    n = ds.sizes["time"]
+    n = ds.sizes[TIME]
     if ds.status.item() == "stuck":  # nothing moves after the rest: stop soon after it
-        n = min(n, int(np.searchsorted(ds.time.values, 1.1 * float(ds.rest_time))) + 1)
+        n = min(n, int(np.searchsorted(ds[TIME].values, 1.1 * float(ds.rest_time))) + 1)
     idx = np.linspace(0, n - 1, frames).astype(int)
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(9, 4))
     for ax, y in ((ax1, "v"), (ax2, "a")):
@@ -396,7 +406,7 @@ def animate(ds: xr.Dataset, path, *, frames: int = 120, fps: int = 20, trail: fl
     trail_v, = ax1.plot([], [], color="C3", lw=1.2)
     trail_a, = ax2.plot([], [], color="C3", lw=1.2)
     stamp = ax1.set_title("t = 0.00 s", fontsize=9)  # set before the layout: room kept
-    x, v, acc, t = ds.x.values, ds.v.values, ds.a.values, ds.time.values
+    x, v, acc, t = ds.x.values, ds.v.values, ds.a.values, ds[TIME].values
     span = max(1, int(trail * n))
 
     def draw(j):
@@ -477,7 +487,7 @@ def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None,
     """Steady-state amplitude against omega (the continued axis), one colour per value
     of ``along``: the up sweep solid with dots, the down sweep dashed with open circles,
     so the jumps and the hysteresis between them show.  Steps without a steady state
-    are crossed.  ``sel`` as in ``period_amplitude``."""
+    are crossed at the foot of the axes (up lower, down higher).  ``sel`` as in ``period_amplitude``."""
     from matplotlib.lines import Line2D
 
     ax = _axes(ax)
@@ -499,10 +509,11 @@ def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None,
         ax.plot(omega, up.values, "-", color=colour, lw=1.6, marker=".", ms=4, label=label)
         ax.plot(omega, down.values, "--", color=colour, lw=1.2, marker="o", ms=3.5,
                 mfc="none")
-        for direction in ("up", "down"):
+        for height, direction in ((0.03, "up"), (0.06, "down")):
+            # a step without a steady state has no amplitude: crossed at the foot
             lost = ~np.isfinite(line.period_ratio.sel(direction=direction).values)
-            ax.plot(omega[lost], line.amplitude.sel(direction=direction).values[lost], "x",
-                    color=colour, ms=5)
+            ax.plot(omega[lost], np.full(lost.sum(), height), "x", color=colour, ms=5,
+                    transform=ax.get_xaxis_transform())
     ax.set_xlabel(_label(lead))
     ax.set_ylabel("amplitude (x_max - x_min) / 2 [m]")
     _title(ax, "Resonance curves", ds, notes, fontsize=10)
@@ -510,7 +521,8 @@ def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None,
     styles = [Line2D([], [], color="k", ls="-", marker=".", label=f"{lead} up"),
               Line2D([], [], color="k", ls="--", marker="o", mfc="none",
                      label=f"{lead} down"),
-              Line2D([], [], color="k", ls="", marker="x", label="no steady state")]
+              Line2D([], [], color="k", ls="", marker="x",
+                     label="no steady state (at the foot)")]
     ax.legend(handles=ax.get_legend_handles_labels()[0] + styles, fontsize=8)
     return ax
 
@@ -538,22 +550,24 @@ def bifurcation(ds: xr.Dataset, ax=None, *, against: str | None = None,
     directions = ("up", "down") if direction is None else (direction,)
     if along is None:
         for name, colour in zip(directions, ("tab:blue", "tab:red")):
-            _strobe_points(ax, sub.sel(direction=name), against, colour)
-            ax.plot([], [], "o", ms=3, color=colour,
+            _strobe_points(ax, sub.sel(direction=name), against, colour, name)
+            ax.plot([], [], STROBE_MARKERS[name], ms=5, color=colour, mfc="none",
                     label=f"{lead} {name}" if against == lead else f"{lead} {name} (continued)")
-        ax.legend(fontsize=8, markerscale=2)
+        ax.legend(fontsize=8)
     else:
         values = sub[along].values
         colours, keyed = _line_colours(ax, along, values)
         for value, colour in zip(values, colours):
             for name in directions:
                 _strobe_points(ax, sub.sel({along: value, "direction": name}), against,
-                               colour)
+                               colour, name)
             if keyed:
-                ax.plot([], [], "o", ms=3, color=colour,
+                ax.plot([], [], "s", ms=5, color=colour,
                         label=f"{along} = {value:.4g} {_unit(along)}")
-        if keyed:
-            ax.legend(fontsize=8, markerscale=2)
+        for name in directions:
+            ax.plot([], [], STROBE_MARKERS[name], ms=5, color="k", mfc="none",
+                    label=f"{lead} {name}")
+        ax.legend(fontsize=8)
         notes.append(f"{lead} {' and '.join(directions)}")
     ax.set_xlabel(_label(against))
     ax.set_ylabel("x at t = n 2π/ω [m]")
@@ -562,11 +576,17 @@ def bifurcation(ds: xr.Dataset, ax=None, *, against: str | None = None,
     return ax
 
 
-def _strobe_points(ax, points, against, colour):
-    """The stroboscopic samples of one direction (dims: against, strobe) as dots."""
+#: Markers of the stroboscopic samples by direction: open, so that where the two
+#: directions agree both show.
+STROBE_MARKERS = {"up": "^", "down": "v"}
+
+
+def _strobe_points(ax, points, against, colour, direction):
+    """The stroboscopic samples of one direction (dims: against, strobe)."""
     points = points.transpose(against, "strobe")
     xs = np.repeat(points[against].values, points.sizes["strobe"])
-    ax.plot(xs, points.values.ravel(), ".", ms=1.5, color=colour, alpha=0.7, mew=0)
+    ax.plot(xs, points.values.ravel(), STROBE_MARKERS[direction], ms=3.5, color=colour,
+            mfc="none", mew=0.6, alpha=0.8, ls="none")
 
 
 # branches of periodic orbits live in their own module; they are pictures of this set

@@ -19,10 +19,10 @@ import xarray as xr
 from ._kernels.record import V0, X0
 from ._kernels.steady import PERIOD_RATIO, continue_chains
 from ._kernels.steady import steady_state as _steady_state
-from ._names import CASE_COLUMNS, INPUTS, RESPONSE_DEFAULTS, RESPONSE_START, STEADY_OUTPUTS, attrs, units_summary
+from ._names import CASE_COLUMNS, INPUTS, PER_CYCLE, RESPONSE_DEFAULTS, RESPONSE_START, RUN_SUMMARY, STEADY_OUTPUTS, attrs, units_summary
 from .blocks import threads as _threads
 from .cases import axis_coord, case_table, check_axes, check_forcing, fixed_params
-from .common import finite_float, model_record
+from .common import before_kernels, finite_float, model_record
 from .io import global_attrs
 from .model import Params
 from .simulation import simulate
@@ -74,8 +74,9 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
         pi / omega) repeats the one p periods earlier to ``tolerance`` times the
         amplitude (times omega for v).
     max_periods : int
-        Periods run at most at one step; past it the step reports no steady state
-        (``period_ratio`` NaN) and the metrics of the last ``max_order`` periods.
+        Periods run at most at one step; past it the step reports no steady state:
+        every output NaN but ``periods_run`` (the Poincare points are the last ones
+        run).
     max_order : int
         Largest response period sought, in forcing periods (subharmonics up to it).
     poincare : int
@@ -132,6 +133,7 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
     steps[CONTINUED.index(lead)] = values
     settings = (transient, max_periods, tolerance, max_order)
     if scheduler is None:
+        before_kernels(continue_chains)
         results = _continuation(cases, steps, settings, poincare, threads, progress)
     else:
         from .distributed import map_blocks
@@ -188,8 +190,10 @@ def steady_state(params: Params, x0: float = 0.0, v0: float = 0.0, *, dt: float 
         state was found), its time starting at the stroboscopic state reached, plus the
         steady-state results ``steady_amplitude``, ``steady_x_max``, ... (the outputs
         of ``frequency_response``, prefixed) and ``steady_poincare_x``,
-        ``steady_poincare_v`` on ``strobe``.  Attribute ``steady_found`` is 1 when an
-        orbit was found.
+        ``steady_poincare_v`` on ``strobe``, and the state at the start of the
+        written period, ``orbit_x0`` [m], ``orbit_v0`` [m/s].  Attribute
+        ``steady_found`` is 1 when an orbit was found; ``start_x0``, ``start_v0`` are
+        the state given.
     """
     if not isinstance(params, Params):
         raise ValueError(f"params must be a sweep.Params, got {type(params).__name__}")
@@ -205,7 +209,7 @@ def steady_state(params: Params, x0: float = 0.0, v0: float = 0.0, *, dt: float 
                                 (transient, max_periods, tolerance, max_order), out, strobe)
     periods = int(out[PERIOD_RATIO]) if found else max_order
     ds = steady_dataset(params, x, v, periods, out, strobe, dt)
-    ds.attrs.update(steady_found=int(found), steady_x0=x0, steady_v0=v0,
+    ds.attrs.update(steady_found=int(found), start_x0=x0, start_v0=v0,
                     transient=transient, tolerance=tolerance, max_periods=max_periods,
                     max_order=max_order)
     return ds
@@ -214,9 +218,18 @@ def steady_state(params: Params, x0: float = 0.0, v0: float = 0.0, *, dt: float 
 def steady_dataset(params: Params, x: float, v: float, periods: int, out: np.ndarray,
                    strobe: np.ndarray, dt: float) -> xr.Dataset:
     """The layout of a steady state: ``periods`` forcing periods simulated from (x [m],
-    v [m/s]) at phase 0, with the outputs ``out`` (``STEADY_OUTPUTS`` order) as
-    ``steady_*`` and the stroboscopic points ``strobe`` (2, n) on ``strobe``."""
+    v [m/s]) at phase 0 (``orbit_x0``, ``orbit_v0``), with the outputs ``out``
+    (``STEADY_OUTPUTS`` order) as ``steady_*`` and the stroboscopic points ``strobe``
+    (2, n) on ``strobe``.  The orbit's metrics are the ``steady_*`` outputs: the cycle
+    metrics of the simulated stretch (maxima counted within a period or two, a status
+    of ``moving``) are left out, and so are the simulation's attributes x0 and v0."""
     ds = simulate(params, x, v, t_end=periods * 2 * np.pi / params.omega, dt=dt)
+    ds = ds.drop_vars([name for name in (*PER_CYCLE, *RUN_SUMMARY) if name in ds])
+    ds = ds.drop_dims("cycle")
+    for name in ("x0", "v0"):
+        del ds.attrs[name]
+    ds["orbit_x0"] = ((), x, attrs("orbit_x0"))
+    ds["orbit_v0"] = ((), v, attrs("orbit_v0"))
     for j, (name, (unit, long_name)) in enumerate(STEADY_OUTPUTS.items()):
         ds[f"steady_{name}"] = ((), out[j], {"units": unit, "long_name": long_name})
     ds["steady_poincare_x"] = ("strobe", strobe[0], {

@@ -9,8 +9,8 @@ import xarray as xr
 
 from ._kernels.drive import DRIVERS, LOG_KIND, LOG_T, LOG_V, LOG_X
 from ._kernels.record import FreeModel, TimeGrid
-from ._names import EVENT_KINDS, HISTORY, PARAMETERS, RUN_DEFAULTS, TIME_UNITS, attrs, units_summary
-from .common import METHODS, check_time_grid, event_bound, finite_float, model_record
+from ._names import EVENT_KINDS, HISTORY, PARAMETERS, RUN_DEFAULTS, TIME, TIME_ATTRS, attrs, units_summary
+from .common import METHODS, before_kernels, check_time_grid, event_bound, finite_float, model_record
 from .io import global_attrs
 from .metrics import cycle_dataset
 from .model import Params
@@ -30,6 +30,7 @@ def run_kernel(params: Params, x0: float, v0: float, grid: TimeGrid, method_code
     """Call the driver kernel; returns (samples or None, event log, status, rest time,
     rest position, event limit hit)."""
     size = grid.n_out if store else 0
+    before_kernels(DRIVERS[method_code])
     samples = (np.empty(size), np.empty(size), np.empty(size))
     model = model_record(params)
     if params.f0 == 0.0 and force.shape[1] == 0:
@@ -122,7 +123,7 @@ def simulate(params: Params, x0: float, v0: float = RUN_DEFAULTS["v0"],
         time[grid.n_regular:] = t_end
         parts.append(_history_dataset(time, *samples))
         if samples_f.shape[1]:
-            parts.append(xr.Dataset({"f": ("time", np.interp(time, *samples_f),
+            parts.append(xr.Dataset({"f": (TIME, np.interp(time, *samples_f),
                                            attrs("f"))}))
     ds = xr.merge(parts, combine_attrs="override", join="exact", compat="no_conflicts")
     ds.attrs.update(global_attrs("simulation"))
@@ -179,13 +180,9 @@ def run_attrs(params: Params, *, t_end: float, dt: float, method: str) -> dict:
 
 
 def _history_dataset(time, x, v, a) -> xr.Dataset:
-    data = {name: ("time", values, attrs(name)) for name, values in zip(HISTORY, (x, v, a))}
-    return xr.Dataset(data, coords={"time": ("time", time, TIME_ATTRS)})
+    data = {name: (TIME, values, attrs(name)) for name, values in zip(HISTORY, (x, v, a))}
+    return xr.Dataset(data, coords={TIME: (TIME, time, TIME_ATTRS)})
 
-
-#: CF attributes of the time coordinate.
-TIME_ATTRS = {"units": TIME_UNITS, "long_name": "time since the start of the run",
-              "standard_name": "time", "calendar": "proleptic_gregorian"}
 
 
 def _event_dataset(log) -> xr.Dataset:

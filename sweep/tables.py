@@ -3,24 +3,39 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 import numpy as np
 
 
 def read_csv(path: str | Path) -> tuple[list[str], np.ndarray]:
-    """(column names, values as a 2-D float array) of a CSV file whose first row names
-    its columns; ValueError naming the problem when it cannot be read as numbers."""
+    """(column names, values as a 2-D float array, one row at least) of a CSV file whose
+    first row names its columns (a leading ``#``, as ``numpy.savetxt`` writes a header,
+    is dropped); ValueError naming the problem when it is empty, has no rows or cannot
+    be read as numbers."""
     path = Path(path)
     try:
         with path.open(newline="") as handle:
-            header = [h.strip() for h in handle.readline().strip().split(",")]
-            table = np.loadtxt(handle, delimiter=",", ndmin=2)
+            first = handle.readline().strip()
+            header = [h.strip() for h in first.lstrip("#").split(",")]
+            with warnings.catch_warnings():  # no rows is said below, in one line
+                warnings.simplefilter("ignore", UserWarning)
+                table = np.loadtxt(handle, delimiter=",", ndmin=2)
     except (OSError, UnicodeDecodeError) as err:
         raise ValueError(f"cannot read {str(path)!r} as CSV: {err}") from None
     except ValueError as err:
         raise ValueError(f"{str(path)!r} has a value that is not a number or a short row "
                          f"({err})") from None
+    if not first.lstrip("#").strip():
+        raise ValueError(f"{str(path)!r} is empty: a CSV file needs a header row naming "
+                         "its columns, then rows of numbers")
+    if table.size == 0:
+        raise ValueError(f"{str(path)!r} has a header ({', '.join(header)}) but no rows "
+                         "of numbers")
+    if table.shape[1] != len(header):
+        raise ValueError(f"{str(path)!r} has {table.shape[1]} values per row for "
+                         f"{len(header)} columns in its header")
     return header, table
 
 
@@ -36,6 +51,4 @@ def read_force(path) -> tuple[np.ndarray, np.ndarray]:
         if name not in header:
             raise ValueError(f"{str(path)!r} has no column {name!r} (columns: "
                              f"{', '.join(header)}): a force file has columns t [s], f [N]")
-    if table.size == 0 or table.shape[1] != len(header):
-        raise ValueError(f"{str(path)!r} has no rows, or rows that do not match its header")
     return table[:, header.index("t")], table[:, header.index("f")]

@@ -32,7 +32,7 @@ def test_bare_simulate_writes_the_papers_first_case(tmp_path):
         assert name in ds.attrs
     assert (ds.attrs["k1"], ds.attrs["l"], ds.attrs["x0"], ds.attrs["t_end"]) == (4, 1, 3, 30)
     assert ds.attrs["method"] == "exact" and ds.attrs["dt"] == 1e-3
-    assert ds.sizes["time"] == 30001
+    assert ds.sizes["t"] == 30001
     for name in list(ds.data_vars) + list(ds.coords):
         assert "units" in ds[name].attrs and "long_name" in ds[name].attrs, name
     np.testing.assert_allclose(ds.period.values[:8], math.pi + 0.5, rtol=1e-12)
@@ -54,7 +54,7 @@ def test_flags_reach_the_model(tmp_path):
                  "--method", "rk4", "-o", str(path)])
     assert code == 0
     ds = open_file(path)
-    assert ds.attrs["c"] == 0.3 and ds.attrs["method"] == "rk4" and ds.sizes["time"] == 1001
+    assert ds.attrs["c"] == 0.3 and ds.attrs["method"] == "rk4" and ds.sizes["t"] == 1001
     assert ds.x.values[0] == 2.5
     ds.close()
 
@@ -90,7 +90,7 @@ def test_a_run_too_long_to_store_can_give_its_events_only(tmp_path):
                  "-o", str(path)])
     assert code == 0
     ds = open_file(path)
-    assert "time" not in ds.dims and ds.sizes["event"] == 21
+    assert "t" not in ds.dims and ds.sizes["event"] == 21
     assert int(ds.n_cycles) == 3
     # graze: period ~ 1e6 + pi, eq. 8 with vmax = 2e-6
     np.testing.assert_allclose(ds.period.values[:3], math.pi + 2 / 2e-6, rtol=1e-9)
@@ -135,7 +135,7 @@ def test_read_refuses_foreign_files(tmp_path):
 
 def test_last_sample_is_t_end_when_dt_does_not_divide_it():
     ds = simulate(Params(), 3.0, t_end=1.0, dt=0.3)
-    np.testing.assert_allclose(ds.time.values, [0, 0.3, 0.6, 0.9, 1.0], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(ds.t.values, [0, 0.3, 0.6, 0.9, 1.0], rtol=0, atol=1e-15)
     # and the sample there is the exact state at t_end
     full = simulate(Params(), 3.0, t_end=1.0, dt=0.1)
     assert ds.x.values[-1] == pytest.approx(full.x.values[-1], abs=1e-14)

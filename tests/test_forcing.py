@@ -134,7 +134,7 @@ def test_a_stick_that_forcing_cannot_break_is_final():
 def test_the_recorded_acceleration_includes_the_forcing():
     p = Params(k1=4, k2=4, l=0.0, c=0.2, f0=1.5, omega=1.3)
     ds = simulate(p, 0.3, 0.0, 10.0, 1e-3)
-    t, x, v = ds.time.values, ds.x.values, ds.v.values
+    t, x, v = ds.t.values, ds.x.values, ds.v.values
     expected = (-4 * x - 0.2 * v + 1.5 * np.cos(1.3 * t)) / 1.0
     np.testing.assert_allclose(ds.a.values, expected, atol=1e-12)
 

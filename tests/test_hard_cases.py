@@ -125,7 +125,7 @@ def test_no_springs_at_all_is_uniform_motion():
     assert ds.status.item() == "escaped"
     # samples come from the closed form, carried by the step map for at most _REANCHOR
     # steps: at most that many roundings of x
-    np.testing.assert_allclose(ds.x.values, 0.5 + ds.time.values, rtol=0,
+    np.testing.assert_allclose(ds.x.values, 0.5 + ds.t.values, rtol=0,
                                atol=_REANCHOR * np.spacing(5.5))
 
 

@@ -32,7 +32,7 @@ NAMES = ("k1", "k2", "l", "c", "ffmax", "x_gap", "x_upper", "f_bias")
 def record(name, t_end=30.0):
     p, x0, gap = CASES[name]
     ds = simulate(p, x0 - gap, 0.0, t_end=t_end, dt=1e-3)
-    return p, gap, ds.time.values, ds.x.values + gap, ds.a.values, ds.v.values
+    return p, gap, ds.t.values, ds.x.values + gap, ds.a.values, ds.v.values
 
 
 def truth(p, gap):
@@ -140,7 +140,7 @@ def test_a_spring_never_reached_is_reported_unidentifiable(tmp_path):
     p = Params(l=3.0, c=1.5)
     ds = simulate(p, -2.0, t_end=30.0)
     assert ds.x.max() < p.l
-    result = identify.fit(ds.time.values, ds.x.values, ds.a.values, ds.v.values, m=1.0,
+    result = identify.fit(ds.t.values, ds.x.values, ds.a.values, ds.v.values, m=1.0,
                           intervals="wald")
     for name in ("k1", "l", "x_upper"):
         assert math.isnan(result.value(name))
@@ -248,7 +248,7 @@ def test_cli_on_a_simulation_file_with_renamed_columns(tmp_path):
     assert fit["m"] == 2.0 and fit["c"]["value"] == pytest.approx(0.3, rel=1e-6)
     csv = tmp_path / "renamed.csv"
     with open_file(sim) as ds:
-        np.savetxt(csv, np.column_stack([ds.time, ds.x, ds.a]), delimiter=",",
+        np.savetxt(csv, np.column_stack([ds.t, ds.x, ds.a]), delimiter=",",
                    header="time_s,disp,acc", comments="")
     res = run_cli(str(csv), "-o", str(out), "--time-col", "time_s", "--x-col", "disp",
                   "--a-col", "acc", "--m", "2", "--intervals", "wald")
@@ -293,7 +293,7 @@ def test_a_filtered_stick_recorded_without_noise_is_at_rest():
         ds = simulate(p, x0, 0.0, t_end=30.0, dt=1e-3)
         assert ds.status.item() == "stuck"
         est = estimate_velocity(ds.x.values, 1e-3)
-        t, margin = ds.time.values, est.window * 1e-3
+        t, margin = ds.t.values, est.window * 1e-3
         inside = (t > float(ds.rest_time) + margin) & (t < t[-1] - margin)
         assert inside.sum() > 20_000
         assert np.all(np.abs(est.v[inside]) <= 3.0 * est.noise_v)

@@ -53,7 +53,7 @@ def harmonic_record(p, gap, f0, omega, t_end=30.0, x0=0.0):
     """(t, x, v, a, f) of a run under f0 cos(omega t), x in the data's frame."""
     ds = simulate(Params(**(p.as_dict() | {"f0": f0, "omega": omega})), x0 - gap, 0.0,
                   t_end=t_end, dt=1e-3)
-    t = ds.time.values
+    t = ds.t.values
     return t, ds.x.values + gap, ds.v.values, ds.a.values, f0 * np.cos(omega * t)
 
 
@@ -62,8 +62,8 @@ def sampled_record(p, gap, force, t_end=30.0, x0=0.0, measured=None):
     ``measured`` (default force) is what the record's force sensor shows."""
     t = np.arange(0.0, t_end + 5e-4, 1e-3)
     ds = simulate(p, x0 - gap, 0.0, t_end=t_end, dt=1e-3, force=(t, force(t)))
-    return (ds.time.values, ds.x.values + gap, ds.v.values, ds.a.values,
-            (measured or force)(ds.time.values))
+    return (ds.t.values, ds.x.values + gap, ds.v.values, ds.a.values,
+            (measured or force)(ds.t.values))
 
 
 def check(result, true, scale, tol, determined=NAMES):
@@ -270,7 +270,7 @@ def test_the_free_record_that_never_reaches_spring_1():
     # (six seconds of motion, then 24 s at rest)
     p, gap = Params(m=1.5, k1=4.0, k2=3.0, l=3.0, c=0.08, ffmax=0.25), -0.25
     ds = simulate(p, -1.05 - gap, 0.0, t_end=30.0, dt=1e-3)
-    t, x, v, a = ds.time.values, ds.x.values + gap, ds.v.values, ds.a.values
+    t, x, v, a = ds.t.values, ds.x.values + gap, ds.v.values, ds.a.values
     for vv, tol in ((v, 1e-6), (None, 1e-3)):
         result = identify.fit(t, x, a, vv, m=p.m, intervals="wald")
         determined = check_verdict(result, "spring 1", p, gap)
@@ -294,7 +294,7 @@ def test_edge_bounds_hold_at_a_flat_turning_point():
     # hundreds of samples lie within a noise sd of the edge; 300 noise draws
     p = Params(m=1.0, k1=4.0, k2=4.0, l=3.0, c=0.0, ffmax=0.2)
     ds = simulate(p, -0.6, 0.0, t_end=6.0, dt=1e-3)
-    t, x, v, a = ds.time.values, ds.x.values, ds.v.values, ds.a.values
+    t, x, v, a = ds.t.values, ds.x.values, ds.v.values, ds.a.values
     edge = float(x.max())
     assert edge < p.l  # the record itself never leaves the gap upward
     sigma = 0.01 * rms(x)
@@ -547,13 +547,13 @@ def test_a_file_whose_force_disagrees_with_its_forcing_attributes_is_refused(tmp
                        "5", "-o", str(sim)]) == 0
     with open_file(sim) as ds:
         ds = ds.load()
-    ds["f"] = ("time", 1.2 * np.cos(1.7 * ds.time.values), {"units": "N"})
+    ds["f"] = ("t", 1.2 * np.cos(1.7 * ds.t.values), {"units": "N"})
     bad = tmp_path / "bad.nc"
     ds.to_netcdf(bad)
     res = run_cli(str(bad), "-o", str(tmp_path / "fit.json"), "--intervals", "wald")
     assert res.returncode == 2 and "states harmonic forcing" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
-    ds["f"] = ("time", np.cos(1.7 * ds.time.values), {"units": "N"})
+    ds["f"] = ("t", np.cos(1.7 * ds.t.values), {"units": "N"})
     good = tmp_path / "good.nc"
     ds.to_netcdf(good)
     res = run_cli(str(good), "-o", str(tmp_path / "fit.json"), "--intervals", "wald")

@@ -100,8 +100,11 @@ def test_response_plots_take_along_and_sel(response_file):
     with sweep.io.open_file(response_file) as ds:
         ds.load()
     ax = plot.bifurcation(ds, along="l")
+    # one colour per clearance, one marker per direction (up and down told apart)
     assert [t.get_text() for t in ax.get_legend().get_texts()] == [
-        "l = 0 m", "l = 0.5 m", "l = 1 m"]
+        "l = 0 m", "l = 0.5 m", "l = 1 m", "omega up", "omega down"]
+    markers = {line.get_marker() for line in ax.get_lines() if line.get_xdata().size}
+    assert markers == {"^", "v"}
     assert "l = 0.5 m" in flat(plot.bifurcation(ds, sel={"l": 0.5}).get_title())
     assert "l = 1 m" in flat(plot.resonance_curves(ds, sel={"l": 1.0}).get_title())
     # the continued axis and strobe stay; the clearance not drawn is said
@@ -271,7 +274,7 @@ def records(tmp_path_factory):
                  "-o", str(run)]) == 0
     with sweep.io.open_file(run) as ds:
         csv = folder / "data.csv"
-        np.savetxt(csv, np.column_stack([ds.time, ds.x, ds.a]), delimiter=",",
+        np.savetxt(csv, np.column_stack([ds.t, ds.x, ds.a]), delimiter=",",
                    header="t,x,a", comments="")
     return run, csv
 

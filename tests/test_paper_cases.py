@@ -82,7 +82,7 @@ def test_case_c_rests_for_good_inside_the_friction_widened_gap():
     assert ds.status.item() == "stuck"
     x_rest = float(ds.rest_position)
     assert -p.ffmax / p.k2 <= x_rest <= p.l + p.ffmax / p.k1
-    after = ds.time.values >= float(ds.rest_time)
+    after = ds.t.values >= float(ds.rest_time)
     assert np.all(ds.x.values[after] == x_rest) and np.all(ds.v.values[after] == 0)
     assert np.all(ds.a.values[after] == 0)
 

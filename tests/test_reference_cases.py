@@ -56,8 +56,8 @@ def check(ds, case, tol):
     if "x" in ds:
         samples = case["samples"]
         t_ref = np.asarray(samples["t"])
-        idx = np.clip(np.searchsorted(ds.time.values, t_ref - 1e-9), 0, ds.sizes["time"] - 1)
-        on_grid = np.abs(ds.time.values[idx] - t_ref) <= 1e-9 * np.maximum(1.0, t_ref)
+        idx = np.clip(np.searchsorted(ds.t.values, t_ref - 1e-9), 0, ds.sizes["t"] - 1)
+        on_grid = np.abs(ds.t.values[idx] - t_ref) <= 1e-9 * np.maximum(1.0, t_ref)
         assert on_grid.sum() >= 2
         for var in ("x", "v", "a"):
             got = ds[var].values[idx[on_grid]]

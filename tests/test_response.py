@@ -201,7 +201,7 @@ def test_simulate_takes_the_forcing_flags(tmp_path):
                  "--t-end", "5", "-o", str(out)]) == 0
     with read_netcdf(out) as ds:
         assert ds.attrs["f0"] == 1.5 and ds.attrs["omega"] == 1.3
-        t, x, v = ds.time.values, ds.x.values, ds.v.values
+        t, x, v = ds.t.values, ds.x.values, ds.v.values
         np.testing.assert_allclose(ds.a.values, -4 * x - 0.2 * v + 1.5 * np.cos(1.3 * t),
                                    atol=1e-12)
 
@@ -265,7 +265,7 @@ def test_steady_state_writes_one_period_of_the_orbit(tmp_path):
     assert ds.attrs["steady_found"] == 1 and float(ds.steady_period_ratio) == 2.0
     # one response period of a periodic orbit: it ends where it starts, to the
     # tolerance times the amplitude (about 1 m here)
-    assert ds.time.values[-1] == pytest.approx(2 * 2 * math.pi / 2.8)
+    assert ds.t.values[-1] == pytest.approx(2 * 2 * math.pi / 2.8)
     assert ds.x.values[-1] == pytest.approx(ds.x.values[0], abs=1e-10)
     assert ds.v.values[-1] == pytest.approx(ds.v.values[0], abs=1e-10)
     extremes = ds.event_x.values

@@ -16,9 +16,9 @@ def slope(errors):
 
 def sample_error(ds, ref):
     """Largest |x - x_exact| at the common grid times in [0, T_CHECK]."""
-    x = ds.x.sel(time=slice(0, T_CHECK)).values
-    t = ds.time.sel(time=slice(0, T_CHECK)).values
-    return np.max(np.abs(x - ref.x.interp(time=t).values))
+    x = ds.x.sel(t=slice(0, T_CHECK)).values
+    t = ds.t.sel(t=slice(0, T_CHECK)).values
+    return np.max(np.abs(x - ref.x.interp(t=t).values))
 
 
 def event_time_error(ds, ref):
@@ -44,5 +44,5 @@ def test_naive_rk4_falls_to_order_one_with_friction():
     for dt in DTS:
         xs, _ = naive_rk4(p.m, p.k1, p.k2, p.l, p.c, p.ffmax, 3.0, 0.0, T_CHECK, dt)
         t = np.arange(len(xs)) * dt
-        errors.append(np.max(np.abs(xs - ref.x.interp(time=t).values)))
+        errors.append(np.max(np.abs(xs - ref.x.interp(t=t).values)))
     assert 0.5 <= slope(errors) <= 1.5, errors

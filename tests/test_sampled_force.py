@@ -126,7 +126,7 @@ def test_samples_of_a_harmonic_force_converge_to_the_harmonic_run():
         errors.append(float(np.max(np.abs(ds.x.values - harmonic.x.values))))
         # the stored force is the interpolant, within its error bound of the cosine
         bound = f0 * omega**2 * h**2 / 8
-        assert np.max(np.abs(ds.f.values - f0 * np.cos(omega * ds.time.values))) <= bound
+        assert np.max(np.abs(ds.f.values - f0 * np.cos(omega * ds.t.values))) <= bound
     ratios = np.array(errors[:-1]) / np.array(errors[1:])
     assert np.all((ratios > 3.0) & (ratios < 5.0)), (errors, ratios)
     assert errors[-1] < 1e-4
@@ -164,7 +164,7 @@ def test_cli_simulate_with_a_force_file(tmp_path):
     assert res.returncode == 0, res.stderr
     with open_file(out) as ds:
         assert "sampled force" in ds.attrs["forcing"] and ds.f.attrs["units"] == "N"
-        np.testing.assert_allclose(ds.f.values, np.interp(ds.time.values, t_f,
+        np.testing.assert_allclose(ds.f.values, np.interp(ds.t.values, t_f,
                                                           multisine(t_f)), atol=1e-12)
     bad = tmp_path / "bad.csv"
     bad.write_text("t,f\n0,0\n2,1\n1,0\n10,0\n")

@@ -68,13 +68,15 @@ def test_sweep_response_runs_on_a_local_cluster(tmp_path):
         assert dict(ds.sizes) == {"omega": 2, "l": 2, "direction": 2, "strobe": 32}
 
 
-def test_a_sweep_streamed_from_a_local_cluster_equals_the_local_one(client, tmp_path):
-    from sweep.maps import with_period_map
+def test_a_sweep_streamed_from_a_local_cluster_is_the_local_file(client, tmp_path):
+    from sweep.io import write_netcdf
 
     axes = {"x0": np.linspace(1.5, 5.0, 30), "l": [0.5, 1.0], "c": [0.0, 0.3]}
-    local = with_period_map(run(axes))
-    streamed = run(axes, scheduler=client, chunk=11, output=tmp_path / "dask.nc",
-                   period_map=True).load()
-    assert streamed.attrs.pop("cycle_slots_used") == local.sizes["cycle"]
-    assert streamed.attrs.pop("history")
-    xr.testing.assert_identical(streamed.isel(cycle=slice(0, local.sizes["cycle"])), local)
+    write_netcdf(run(axes, period_map=True), tmp_path / "local.nc")
+    # blocks arrive in any order and are staged into whole chunks of the file
+    run(axes, scheduler=client, chunk=11, output=tmp_path / "dask.nc",
+        period_map=True).close()
+    with xr.open_dataset(tmp_path / "local.nc") as a, xr.open_dataset(tmp_path / "dask.nc") as b:
+        assert a.attrs.pop("history") and b.attrs.pop("history")
+        xr.testing.assert_identical(a.load(), b.load())
+        assert a.sizes["cycle"] < 100

@@ -34,7 +34,7 @@ def _run_case(method, model, row, grid, max_cycles, samples, none):
     return run(EXACT, model, row[X0], row[V0], grid, samples, limits, none)
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, nogil=True)
 def run_cases(cases, grid, method, max_cycles, work, summary):
     """Run every row of ``cases`` (columns ``sweep._names.CASE_COLUMNS``) on the time
     grid ``grid`` by the stepper ``method``, fill the summaries and return the per-cycle
@@ -46,7 +46,8 @@ def run_cases(cases, grid, method, max_cycles, work, summary):
     touched); ``summary`` has shape (len(RUN_SUMMARY), n_cases): the number of cycles,
     rest time [s], rest position [m], status code and event-limit flag of each case, as
     floats (one array: numba's parallel loops do not write through a tuple of arrays).
-    Cycles are counted up to ``max_cycles`` complete ones.
+    Cycles are counted up to ``max_cycles`` complete ones.  The kernel holds no lock
+    (``nogil``): a streamed sweep's writer thread runs while it computes.
     """
     empty = np.empty(0)
     samples, none = (empty, empty, empty), no_force()

@@ -61,7 +61,8 @@ def one_period(model, x, v, period, bound):
 def _fill_outputs(out, per_period, n, window, order, period, l):
     """``out`` from ``per_period`` = (extremes high and low, stuck time, turns) of the last
     ``window`` periods (ring buffers indexed by period number modulo their length) up to
-    period n; order 0: no orbit found."""
+    period n; order 0: no orbit found, and every output but the periods run is NaN
+    (numbers of an unsettled motion are no steady state's)."""
     highs, lows, stuck, turns = per_period
     size = highs.shape[0]
     high, low, st, nt = -math.inf, math.inf, 0.0, 0.0
@@ -79,6 +80,8 @@ def _fill_outputs(out, per_period, n, window, order, period, l):
     out[PERIOD_RATIO] = order if order > 0 else math.nan
     out[STICK_FRACTION] = st / (window * period) if window > 0 else math.nan
     out[TURNS] = nt / window if window > 0 else math.nan
+    if order == 0:
+        out[:] = math.nan
     out[PERIODS_RUN] = n
 
 
@@ -138,8 +141,8 @@ def steady_state(model, x0, v0, settings, out, strobe):
     the one after period n - p, p = 1 .. max_order: it repeats when |dx| <= tol A and
     |dv| <= tol omega A, A the half range of x over those p periods, and the orbit does
     not repeat with a divisor of p to within ``_SPREAD`` tol A.  ``out`` (length
-    ``len(STEADY_OUTPUTS)``) receives the metrics over the p periods (over the last max_order
-    periods, and PERIOD_RATIO NaN, when none is found within ``max_periods``);
+    ``len(STEADY_OUTPUTS)``) receives the metrics over the p periods (NaN but the
+    periods run when none is found within ``max_periods``);
     ``strobe`` (shape (2, n)) n stroboscopic states x, v (the Poincare section) after
     the transient, oldest first: the p points of the orbit repeated when one is found.
     Returns (x, v, found): the final state, from which a continuation goes on.
