@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import xarray as xr
-from scipy.interpolate import CubicSpline, PchipInterpolator
 
 from ._names import PER_CYCLE
 
@@ -179,11 +178,56 @@ def curve_from_pairs(a: np.ndarray, p: np.ndarray, cycle: np.ndarray, axis: np.n
     if interpolation == "linear" or a.size < 4:
         values = np.interp(axis, a, p)
     elif interpolation == "pchip":
-        values = PchipInterpolator(a, p, extrapolate=False)(axis)
+        values = pchip(a, p, axis)
     else:
+        from scipy.interpolate import CubicSpline  # only here: 0.3 s of start-up
+
         values = CubicSpline(a, p, extrapolate=False)(axis)
     out[covered] = values[covered]
     return out
+
+
+def pchip(x: np.ndarray, y: np.ndarray, at: np.ndarray) -> np.ndarray:
+    """The monotone piecewise cubic Hermite interpolant through (x, y), x increasing
+    (at least 2 points), evaluated at ``at``; NaN outside [x[0], x[-1]].
+
+    The slopes are Fritsch and Butland's weighted harmonic means of the neighbouring
+    secants (0 where they differ in sign or one is 0), with the three-point end slopes
+    limited to keep the ends monotone: the interpolant of scipy's
+    ``PchipInterpolator``, written here so that a map needs no ``scipy.interpolate``
+    (most of a warm ``sweep map``'s import time beyond its libraries)."""
+    h = np.diff(x)
+    m = np.diff(y) / h
+    d = np.empty_like(y)
+    if x.size == 2:
+        d[:] = m[0]
+    else:
+        w1, w2 = 2.0 * h[1:] + h[:-1], h[1:] + 2.0 * h[:-1]
+        flat = (np.sign(m[1:]) != np.sign(m[:-1])) | (m[1:] == 0.0) | (m[:-1] == 0.0)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mean = (w1 / m[:-1] + w2 / m[1:]) / (w1 + w2)
+            d[1:-1] = np.where(flat, 0.0, 1.0 / mean)
+        d[0] = _end_slope(h[0], h[1], m[0], m[1])
+        d[-1] = _end_slope(h[-1], h[-2], m[-1], m[-2])
+    out = np.full(at.shape, np.nan)
+    inside = (at >= x[0]) & (at <= x[-1])
+    i = np.clip(np.searchsorted(x, at[inside], side="right") - 1, 0, x.size - 2)
+    t = at[inside] - x[i]
+    c2 = (3.0 * m[i] - 2.0 * d[i] - d[i + 1]) / h[i]
+    c3 = (d[i] + d[i + 1] - 2.0 * m[i]) / h[i] ** 2
+    out[inside] = y[i] + t * (d[i] + t * (c2 + t * c3))
+    return out
+
+
+def _end_slope(h0, h1, m0, m1):
+    """The slope at an end: three-point, set to 0 against the end secant's sign and
+    capped at three times it where the secants differ in sign."""
+    d = ((2.0 * h0 + h1) * m0 - h0 * m1) / (h0 + h1)
+    if np.sign(d) != np.sign(m0):
+        return 0.0
+    if np.sign(m0) != np.sign(m1) and abs(d) > abs(3.0 * m0):
+        return 3.0 * m0
+    return d
 
 
 def with_period_map(ds: xr.Dataset, amplitude: np.ndarray | None = None) -> xr.Dataset:

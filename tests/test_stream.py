@@ -198,3 +198,25 @@ def test_sigterm_ends_a_million_case_map_within_a_second(tmp_path):
     assert proc.returncode == 130 and "interrupted" in proc.stderr.read()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["big.toml", "small.nc",
                                                           "small.toml"]
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_the_maps_interpolant_is_scipys_pchip(seed):
+    # the map's own PCHIP (no scipy.interpolate at start-up) against scipy's, on
+    # random, monotone and oscillating data with ties of slope and 2 to 40 points
+    from scipy.interpolate import PchipInterpolator
+
+    from sweep.maps import pchip
+
+    rng = np.random.default_rng(seed)
+    for k in range(60):
+        x = np.unique(rng.uniform(0.0, 10.0, rng.integers(2, 40)))
+        if x.size < 2:
+            continue
+        y = [rng.normal(size=x.size), np.cumsum(rng.uniform(0.0, 1.0, x.size)),
+             np.sin(x), np.round(rng.normal(size=x.size))][k % 4]
+        at = np.linspace(-1.0, 11.0, 400)
+        expected = PchipInterpolator(x, y, extrapolate=False)(at)
+        got = pchip(x, y, at)
+        np.testing.assert_array_equal(np.isnan(got), np.isnan(expected))
+        np.testing.assert_allclose(got, expected, rtol=1e-13, atol=1e-13)
