@@ -368,6 +368,7 @@ def main(argv=None):
 #: What the command's start-up is measured against: the libraries it needs, imported in
 #: a bare interpreter.
 BARE_IMPORTS = "import numpy, numba, xarray, netCDF4, scipy.optimize"
+ONE_CASE = BARE_IMPORTS + "; import sweep; sweep.run({'x0': [2.0]})"
 
 
 def startup_table(repeats=7):
@@ -378,6 +379,9 @@ def startup_table(repeats=7):
     with tempfile.TemporaryDirectory() as folder:
         runs = {
             "bare imports": [sys.executable, "-c", BARE_IMPORTS],
+            # the libraries, numba's load of the cached sweep kernel and one case: what
+            # it adds to the bare imports is numba's own loading
+            "one case through sweep.run": [sys.executable, "-c", ONE_CASE],
             "sweep --help": sweep_command + ["--help"],
             "sweep map -o map.nc": sweep_command + ["map", "-o", str(Path(folder) / "map.nc")],
         }
