@@ -46,7 +46,8 @@ def _slices(ds: xr.Dataset):
     case order, so a slice alone touches every chunk of the pooled axis, and reading the
     slices one by one would decompress each chunk once per slice."""
     pooled, others = _pooled(ds)
-    # a file written as the sweep went has max_cycles slots, NaN past the used ones
+    # older streamed files have max_cycles slots, NaN past the ones their attribute
+    # cycle_slots_used counts
     slots = min(int(ds.attrs.get("cycle_slots_used", ds.sizes["cycle"])), ds.sizes["cycle"])
 
     def read(name, part):
