@@ -9,7 +9,7 @@ import numpy as np
 from sweep._names import TIME
 from sweep._version import __version__
 
-from .data import load
+from .data import load, time_variable
 from .fit import fit, fit_records
 from .result import Estimate, FitResult
 
@@ -17,7 +17,7 @@ from .result import Estimate, FitResult
 def fit_dataset(ds, **kwargs) -> FitResult:
     """Fit a Dataset written by ``sweep simulate`` (t, x, a and v; m from its
     attribute m unless given; forced by f0 cos(omega t) when its attributes say so)."""
-    time = TIME if TIME in ds.variables else "time"  # older files name it time
+    time = time_variable(ds, TIME)
     for name in (time, "x", "a"):
         if name not in ds.variables:
             raise ValueError(f"the Dataset has no variable {name!r}: not a simulation")

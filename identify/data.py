@@ -135,7 +135,7 @@ def _load_netcdf(path, time, x, a, v, f):
             raise ValueError(f"{str(path)!r} is a {kind} file (summaries per case, no time "
                              "history): identify needs time, x and a, as `sweep simulate` "
                              "writes them")
-        time_name = "time" if time == "t" and "t" not in ds.variables else time
+        time_name = time_variable(ds, time)
         for name in (time_name, x, a) + (() if f is None else (f,)):
             if name not in ds.variables:
                 raise ValueError(f"{str(path)!r} has no variable {name!r} (has: "
@@ -165,6 +165,12 @@ def _load_netcdf(path, time, x, a, v, f):
         return check_signals(t, ds[x].values, ds[a].values,
                              ds[v].values if has_v else None, force, m=m,
                              harmonic=harmonic, name=path.name, notes=notes)
+
+
+def time_variable(ds, time: str = "t") -> str:
+    """The name of a Dataset's time variable: ``time`` as asked, except that the default
+    ``t`` falls back on ``time``, as older files of ``sweep`` name it."""
+    return "time" if time == "t" and "t" not in ds.variables else time
 
 
 #: Seconds in each unit a CF time coordinate may count in ("<unit> since <epoch>").

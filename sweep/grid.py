@@ -101,8 +101,6 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
     grid = check_time_grid(worst_case(cases), t_end, dt, method)
     settings = (grid, METHODS[method][0], int(max_cycles))
     layout = _layout(checked, fixed, mode, settings, method)
-    if period_map and "case" in layout[0]:
-        period_map = False  # a list of cases has no axis to pool along: its pairs are the map
     writer = None
     if output is not None:
         from .stream import SweepWriter, compression_of

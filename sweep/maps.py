@@ -24,13 +24,22 @@ def default_amplitude_axis(ds: xr.Dataset, num: int = DEFAULT_POINTS) -> np.ndar
         finite = amp[np.isfinite(amp) & np.isfinite(per)]
         if finite.size:
             low, high = min(low, finite.min()), max(high, finite.max())
-    if low > high:
-        return np.zeros(0)
-    return np.linspace(low, high, num)
+    return _amplitude_axis(low, high, num)
+
+
+def _amplitude_axis(low: float, high: float, num: int = DEFAULT_POINTS) -> np.ndarray:
+    """``num`` amplitudes from ``low`` to ``high`` [m]; none when no cycle had a period
+    (low > high)."""
+    return np.zeros(0) if low > high else np.linspace(low, high, num)
+
+
+#: The swept input the map pools over (with the cycles): free runs from rest are
+#: autonomous, so cases that differ only in their start lie on one curve.
+POOLED = "x0"
 
 
 def _pooled(ds: xr.Dataset):
-    pooled = [d for d in ("x0", "cycle") if d in ds["period"].dims]
+    pooled = [d for d in (POOLED, "cycle") if d in ds["period"].dims]
     others = [d for d in ds["period"].dims if d not in pooled]
     return pooled, others
 
@@ -288,7 +297,7 @@ class MapBuilder:
 
     def __init__(self, dims, shape, coords, scratch=None, budget: int = PAIR_BUDGET):
         self.shape = tuple(int(n) for n in shape)
-        self.others = [i for i, d in enumerate(dims) if d != "x0"]
+        self.others = [i for i, d in enumerate(dims) if d != POOLED]
         self.other_dims = [dims[i] for i in self.others]
         self.other_shape = tuple(self.shape[i] for i in self.others)
         self.n_combinations = int(np.prod(self.other_shape))
@@ -355,10 +364,11 @@ class MapBuilder:
 
     def result(self, interpolation: str = "pchip") -> xr.DataArray:
         """The map on the default amplitude axis (``default_amplitude_axis``)."""
-        low, high = self.low, self.high
-        axis = np.zeros(0) if low > high else np.linspace(low, high, DEFAULT_POINTS)
+        axis = _amplitude_axis(self.low, self.high)
         result = np.full((len(axis), self.n_combinations), np.nan)
         for pairs in self._groups():
+            if not pairs.size:  # no cycle of these combinations has a period
+                continue
             rows = pairs["row"]
             if rows.size > 1 and np.any(rows[1:] < rows[:-1]):  # blocks out of order
                 # stable: a row's pairs come from one block, in the order of its cycles

@@ -487,7 +487,8 @@ def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None,
     """Steady-state amplitude against omega (the continued axis), one colour per value
     of ``along``: the up sweep solid with dots, the down sweep dashed with open circles,
     so the jumps and the hysteresis between them show.  Steps without a steady state
-    are crossed at the foot of the axes (up lower, down higher).  ``sel`` as in ``period_amplitude``."""
+    are crossed at the foot of the axes (up lower, down higher).  ``sel`` as in
+    ``period_amplitude``."""
     from matplotlib.lines import Line2D
 
     ax = _axes(ax)

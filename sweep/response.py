@@ -19,7 +19,7 @@ import xarray as xr
 from ._kernels.record import V0, X0
 from ._kernels.steady import PERIOD_RATIO, continue_chains
 from ._kernels.steady import steady_state as _steady_state
-from ._names import CASE_COLUMNS, INPUTS, PER_CYCLE, RESPONSE_DEFAULTS, RESPONSE_START, RUN_SUMMARY, STEADY_OUTPUTS, attrs, units_summary
+from ._names import CASE_COLUMNS, INPUTS, RESPONSE_DEFAULTS, RESPONSE_START, RUN_SUMMARY, STEADY_OUTPUTS, attrs, units_summary
 from .blocks import threads as _threads
 from .cases import axis_coord, case_table, check_axes, check_forcing, fixed_params
 from .common import before_kernels, finite_float, model_record
@@ -224,8 +224,7 @@ def steady_dataset(params: Params, x: float, v: float, periods: int, out: np.nda
     metrics of the simulated stretch (maxima counted within a period or two, a status
     of ``moving``) are left out, and so are the simulation's attributes x0 and v0."""
     ds = simulate(params, x, v, t_end=periods * 2 * np.pi / params.omega, dt=dt)
-    ds = ds.drop_vars([name for name in (*PER_CYCLE, *RUN_SUMMARY) if name in ds])
-    ds = ds.drop_dims("cycle")
+    ds = ds.drop_dims("cycle").drop_vars([name for name in RUN_SUMMARY if name in ds])
     for name in ("x0", "v0"):
         del ds.attrs[name]
     ds["orbit_x0"] = ((), x, attrs("orbit_x0"))

@@ -184,7 +184,6 @@ def _history_dataset(time, x, v, a) -> xr.Dataset:
     return xr.Dataset(data, coords={TIME: (TIME, time, TIME_ATTRS)})
 
 
-
 def _event_dataset(log) -> xr.Dataset:
     kinds = np.array([EVENT_KINDS[int(k)] for k in log[LOG_KIND]], dtype=object)
     return xr.Dataset(

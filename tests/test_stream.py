@@ -141,6 +141,16 @@ def test_a_streamed_sweep_whose_pairs_spill_is_the_in_memory_file(tmp_path, monk
     _same_file(tmp_path, axes, chunk=13)
 
 
+@pytest.mark.parametrize("budget", [PAIR_BUDGET, 1])
+def test_a_streamed_grid_where_no_cycle_has_a_period_is_the_in_memory_file(tmp_path,
+                                                                          monkeypatch,
+                                                                          budget):
+    # too short a run for any case to come back to a maximum: a map of NaN on no axis
+    monkeypatch.setattr(MapBuilder.__init__, "__defaults__", (None, budget))
+    _, streamed = _same_file(tmp_path, {"x0": [2.0, 3.0], "c": [0.0, 0.1]}, t_end=0.5)
+    assert streamed.sizes["map_amplitude"] == 0
+
+
 def test_the_map_in_memory_is_the_map_of_the_sweep():
     axes = {"x0": np.linspace(1.5, 5, 30), "c": [0.0, 0.2]}
     ds = sweep.run(axes, period_map=True)
