@@ -44,17 +44,19 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="estimate the mass too (needs a measured force)")
     p.add_argument("--no-v", action="store_true",
                    help="ignore a velocity column and estimate v from x")
-    p.add_argument("--intervals", choices=INTERVALS, default="bootstrap",
-                   help="interval method (default bootstrap over noise)")
+    p.add_argument("--intervals", choices=INTERVALS, default="wald",
+                   help="interval method: wald (default; from the output error's "
+                        "Jacobian) or bootstrap (refits over noise)")
     p.add_argument("--n-boot", type=int, default=DEFAULT_BOOT,
                    help="bootstrap refits (default %(default)s)")
     p.add_argument("--seed", type=int, default=0,
                    help="seed of the bootstrap's noise (default %(default)s)")
-    p.add_argument("--output-error", action="store_true",
-                   help="also refine by output error (simulate and match x(t))")
+    p.add_argument("--equation-error", action="store_true",
+                   help="stop at the equation-error fit (no output-error refinement, "
+                        "which simulates the model and matches x and a)")
     p.add_argument("--plot", metavar="FIT.png",
                    help="write the restoring force against x with the fitted spring law, and "
-                        "the residuals (the first record)")
+                        "the residuals of each record")
     return p
 
 
@@ -71,7 +73,7 @@ def main(argv: Sequence[str] | None = None) -> int:
                              "it; a netCDF file written by sweep simulate does)")
         result = fit_records(records, args.m, fit_m=args.fit_m, intervals=args.intervals,
                              n_boot=args.n_boot, seed=args.seed,
-                             output_error=args.output_error)
+                             output_error=not args.equation_error)
         if args.m is not None and not args.fit_m:
             result.m_source = "given by --m"
         result.to_json(args.output)
@@ -81,9 +83,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             matplotlib.use("Agg")
             from .plot import fit_diagnostics
 
-            first = records[0]
-            fit_diagnostics(result, first.t, first.x, first.a, first.f).savefig(
-                args.plot, dpi=120)
+            fit_diagnostics(result, records=records).savefig(args.plot, dpi=120)
         # the files first: a reader that closes the pipe early (| head) loses none
         print_quietly(result.table())
     except ValueError as err:

@@ -17,8 +17,11 @@ from sweep.tables import read_csv
 
 #: File endings read as netCDF (anything else as CSV).
 NETCDF_SUFFIXES = (".nc", ".nc4", ".netcdf", ".cdf")
-#: Relative spread of the time steps above which sampling counts as non-uniform.
-UNIFORM_TOLERANCE = 1e-6
+#: Relative spread of the time steps within which time is taken as it is.
+EXACT_TOLERANCE = 1e-9
+#: Distance from the uniform grid, as a fraction of its step, up to which times count
+#: as rounded uniform ones (beyond it: a gap or jitter, refused).
+UNIFORM_TOLERANCE = 0.01
 
 
 @dataclass(frozen=True)
@@ -78,12 +81,45 @@ def check_signals(t, x, a, v=None, f=None, *, min_samples: int = 8, **info) -> S
         kind = "duplicated" if steps[i] == 0 else "decreasing"
         raise ValueError(f"time must be strictly increasing: {kind} at sample {i + 1} "
                          f"(t = {checked['t'][i + 1]:g} s)")
-    spread = (steps.max() - steps.min()) / steps.mean()
-    if spread > UNIFORM_TOLERANCE:
-        raise ValueError(f"time is not uniformly sampled (steps from {steps.min():g} to "
-                         f"{steps.max():g} s); resample onto a uniform grid first")
-    return Signals(checked["t"], checked["x"], checked["a"], checked.get("v"),
-                   checked.get("f"), **info)
+    t, note = uniform_time(checked["t"])
+    if note:
+        info["notes"] = tuple(info.get("notes", ())) + (note,)
+    return Signals(t, checked["x"], checked["a"], checked.get("v"), checked.get("f"),
+                   **info)
+
+
+def uniform_time(t: np.ndarray) -> tuple[np.ndarray, str]:
+    """Strictly increasing times as a uniform grid, with a note when they were only
+    nearly uniform; ValueError for a gap or jitter beyond ``UNIFORM_TOLERANCE`` of the
+    step.
+
+    Loggers round their timestamps (float32 seconds, microseconds, datetime64 taken
+    back to seconds): such times lie within a small fraction of a step of the straight
+    line through them, which is then the record's time."""
+    steps = np.diff(t)
+    if (steps.max() - steps.min()) <= EXACT_TOLERANCE * steps.mean():
+        return t, ""
+    k = np.arange(t.size, dtype=float)
+    dt, t0 = np.polyfit(k, t, 1)
+    line = t0 + dt * k
+    off = np.abs(t - line)
+    worst = int(np.argmax(off))
+    if off[worst] <= UNIFORM_TOLERANCE * dt:
+        return line, (f"time is uniform to within {off[worst] / dt:.2g} of its step "
+                      f"(rounded timestamps): the fitted step {dt:.10g} s from "
+                      f"t = {t0:.10g} s is used")
+    typical = float(np.median(steps))
+    big = int(np.argmax(steps))
+    if steps[big] > (1.0 + 2.0 * UNIFORM_TOLERANCE) * typical and (
+            steps[big] - typical > 0.5 * typical):
+        raise ValueError(f"time has a gap of {steps[big]:.6g} s ({steps[big] / typical:.3g} "
+                         f"steps of {typical:.6g} s) after sample {big} (t = {t[big]:.6g} "
+                         "s): fit the stretches either side as separate records, or "
+                         "resample onto a uniform grid first")
+    raise ValueError(f"time is not uniformly sampled: sample {worst} (t = {t[worst]:.6g} s)"
+                     f" lies {off[worst] / dt:.3g} steps off the uniform grid of step "
+                     f"{dt:.6g} s (at most {UNIFORM_TOLERANCE:g} of a step is taken as "
+                     "rounding); resample onto a uniform grid first")
 
 
 def load(path: str | Path, *, time: str = "t", x: str = "x", a: str = "a",

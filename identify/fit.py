@@ -1,8 +1,9 @@
 """Fit k1, k2, l, c, ffmax, the gap's two edges, a constant force and (with a measured
 force) the mass to x-a data (``docs/design.md``, "Identification").
 
-Method: separable least squares.  With both gap edges fixed, m a - f is linear in k1,
-k2, c, ffmax and f_bias (``identify.design``); that inner problem is solved exactly
+First stage, the equation error: separable least squares.  With both gap edges fixed,
+m a - f is linear in k1, k2, c, ffmax and f_bias (``identify.design``); that inner
+problem is solved exactly
 with non-negativity, and the two edges are searched outside it (a grid, then
 Nelder-Mead on the profile).  Which springs the data reach, and which of viscous
 damping, dry friction and a constant force are supported, is decided by the reach rule
@@ -16,24 +17,25 @@ the velocity (v = 0 when v is given), where friction is undetermined (the stick 
 estimated from x also half a filter window around each zero of v (the filter smooths
 the kink friction puts there) and at each end of the record.
 
-Intervals: by default a parametric bootstrap over noise (the fitted model along the
-observed motion plus noise at the estimated levels, refitted with the velocity
-estimate and the edge search each time), because Wald intervals from the Jacobian alone
-understate the errors when the regressors come from an estimated v and breakpoints are
-in play; ``intervals="wald"`` gives those for comparison.
+The final estimate is the output error's (``identify.output_error``,
+``docs/identification.md``), started from this one: the model simulated from fitted
+initial states and matched to x and a, which no noise in a regressor can lean; its Wald
+intervals are the default.  A parametric bootstrap of whichever stage gives the
+estimate is the alternative.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import optimize, stats
 
 from sweep.model import net_force, stick_mask
 
+from . import output_error as oe
 from .data import Signals, check_signals
 from .derivative import estimate_velocity, noise_level
 from .design import COLUMNS, SIGNED, Design, global_columns, regressors
@@ -49,7 +51,15 @@ MASS_CHECK = 5e-3
 #: Chance that an edge no spring shows lies outside the bound given for it.
 EDGE_MISS = 0.01
 _Z95 = float(stats.norm.ppf(0.975))
+#: A refit without a spring the output error found weak is kept when it follows x to
+#: within this factor of the fit with it.
+SAME_FIT = 1.01
+#: The names ``_wald`` knows the edges by (they may have either sign).
+_EDGE_NAMES = {"x_gap": "lo", "x_upper": "hi"}
 _MIN_SAMPLES = 16
+#: Noise of x, relative to its rms, below which a record counts as noise-free (the
+#: fourth difference of a smooth motion sampled at 1e-3 s is about 1e-10 of it).
+NOISE_FREE = 1e-8
 
 
 @dataclass
@@ -132,8 +142,8 @@ class Problem:
 
 
 def fit(t, x, a, v=None, m: float = 1.0, *, f=None, fit_m: bool = False,
-        intervals: str = "bootstrap", n_boot: int = DEFAULT_BOOT, seed: int = 0,
-        output_error: bool = False) -> FitResult:
+        intervals: str = "wald", n_boot: int = DEFAULT_BOOT, seed: int = 0,
+        output_error: bool = True) -> FitResult:
     """Fit the oscillator's parameters to a measured or simulated x-a trajectory.
 
     Parameters
@@ -156,16 +166,20 @@ def fit(t, x, a, v=None, m: float = 1.0, *, f=None, fit_m: bool = False,
         Estimate m too (needs f: without a force the equation only fixes the
         parameters relative to m).  Without it, a record with f checks the given m and
         a note says when the data disagree with it beyond its interval.
-    intervals : {"bootstrap", "wald"}
-        ``bootstrap`` (default): parametric bootstrap over noise, ``n_boot`` refits;
-        standard errors are the bootstrap's, intervals the bias-corrected normal ones
-        (2 estimate - mean of refits +- 1.96 sd).  ``wald``: from the Jacobian of the
-        joint fit alone (fast; understates the errors when v is estimated).
+    intervals : {"wald", "bootstrap"}
+        ``wald`` (default): from the Jacobian of the final fit; with the output error
+        (the default estimate) they hold at their level, with the equation error alone
+        they understate the errors of noisy regressors (a note says so).
+        ``bootstrap``: parametric bootstrap over noise, ``n_boot`` refits of the final
+        estimator; standard errors are the refits' spread, intervals normal about the
+        estimate (widened by the refits' mean shift from it).
     n_boot, seed : int
         Bootstrap refits and the seed of their noise.
     output_error : bool
-        Also refine by output error: simulate the fitted model and match x(t)
-        (``identify.output_error``); the result then carries those estimates.
+        Refine by output error (default): simulate the model from fitted initial
+        states and match the measured x (``identify.output_error``), which no noise in
+        a regressor can lean.  Its estimates replace the equation error's when the
+        simulation follows x to within its noise; otherwise a note says why not.
 
     Returns
     -------
@@ -183,9 +197,9 @@ def fit(t, x, a, v=None, m: float = 1.0, *, f=None, fit_m: bool = False,
 
 
 def fit_records(records: Sequence[Signals | Mapping], m: float | None = None, *,
-                fit_m: bool = False, intervals: str = "bootstrap",
+                fit_m: bool = False, intervals: str = "wald",
                 n_boot: int = DEFAULT_BOOT, seed: int = 0,
-                output_error: bool = False) -> FitResult:
+                output_error: bool = True) -> FitResult:
     """Fit one parameter set to several records of one rig (one sensor frame: the gap's
     edges are shared).
 
@@ -217,21 +231,172 @@ def fit_records(records: Sequence[Signals | Mapping], m: float | None = None, *,
     if fit_m and not any(s.f is not None for s in signals):
         raise ValueError("fit_m needs a measured force f: without one the equation of "
                          "motion fixes the parameters only relative to m")
-    if output_error and len(signals) > 1:
-        raise ValueError("the output-error refinement takes one record")
     problem = Problem([prepare(s) for s in signals], m, fit_m)
     result, best = point_fit(problem)
     result.m_source = "estimated from the data with the measured force" if fit_m else m_source
     result.notes[:0] = [note for s in signals for note in s.notes]
     if any(s.f is not None for s in signals) and not fit_m:
         _check_mass_against_data(result, problem, best)
-    if intervals == "bootstrap":
+    refined = None
+    if output_error and _noise_free(signals):
+        result.notes.append("the records are free of noise to within rounding (noise of x "
+                            f"at most {NOISE_FREE:g} of its rms): the equation error is "
+                            "exact, and no output-error refinement is made")
+    elif output_error:
+        refined = _output_error(result, problem, signals)
+    if intervals == "bootstrap" and refined is not None:
+        _bootstrap_output_error(result, refined, signals, problem, n_boot, seed)
+    elif intervals == "bootstrap":
         _bootstrap(result, best, problem, n_boot, seed)
-    if output_error:
-        from .output_error import refine
-
-        refine(result, signals[0])
+    elif refined is None and not _noise_free(signals):
+        result.notes.append("the Wald intervals of the equation error understate the "
+                            "errors when x and v are noisy (they take the regressors as "
+                            "exact); intervals='bootstrap' (--intervals bootstrap) gives "
+                            "ones that hold")
     return result
+
+
+def _noise_free(signals) -> bool:
+    return all(noise_level(s.x) <= NOISE_FREE * math.sqrt(float(np.mean(s.x * s.x)))
+               for s in signals)
+
+
+def _output_error(result: FitResult, problem: Problem, signals) -> oe.OutputErrorFit | None:
+    """Refine by output error from the equation-error result; the refined estimates
+    and their Wald intervals replace the equation error's where it follows the data."""
+    try:
+        fitted = _fit_output_error(result, problem, signals)
+        weak = _weak_springs(result, problem, fitted) if fitted.accepted else []
+        if weak:
+            kept = dict(result.params), list(result.notes)
+            for spring in weak:
+                _drop_spring(result, problem, spring)
+            without = _fit_output_error(result, problem, signals)
+            # a spring the data resolve is not dropped: without it x is followed worse
+            if without.accepted and without.rms_x <= SAME_FIT * fitted.rms_x:
+                fitted = without
+            else:
+                result.params, result.notes = kept
+    except (ValueError, np.linalg.LinAlgError) as err:
+        result.notes.append(f"output error not used ({err}): the estimates are the "
+                            "equation error's")
+        return None
+    result.output_error = {"rms_x": fitted.rms_x,
+                           "rms_x_equation_error_fit": fitted.rms_x_start,
+                           "noise_x": fitted.noise_x, "evaluations": fitted.evaluations}
+    for i, (x0, v0) in enumerate(fitted.states):
+        suffix = "" if len(fitted.states) == 1 else f"_{i}"
+        result.output_error |= {f"x0{suffix}": x0, f"v0{suffix}": v0}
+    if not fitted.accepted:
+        result.notes.append(f"output error not used ({fitted.why}): the estimates are "
+                            "the equation error's")
+        return None
+    result.equation_error = dict(result.params)
+    sd = oe.edge_covariance(fitted)
+    for name in sd:
+        result.params[name] = _wald(fitted.values[name], sd[name], _EDGE_NAMES.get(name, name))
+        result.params[name].wald_stderr = sd[name]
+    if problem.fit_m:
+        result.m = fitted.values["m"]
+    result.estimator = "output error"
+    result.intervals = ("Wald, from the Jacobian of the output error (simulated minus "
+                        "measured x and a, each weighted by its noise)")
+    return fitted
+
+
+def _weak_springs(result: FitResult, problem: Problem, fitted: oe.OutputErrorFit):
+    """The springs the output error does not need, which the data then do not
+    resolve: a stiffness within sqrt(2 ln n) standard errors of zero (the price BIC puts
+    on a spring's two parameters, n residuals), or a force at the deepest sample below
+    the noise of m a."""
+    x = np.concatenate([r.x for r in problem.records])
+    z = math.sqrt(2.0 * math.log(max(x.size, 2)))
+    weak = []
+    for spring, k, edge in ((1, "k1", "x_upper"), (2, "k2", "x_gap")):
+        if k not in fitted.names:
+            continue
+        value, sd = fitted.values[k], fitted.stderr[k]
+        depth = (x.max() - fitted.values[edge]) if spring == 1 else (
+            fitted.values[edge] - x.min())
+        if value <= z * sd or value * max(depth, 0.0) <= result.m * result.rms_a:
+            weak.append(spring)
+    return weak
+
+
+def _fit_output_error(result: FitResult, problem: Problem, signals) -> oe.OutputErrorFit:
+    start, free = oe.start_from(result)
+    return oe.fit(signals, start, free, [r.window for r in problem.records],
+                  [r.used for r in problem.records])
+
+
+def _drop_spring(result: FitResult, problem: Problem, spring: int) -> None:
+    """Mark spring 1 or 2 as not resolved, with the bound the data give its edge."""
+    top, bottom = edge_bounds(problem)
+    x_all = np.concatenate([r.x for r in problem.records])
+    k, edge = ("k1", "x_upper") if spring == 1 else ("k2", "x_gap")
+    bound, side = (top, "above") if spring == 1 else (bottom, "below")
+    why = _unreached(spring, edge, bound, side,
+                     float(x_all.max() if spring == 1 else x_all.min()))
+    result.params[k] = Estimate.undetermined(why, lower=0.0)
+    result.params[edge] = (Estimate.undetermined(why, lower=top) if spring == 1 else
+                           Estimate.undetermined(why, upper=bottom))
+    other = result.params["x_gap" if spring == 1 else "x_upper"]
+    lower = (other.value if other.identifiable else
+             other.upper_bound if spring == 1 else other.lower_bound)
+    span = top - lower if spring == 1 else lower - bottom
+    result.params["l"] = Estimate.undetermined(
+        f"l = x_upper - x_gap needs both edges, and {edge} is undetermined",
+        lower=max(span, 0.0))
+    result.notes.append(f"{k}: {why}")
+
+
+def _bootstrap_output_error(result: FitResult, fitted: oe.OutputErrorFit, signals,
+                            problem: Problem, n_boot: int, seed: int) -> None:
+    """Parametric bootstrap of the output error: the fitted model's x from its fitted
+    states plus white noise at the residual's level, refitted from the estimate."""
+    rng = np.random.default_rng(seed)
+    windows = [r.window for r in problem.records]
+    paths = []
+    used = [r.used for r in problem.records]
+    for sig, state, r, u in zip(signals, fitted.states, fitted.residuals, used):
+        x, a = oe.simulate(fitted.values, oe.Record(sig, *state), *state)
+        sd_a = float(np.std(sig.a[u] - a[u])) if u.any() else 0.0
+        paths.append((sig, x, a, float(np.sqrt(np.mean(r * r))), sd_a))
+    names = list(oe.edge_covariance(fitted))
+    draws = {name: [] for name in names}
+    for _ in range(n_boot):
+        records = [replace(sig, x=x + sd_x * rng.standard_normal(x.size),
+                           a=a + sd_a * rng.standard_normal(a.size))
+                   for sig, x, a, sd_x, sd_a in paths]
+        try:
+            again = oe.fit(records, fitted.values, fitted.names, windows, used)
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        for name in names:
+            draws[name].append(again.values[name])
+    _bootstrap_intervals(result, draws)
+    levels = ", ".join(f"x: {sd_x:.3g} m, a: {sd_a:.3g} m/s2" for *_, sd_x, sd_a in paths)
+    result.intervals = (f"parametric bootstrap of the output error: {n_boot} refits of "
+                        f"the fitted model's x and a plus white noise at the residuals' "
+                        f"levels ({levels}); normal intervals about the estimate")
+
+
+def _bootstrap_intervals(result: FitResult, draws: dict[str, list]) -> None:
+    """Standard errors from the refits and intervals centred on the estimate, widened
+    by the refits' mean shift from it (a bias the estimate may carry)."""
+    for name, values in draws.items():
+        d = np.asarray(values, float)
+        d = d[np.isfinite(d)]
+        if d.size < 20:
+            continue
+        est = result.params[name]
+        sd = float(np.std(d, ddof=1))
+        half = _Z95 * sd + abs(float(np.mean(d)) - est.value)
+        lo, hi = est.value - half, est.value + half
+        if name not in SIGNED and name not in ("x_gap", "x_upper"):
+            lo = max(lo, 0.0)
+        est.wald_stderr, est.stderr = est.stderr, sd
+        est.ci95 = (lo, hi)
 
 
 def _as_signals(record, i) -> Signals:
@@ -298,7 +463,7 @@ def point_fit(problem: Problem) -> tuple[FitResult, Variant]:
     m = values["m"] if problem.fit_m else problem.m
     records = problem.records
     result = FitResult(m=m, velocity="; ".join(dict.fromkeys(r.velocity for r in records)),
-                       v_used=records[0].v, used=records[0].used)
+                       v_used=[r.v for r in records], used=[r.used for r in records])
     y = problem.lhs()
     result.rms_a = math.sqrt(sse / n_used) / m
     result.r2 = 1.0 - sse / float(np.sum((y - y.mean()) ** 2))
@@ -566,23 +731,11 @@ def _bootstrap(result: FitResult, best: Variant, problem: Problem, n_boot: int,
                                           "l": fitted.hi - fitted.lo}
         for name in names:
             draws[name].append(values[name])
-    for name in names:
-        d = np.asarray(draws[name], float)
-        d = d[np.isfinite(d)]
-        if d.size < 20:
-            continue
-        est = result.params[name]
-        sd = float(np.std(d, ddof=1))
-        centre = 2.0 * est.value - float(np.mean(d))
-        lo, hi = centre - _Z95 * sd, centre + _Z95 * sd
-        if name not in SIGNED and name not in ("x_gap", "x_upper"):
-            lo = max(lo, 0.0)
-        # a bias correction larger than the spread must not leave the estimate outside
-        est.wald_stderr, est.stderr = est.stderr, sd
-        est.ci95 = (min(lo, est.value), max(hi, est.value))
+    _bootstrap_intervals(result, draws)
     levels = ", ".join(f"x: {r.noise_x:.3g} m, a: {noise_a:.3g} m/s2"
                        + (f", f: {r.noise_f:.3g} N" if r.has_force else "")
                        for r, _, noise_a in paths)
     result.intervals = (f"parametric bootstrap over noise: {n_boot} refits of the fitted "
                         f"model plus noise ({levels}, estimated), velocity estimate and "
-                        "edge search redone each time; bias-corrected normal intervals")
+                        "edge search redone each time; normal intervals about the estimate, widened by "
+                        "the refits' mean shift")

@@ -1,87 +1,334 @@
-"""Output-error refinement: simulate the fitted model and match x(t).
+"""Output error: the parameters and initial states whose simulated x(t) matches the
+measured x (``docs/identification.md``).
 
-The equation-error fit (``identify.fit``) regresses m a - f on the force law.  Here the
-fitted model is simulated by ``sweep.simulate`` from an initial state that is fitted
-too, under the record's own force (its harmonic forcing, or its measured force as a
-sampled force, linear between samples) plus the fitted constant force, and all
-parameters are adjusted so that the simulated x(t) matches the measured one (least
-squares on x).  ``sweep`` keeps the paper's gap [0, l]: the simulation runs in
-x - x_gap and is shifted back.
+The equation-error fit (``identify.fit``) regresses m a - f on x and v, and both of
+those regressors carry noise (x measured, v estimated from it through a filter that
+smooths every kink): least squares then leans (errors in variables).  Here nothing
+noisy enters as a regressor: the model is simulated exactly (``sweep``'s closed-form
+stepper, stick rule and events) from a fitted initial state of each record under the
+record's own force, and the residual is simulated minus measured x.  With white noise
+and a this is the maximum-likelihood estimate, and its Wald intervals, from the
+Jacobian of that residual, are the right size.
+
+The residual holds every sample of x and the samples of a that the equation error
+used (away from velocity zeros, where friction makes a jump and a jump crossing a
+sample would make the residual jump with the parameters), each signal weighted by its
+noise.
+
+``sweep`` keeps the paper's gap [0, l]: each run is made in x - x_gap and shifted back.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy import optimize
 
-from sweep import Params, simulate
+from sweep.common import METHODS, check_time_grid
+from sweep.model import Params
+from sweep.simulation import NO_FORCE, run_kernel
 
 from .data import Signals
+from .derivative import MIN_WINDOW, choose_window, noise_level
 
-_ORDER = ("k1", "k2", "c", "ffmax", "x_gap", "x_upper", "f_bias")
+#: Parameters the output error can adjust, in the order of its vector.
+ORDER = ("k1", "k2", "c", "ffmax", "f_bias", "m", "x_gap", "l", "x_upper")
+#: Parameters that are >= 0.
+NON_NEGATIVE = ("k1", "k2", "c", "ffmax", "m", "l")
+#: The fit is kept when its rms of x is at most this multiple of the noise of x (above
+#: it the model does not follow the record, and Wald intervals would mean nothing).
+TRACKING = 1.5
+#: Relative step of the difference Jacobian: the exact stepper is smooth to rounding.
+DIFF_STEP = 1e-7
+#: Fraction of each record on which the initial states are fitted first, the
+#: parameters held: the start of a record fixes its phase.
+START = 0.1
+#: Fits at most, each with the signals weighted by the last one's residuals...
+REWEIGHTS = 3
+#: ... until no weight moves by more than this fraction.
+REWEIGHT_TOL = 0.05
+#: Noisy copies of a measured force drawn for its share of the covariance.
+FORCE_DRAWS = 32
+_EXACT = METHODS["exact"][0]
 
 
-def _run(result, values, sig: Signals, x0, v0):
-    """x(t) [m] of the model with these values, in the data's coordinates."""
-    f0, omega = sig.harmonic if sig.harmonic and values["f_bias"] == 0.0 else (0.0, 0.0)
-    t = sig.t - sig.t[0]
-    force = None
+@dataclass
+class Record:
+    """One record as the output error sees it: the signals, the samples of a in the
+    residual, a start for its initial state and the noise of x and a."""
+
+    sig: Signals
+    x0: float
+    v0: float
+    used_a: np.ndarray | None = None
+    noise_x: float = 1.0
+    noise_a: float = 1.0
+
+    def residual(self, x_sim, a_sim, n) -> np.ndarray:
+        """Weighted simulated minus measured x and a on the first n samples."""
+        rx = (x_sim - self.sig.x[:n]) / self.noise_x
+        if self.used_a is None:
+            return rx
+        used = self.used_a[:n]
+        return np.concatenate([rx, (a_sim[used] - self.sig.a[:n][used]) / self.noise_a])
+
+    @property
+    def n(self) -> int:
+        return len(self.sig.x)
+
+
+@dataclass
+class OutputErrorFit:
+    """Estimates by output error with Wald standard errors, per-record initial states,
+    and how well the simulation follows x."""
+
+    values: dict[str, float]
+    stderr: dict[str, float]
+    covariance: np.ndarray
+    names: list[str]
+    states: list[tuple[float, float]]
+    rms_x: float
+    rms_x_start: float
+    noise_x: float
+    evaluations: int
+    accepted: bool
+    why: str = ""
+    residuals: list[np.ndarray] = field(default_factory=list, repr=False)
+
+
+def simulate(values: dict[str, float], record: Record, x0: float, v0: float,
+             n: int | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """x [m] and a [m/s^2] of the model with these values (k1, k2, c, ffmax, f_bias,
+    m, x_gap, x_upper) from (x0, v0) in the data's frame, at the record's first n
+    samples."""
+    sig = record.sig
+    n = record.n if n is None else n
+    t = sig.t[:n] - sig.t[0]
+    bias = values.get("f_bias", 0.0)
+    # f0 cos(omega t) runs exactly from t = 0; otherwise the force's samples are used
+    exact = sig.harmonic is not None and bias == 0.0 and sig.t[0] == 0.0
+    f0, omega = sig.harmonic if exact else (0.0, 0.0)
+    force = NO_FORCE
     if sig.f is not None and f0 == 0.0:
-        force = (t, sig.f + values["f_bias"])
-    elif values["f_bias"] != 0.0 and sig.f is None:
-        force = (t[[0, -1]], np.full(2, values["f_bias"]))
-    model = Params(m=result.m, k1=values["k1"], k2=values["k2"],
-                   l=max(values["x_upper"] - values["x_gap"], 0.0), c=values["c"],
+        force = np.vstack([t, sig.f[:n] + bias])
+    elif bias != 0.0:
+        force = np.array([[0.0, max(t[-1], sig.dt)], [bias, bias]])
+    l = max(values["x_upper"] - values["x_gap"], 0.0)
+    model = Params(m=values["m"], k1=values["k1"], k2=values["k2"], l=l, c=values["c"],
                    ffmax=values["ffmax"], f0=f0, omega=omega)
-    ds = simulate(model, x0 - values["x_gap"], v0, t_end=float(t[-1]), dt=sig.dt,
-                  force=force)
-    return ds.x.values[: len(sig.x)] + values["x_gap"]
+    grid = check_time_grid(model, float(t[-1]), sig.dt, "exact")
+    samples = run_kernel(model, x0 - values["x_gap"], v0, grid, _EXACT, True,
+                         force=force)[0]
+    return samples[0][:n] + values["x_gap"], samples[2][:n]
 
 
-def refine(result, sig: Signals) -> None:
-    """Adjust the fitted parameters and the initial state to match x(t)."""
-    if sig.harmonic is not None and sig.t[0] != 0.0:
-        raise ValueError("a harmonically forced record must start at t = 0 for the "
-                         "output-error refinement (its phase is omega t)")
-    # a spring the record never resolved is left out (k = 0 at the edge's bound): the
-    # motion the data show never enters it
-    absent = {}
-    if not result.params["k1"].identifiable:
-        absent |= {"k1": 0.0, "x_upper": result.params["x_upper"].lower_bound}
-    if not result.params["k2"].identifiable:
-        absent |= {"k2": 0.0, "x_gap": result.params["x_gap"].upper_bound}
-    if "x_upper" in absent and "x_gap" in absent:
-        absent["x_upper"] = max(absent["x_upper"], absent["x_gap"])
-    params, x_gap = result.simulation_params(f_bias=0.0, **absent)
-    bias = result.params["f_bias"]
-    fixed = {"k1": params.k1, "k2": params.k2, "c": params.c, "ffmax": params.ffmax,
-             "x_gap": x_gap, "x_upper": x_gap + params.l,
-             "f_bias": bias.value if bias.identifiable else 0.0}
-    names = [n for n in _ORDER if result.params[n].identifiable and not result.params[n].fixed]
-    v0 = float(sig.v[0]) if sig.v is not None else float((sig.x[1] - sig.x[0]) / sig.dt)
-    p0 = np.array([fixed[n] for n in names] + [float(sig.x[0]), v0])
-    lower = np.array([0.0 if n not in ("x_gap", "x_upper", "f_bias") else -np.inf
-                      for n in names] + [-np.inf] * 2)
+def initial_state(sig: Signals, window: int) -> tuple[float, float]:
+    """(x0, v0) from a cubic through the record's first samples: ``window`` of them, or
+    when that is shorter than the velocity filter would take at this noise, as many
+    as it would (a given v has window 1, and a cubic through a few noisy samples
+    starts the state fit far off)."""
+    if window < MIN_WINDOW:
+        window = choose_window(sig.x, sig.dt, noise_level(sig.x))
+    w = int(min(max(window, MIN_WINDOW), len(sig.x)))
+    tau = sig.t[:w] - sig.t[0]
+    poly = np.polynomial.Polynomial.fit(tau, sig.x[:w], 3)
+    return float(poly(0.0)), float(poly.deriv()(0.0))
 
-    def residual(p):
-        values = fixed | dict(zip(names, p[:-2]))
-        try:
-            return _run(result, values, sig, p[-2], p[-1]) - sig.x
-        except ValueError:
-            return np.full(len(sig.x), 1e6)
 
-    res = optimize.least_squares(residual, np.maximum(p0, lower), bounds=(lower, np.inf),
-                                 x_scale="jac", diff_step=1e-7, max_nfev=200)
-    before = residual(np.maximum(p0, lower))
-    rms_before = math.sqrt(float(np.mean(before**2)))
-    rms_after = math.sqrt(float(np.mean(res.fun**2)))
-    refined = dict(zip(names, res.x[:-2]))
-    if "x_gap" in refined and "x_upper" in refined:
-        refined["l"] = refined["x_upper"] - refined["x_gap"]
-    result.output_error = {n: float(v) for n, v in refined.items()} | {
-        "x0": float(res.x[-2]), "v0": float(res.x[-1]), "rms_x": rms_after,
-        "rms_x_equation_error_fit": rms_before, "evaluations": int(res.nfev)}
-    result.notes.append(f"output-error refinement: rms of x from {rms_before:.3g} m "
-                        f"(equation-error fit simulated) to {rms_after:.3g} m")
+class _Vector:
+    """The map between the adjusted parameters with each record's (x0, v0) and one
+    vector, with bounds."""
+
+    def __init__(self, free: list[str], fixed: dict[str, float], n_records: int):
+        self.free, self.fixed, self.n_records = free, fixed, n_records
+
+    def values(self, p) -> dict[str, float]:
+        d = self.fixed | dict(zip(self.free, p[: len(self.free)]))
+        if "l" in d and "x_gap" in self.free:
+            d["x_upper"] = d["x_gap"] + d["l"]
+        return d
+
+    def states(self, p) -> list[tuple[float, float]]:
+        s = p[len(self.free):]
+        return [(float(s[2 * i]), float(s[2 * i + 1])) for i in range(self.n_records)]
+
+    def pack(self, values, states) -> np.ndarray:
+        return np.array([values[n] for n in self.free] + [v for s in states for v in s])
+
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        lower = [0.0 if n in NON_NEGATIVE else -np.inf for n in self.free]
+        upper = [np.inf] * len(self.free)
+        for i, n in enumerate(self.free):
+            if n == "x_upper":
+                lower[i] = self.fixed["x_gap"]  # only spring 1 is in play
+            elif n == "x_gap" and "l" not in self.free:
+                upper[i] = self.fixed["x_upper"]  # only spring 2 is in play
+        free_states = [np.inf] * (2 * self.n_records)
+        return np.array(lower + [-np.inf] * len(free_states)), np.array(upper + free_states)
+
+
+def fit(signals: list[Signals], start: dict[str, float], free: list[str],
+        windows: list[int], used_a: list[np.ndarray] | None = None) -> OutputErrorFit:
+    """Adjust the parameters ``free`` (names of ``ORDER``; the edges as x_gap and l when
+    both springs are in play) and each record's initial state, from ``start`` (every
+    value of ``ORDER`` but l), so that the simulated x, and a on the samples
+    ``used_a`` of each record (none: x alone), match the records'."""
+    used_a = used_a or [None] * len(signals)
+    records = [Record(s, *initial_state(s, w), u, noise_level(s.x), noise_level(s.a))
+               for s, w, u in zip(signals, windows, used_a)]
+    for rec in records:
+        # noise-free records: weights on the scale of the signal's own rounding
+        rec.noise_x = max(rec.noise_x, 1e-12 * float(np.max(np.abs(rec.sig.x))), 1e-300)
+        rec.noise_a = max(rec.noise_a, 1e-12 * float(np.max(np.abs(rec.sig.a))), 1e-300)
+    fixed = {n: v for n, v in start.items() if n not in free}
+    vec = _Vector(free, fixed, len(records))
+    values0 = dict(start) | {"l": start["x_upper"] - start["x_gap"]}
+    lower, upper = vec.bounds()
+    def residual(p, stage=1.0, on=records):
+        d, out = vec.values(p), []
+        for rec, (x0, v0) in zip(on, vec.states(p)):
+            n = max(int(stage * rec.n), min(rec.n, 16))
+            out.append(rec.residual(*simulate(d, rec, x0, v0, n), n))
+        return np.concatenate(out)
+
+    # the states alone on a short start, then everything on growing stretches
+    p = np.clip(vec.pack(values0, [(r.x0, r.v0) for r in records]), lower, upper)
+    k = len(free)
+    states = optimize.least_squares(lambda s: residual(np.r_[p[:k], s], START), p[k:],
+                                    x_scale="jac", diff_step=DIFF_STEP)
+    p[k:] = states.x
+    x_errors = _x_errors(records, residual(p))
+    evaluations = states.nfev
+    for _ in range(REWEIGHTS):
+        res = optimize.least_squares(residual, p, bounds=(lower, upper), x_scale="jac",
+                                     diff_step=DIFF_STEP, max_nfev=200)
+        p, r, evaluations = res.x, res.fun, evaluations + res.nfev
+        if not _reweight(records, r):
+            break
+    cov = _covariance(res.jac, r, p.size) + _force_noise_covariance(
+        records, lambda on: residual(p, on=on) - r, res.jac, vec.values(p)["m"])
+    sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    values = vec.values(p)
+    stderr = dict(zip(free, sd[:k]))
+    errors = _x_errors(records, r)
+    rms, noise_x = _rms(np.concatenate(errors)), _rms(np.array([rec.noise_x for rec in records]))
+    accepted, why = True, ""
+    if not rms <= TRACKING * noise_x:
+        accepted = False
+        why = (f"the simulated model follows x to an rms of {rms:.3g} m, more than "
+               f"{TRACKING:g} times the noise of x ({noise_x:.3g} m)")
+    return OutputErrorFit(values, stderr, cov[:k, :k], list(free), vec.states(p), rms,
+                          _rms(np.concatenate(x_errors)), noise_x, int(evaluations),
+                          accepted, why, errors)
+
+
+def _force_noise_covariance(records, change, J, m) -> np.ndarray:
+    """The estimate's covariance from the noise of a measured force.
+
+    The simulation is driven by the measured force, so its noise moves the simulated x
+    as a slow, correlated error that the white-noise covariance does not hold.  Its
+    share is drawn: ``FORCE_DRAWS`` copies of the force with white noise at its
+    estimated level, each residual change mapped onto the parameters by the linear
+    least squares of J (one Gauss-Newton step).  The direct term f/m in a is white and
+    is already in the weight of a, so it is taken out."""
+    levels = [0.0 if rec.sig.f is None or rec.sig.harmonic else noise_level(rec.sig.f)
+              for rec in records]
+    if not any(levels):
+        return np.zeros((J.shape[1], J.shape[1]))
+    rng = np.random.default_rng(0)
+    steps = []
+    for _ in range(FORCE_DRAWS):
+        noise = [level * rng.standard_normal(rec.n) for rec, level in zip(records, levels)]
+        moved = [rec if not level else replace(rec, sig=replace(rec.sig, f=rec.sig.f + e))
+                 for rec, level, e in zip(records, levels, noise)]
+        dr = change(moved)
+        i = 0
+        for rec, e in zip(records, noise):
+            i += rec.n
+            if rec.used_a is not None:
+                k = int(rec.used_a.sum())
+                dr[i:i + k] -= e[rec.used_a] / m / rec.noise_a
+                i += k
+        steps.append(np.linalg.lstsq(J, dr, rcond=None)[0])
+    steps = np.array(steps)
+    return steps.T @ steps / FORCE_DRAWS
+
+
+def _reweight(records, r) -> bool:
+    """Set each signal's weight to its residual's rms (a measured force's noise, for
+    one, adds to that of a); True when a weight moved by more than ``REWEIGHT_TOL``."""
+    moved, i = False, 0
+    for rec in records:
+        rx = r[i:i + rec.n] * rec.noise_x
+        i += rec.n
+        pairs = [("noise_x", rx)]
+        if rec.used_a is not None:
+            k = int(rec.used_a.sum())
+            pairs.append(("noise_a", r[i:i + k] * rec.noise_a))
+            i += k
+        for name, part in pairs:
+            level = _rms(part)
+            if level > 0.0 and abs(level / getattr(rec, name) - 1.0) > REWEIGHT_TOL:
+                setattr(rec, name, level)
+                moved = True
+    return moved
+
+
+def _x_errors(records, r) -> list[np.ndarray]:
+    """Each record's simulated minus measured x [m] from the weighted residual."""
+    out, i = [], 0
+    for rec in records:
+        out.append(r[i:i + rec.n] * rec.noise_x)
+        i += rec.n + (0 if rec.used_a is None else int(rec.used_a.sum()))
+    return out
+
+
+def _covariance(J, r, n_params) -> np.ndarray:
+    """s^2 (J^T J)^-1 with s^2 the residual variance, computed on unit columns (the
+    parameters differ in scale by many orders)."""
+    scale = np.linalg.norm(J, axis=0)
+    scale[scale == 0.0] = 1.0
+    Js = J / scale
+    dof = max(r.size - n_params, 1)
+    return np.linalg.pinv(Js.T @ Js) / np.outer(scale, scale) * float(r @ r) / dof
+
+
+def _rms(r) -> float:
+    return math.sqrt(float(np.mean(r * r))) if r.size else 0.0
+
+
+def start_from(result) -> tuple[dict[str, float], list[str]]:
+    """The equation-error result as a start: every value of ``ORDER`` but l (a spring
+    the data do not resolve held at k = 0 with its edge at the bound the data give),
+    and the names to adjust."""
+    params = result.params
+    start = {"m": result.m}
+    for name in ("k1", "k2", "c", "ffmax", "f_bias"):
+        est = params[name]
+        start[name] = est.value if est.identifiable else 0.0
+    upper, gap = params["x_upper"], params["x_gap"]
+    start["x_upper"] = upper.value if upper.identifiable else upper.lower_bound
+    start["x_gap"] = gap.value if gap.identifiable else gap.upper_bound
+    if not (upper.identifiable or gap.identifiable):
+        start["x_upper"] = max(start["x_upper"], start["x_gap"])
+    free = [n for n in ("k1", "k2", "c", "ffmax", "f_bias", "m")
+            if n in params and params[n].identifiable and not params[n].fixed]
+    if upper.identifiable and gap.identifiable:
+        free += ["x_gap", "l"]
+    elif gap.identifiable:
+        free.append("x_gap")
+    elif upper.identifiable:
+        free.append("x_upper")
+    return start, free
+
+
+def edge_covariance(fit: OutputErrorFit) -> dict[str, float]:
+    """Standard errors of x_gap, x_upper and l whichever of them were adjusted."""
+    sd = dict(fit.stderr)
+    if "l" in fit.names:
+        i, j = fit.names.index("x_gap"), fit.names.index("l")
+        c = fit.covariance
+        sd["x_upper"] = math.sqrt(max(c[i, i] + c[j, j] + 2.0 * c[i, j], 0.0))
+    return sd

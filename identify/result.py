@@ -72,10 +72,16 @@ class FitResult:
     intervals: str = ""
     model_selection: dict[str, dict] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
+    #: Which estimate ``params`` holds: "output error" or "equation error".
+    estimator: str = "equation error"
+    #: The equation-error estimates, when the output error replaced them.
+    equation_error: dict[str, Estimate] | None = None
+    #: How the output error went: rms of x, the noise of x, initial states.
     output_error: dict[str, float] | None = None
     #: Where the mass came from (the caller, a flag, a file's attribute).
     m_source: str = "given"
-    #: The velocity the fit used [m/s] and the mask of samples in the residual.
+    #: The velocity the fit used [m/s] and the mask of samples in the residual, one
+    #: array of each per record.
     v_used: Any = field(default=None, repr=False)
     used: Any = field(default=None, repr=False)
 
@@ -101,8 +107,11 @@ class FitResult:
         }
         if "m" in self.params:
             out["m_estimate"] = self.params["m"].to_dict()
+        out["estimator"] = self.estimator
         if self.output_error is not None:
             out["output_error"] = {k: _num(v) for k, v in self.output_error.items()}
+        if self.equation_error is not None:
+            out["equation_error"] = {k: e.to_dict() for k, e in self.equation_error.items()}
         return out
 
     def to_json(self, path: str | Path | None = None) -> str:
@@ -112,44 +121,41 @@ class FitResult:
         return text
 
     def table(self) -> str:
-        """The estimates as a text table.  After an output-error refinement its values
-        are the result, with the equation-error estimates and their intervals beside."""
-        refined = self.output_error is not None
-        head = (f"{'parameter':<10}{'output error':>14}{'equation error':>16}"
-                if refined else f"{'parameter':<10}{'estimate':>14}")
+        """The estimates as a text table; after the output error, the equation error's
+        estimates (its start) beside."""
+        beside = self.equation_error
         mass = self.params.get("m")
         interval = (f", stderr {mass.stderr:.3g}, 95 % interval [{mass.ci95[0]:.6g}, "
                     f"{mass.ci95[1]:.6g}]" if mass is not None else "")
+        rule = "-" * (66 + 16 * (beside is not None))
         lines = [f"mass m = {self.m:.6g} kg ({self.m_source}{interval})",
-                 f"{head}{'stderr':>12}   95 % interval", "-" * (62 + 16 * refined)]
+                 f"{'parameter':<10}{self.estimator:>16}{'stderr':>12}   "
+                 f"{'95 % interval':<28}" + (f"{'equation error':>16}" if beside else ""),
+                 rule]
         for name, unit in PARAMETERS.items():
             est = self.params.get(name)
             if est is None:
                 continue
-            first = f"{name:<10}"
-            if refined:
-                value = self.output_error.get(name)
-                first += f"{value:>14.6g}" if value is not None else f"{'-':>14}"
-            width = 16 if refined else 14
             if not est.identifiable:
-                lines.append(f"{first}{'undetermined':>{width}}   {_bounds(est, unit)}")
-                continue
-            if est.fixed:
-                lines.append(f"{first}{est.value:>{width}.6g}{'-':>12}   (not supported: "
-                             f"held at {est.value:g}) {unit}")
-                continue
-            lo, hi = est.ci95
-            lines.append(f"{first}{est.value:>{16 if refined else 14}.6g}{est.stderr:>12.3g}"
-                         f"   [{lo:.6g}, {hi:.6g}] {unit}")
-        lines.append("-" * (62 + 16 * refined))
-        if refined:
-            lines.append(f"output error: rms of x {self.output_error['rms_x']:.4g} m "
-                         f"(equation-error fit simulated: "
-                         f"{self.output_error['rms_x_equation_error_fit']:.4g} m); "
-                         "stderr and intervals are those of the equation-error fit")
-        lines.append(f"rms of a residual {self.rms_a:.4g} m/s2, variance explained "
-                     f"{self.r2:.6f}, samples used {self.samples.get('used', 0)} of "
-                     f"{self.samples.get('total', 0)}")
+                row = f"{'undetermined':>16}   {_bounds(est, unit)}"
+            elif est.fixed:
+                row = f"{est.value:>16.6g}{'-':>12}   (not supported: held at {est.value:g})"
+            else:
+                lo, hi = est.ci95
+                row = (f"{est.value:>16.6g}{est.stderr:>12.3g}   "
+                       f"{f'[{lo:.6g}, {hi:.6g}] {unit}':<28}")
+                if beside and name in beside and beside[name].identifiable:
+                    row += f"{beside[name].value:>16.6g}"
+            lines.append(f"{name:<10}{row}".rstrip())
+        lines.append(rule)
+        if self.output_error is not None:
+            oe = self.output_error
+            lines.append(f"output error: rms of x {oe['rms_x']:.4g} m against its noise "
+                         f"{oe['noise_x']:.4g} m (the equation-error fit simulated: "
+                         f"{oe['rms_x_equation_error_fit']:.4g} m)")
+        lines.append(f"rms of a residual {self.rms_a:.4g} m/s2 (equation error), variance "
+                     f"explained {self.r2:.6f}, samples used {self.samples.get('used', 0)} "
+                     f"of {self.samples.get('total', 0)}")
         lines.append(f"intervals: {self.intervals}")
         lines.append(f"velocity: {self.velocity}")
         for note in self.notes:

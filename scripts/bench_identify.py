@@ -3,13 +3,15 @@ parameter errors at each noise level; a forced record with its measured force; t
 records fitted together; and (``--coverage N``) how often the bootstrap intervals of a
 forced record hold the truth over N noise draws.
 
-    python scripts/bench_identify.py [--boot 100] [--coverage 200]
+    python scripts/bench_identify.py [--boot 30] [--coverage 200]
 
 Data: the asymmetric case k1 = 9, k2 = 2 N/m, gap from -0.4 to 0.7 m, c = 0.1 N s/m,
 ffmax = 0.3 N, m = 2 kg, simulated by ``sweep.simulate`` at dt = 1e-3 s (so 1e4, 1e5 and
 1e6 samples are 10 s, 100 s and 1000 s of motion kept going by a start far in spring 1
 with light damping), with Gaussian noise of the given fraction of each signal's RMS on
-x and a; v estimated from x.  The point estimate and the intervals are timed apart.
+x and a; v estimated from x.  Timed apart: the equation error alone
+(``output_error=False``), the default fit (the output error after it, with Wald
+intervals), and the bootstrap's refits beyond the default fit.
 
 Forced: k1 = 9, k2 = 4 N/m, gap [-0.3, 0.7] m, c = 0.1 N s/m, ffmax = 0.2 N, m = 1 kg,
 driven by 6 cos(3 t) N (at the stiffer spring's linear resonance), 1 % noise on x, a
@@ -79,9 +81,24 @@ def _timed(fn):
 
 def _table_head(title, samples, boot, truth):
     print(f"\n## {title}\n")
-    print(f"| {samples} | point estimate | intervals (bootstrap, {boot} refits) | "
+    print(f"| {samples} | equation error | default fit | bootstrap ({boot} refits) | "
           + " | ".join(f"error {k}" for k in truth) + " |")
-    print("|---" * (3 + len(truth)) + "|")
+    print("|---" * (4 + len(truth)) + "|")
+
+
+def _three_timings(fit, boot, with_boot=True):
+    """(default result, seconds of the equation error alone, of the default fit, of
+    the bootstrap beyond it as text)."""
+    _, t_ee = _timed(lambda: fit(output_error=False))
+    point, t_point = _timed(fit)
+    t_boot = "-"
+    if with_boot:
+        _, t_all = _timed(lambda: fit(intervals="bootstrap", n_boot=boot))
+        t_boot = f"{t_all - t_point:.2f} s"
+    label = f"{t_point:.2f} s"
+    if point.estimator != "output error":  # the noise-free records, and any fall-back
+        label += " (equation error)"
+    return point, t_ee, label, t_boot
 
 
 def forced_table(boot):
@@ -90,15 +107,11 @@ def forced_table(boot):
                 "samples", boot, truth)
     for n in (10_000, 100_000, 1_000_000):
         rec = forced_record(FORCED, n, lambda t: 6.0 * np.cos(3.0 * t))
-        point, t_point = _timed(lambda: identify.fit(rec["t"], rec["x"], rec["a"],
-                                                     m=1.0, f=rec["f"], intervals="wald"))
-        t_boot = "-"
-        if n <= 100_000:
-            _, t_all = _timed(lambda: identify.fit(rec["t"], rec["x"], rec["a"], m=1.0,
-                                                   f=rec["f"], n_boot=boot))
-            t_boot = f"{t_all - t_point:.2f} s"
-        print(f"| {n:,} | {t_point:.2f} s | {t_boot} | " + " | ".join(_errors(point, truth))
-              + " |")
+        point, t_ee, t_point, t_boot = _three_timings(
+            lambda **kw: identify.fit(rec["t"], rec["x"], rec["a"], m=1.0, f=rec["f"], **kw),
+            boot, n <= 100_000)
+        print(f"| {n:,} | {t_ee:.2f} s | {t_point} | {t_boot} | "
+              + " | ".join(_errors(point, truth)) + " |")
 
 
 def joint_table(boot):
@@ -109,10 +122,9 @@ def joint_table(boot):
         records = [forced_record(WIDE, n // 2, lambda t: 4.0 * np.cos(2.5 * t) - 4.0),
                    forced_record(WIDE, n // 2, lambda t: 4.0 * np.cos(3.5 * t) + 2.0,
                                  x0=2.0, seed=1)]
-        point, t_point = _timed(lambda: identify.fit_records(records, 1.0,
-                                                             intervals="wald"))
-        _, t_all = _timed(lambda: identify.fit_records(records, 1.0, n_boot=boot))
-        print(f"| {n:,} | {t_point:.2f} s | {t_all - t_point:.2f} s | "
+        point, t_ee, t_point, t_boot = _three_timings(
+            lambda **kw: identify.fit_records(records, 1.0, **kw), boot)
+        print(f"| {n:,} | {t_ee:.2f} s | {t_point} | {t_boot} | "
               + " | ".join(_errors(point, truth)) + " |")
 
 
@@ -126,8 +138,8 @@ def coverage_run(draws, boot):
     t0 = time.perf_counter()
     for draw in range(draws):
         rec = forced_record(FORCED, 10_001, lambda t: 6.0 * np.cos(3.0 * t), seed=draw)
-        result = identify.fit(rec["t"], rec["x"], rec["a"], m=1.0, f=rec["f"], n_boot=boot,
-                              seed=draw)
+        result = identify.fit(rec["t"], rec["x"], rec["a"], m=1.0, f=rec["f"],
+                              intervals="bootstrap", n_boot=boot, seed=draw)
         for name, value in truth.items():
             est = result[name]
             if est.identifiable:
@@ -146,33 +158,27 @@ def coverage_run(draws, boot):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--boot", type=int, default=100)
+    parser.add_argument("--boot", type=int, default=30)
     parser.add_argument("--coverage", type=int, default=0, metavar="N",
                         help="also run N noise draws of a forced record for coverage")
     args = parser.parse_args(argv)
     print(f"# bench_identify: {machine()}")
     print(f"# truth: {TRUTH}, m = {PARAMS.m} kg; v estimated from x")
     identify.fit(*data(2000, 0.01), m=PARAMS.m, intervals="wald")  # compile
-    print("\n| samples | noise | point estimate | intervals (bootstrap, "
-          f"{args.boot} refits) | " + " | ".join(f"error {k}" for k in TRUTH) + " |")
-    print("|---" * (4 + len(TRUTH)) + "|")
+    print("\n| samples | noise | equation error | default fit | bootstrap "
+          f"({args.boot} refits) | " + " | ".join(f"error {k}" for k in TRUTH) + " |")
+    print("|---" * (5 + len(TRUTH)) + "|")
     for n in (10_000, 100_000, 1_000_000):
         for level in (0.0, 0.01, 0.05):
             t, x, a = data(n, level)
-            t0 = time.perf_counter()
-            point = identify.fit(t, x, a, m=PARAMS.m, intervals="wald")
-            t_point = time.perf_counter() - t0
-            if level > 0 and n <= 100_000:
-                t0 = time.perf_counter()
-                identify.fit(t, x, a, m=PARAMS.m, n_boot=args.boot)
-                t_boot = f"{time.perf_counter() - t0 - t_point:.2f} s"
-            else:
-                t_boot = "-"
+            point, t_ee, t_point, t_boot = _three_timings(
+                lambda **kw: identify.fit(t, x, a, m=PARAMS.m, **kw), args.boot,
+                level > 0 and n <= 100_000)
             errs = []
             for k, true in TRUTH.items():
                 e = point.value(k) - true
                 errs.append(f"{e / abs(true):+.1e}" if true else f"{e:+.1e}")
-            print(f"| {n:,} | {level:.0%} | {t_point:.2f} s | {t_boot} | "
+            print(f"| {n:,} | {level:.0%} | {t_ee:.2f} s | {t_point} | {t_boot} | "
                   + " | ".join(errs) + " |")
     print("\nerrors are relative; intervals are not timed for 1e6 samples (about ten "
           "times the 1e5 figure) nor for noise-free data")

@@ -30,6 +30,8 @@ FILES = [
     ("branch.nc", ["sweep continue -o branch.nc"]),
     ("shaken.nc", ["sweep simulate --f0 6 --omega 3 --k1 9 --k2 4 --c 0.1 --ffmax 0.2 "
                    "--x0 0 --t-end 30 -o shaken.nc"]),
+    ("shaken-soft.nc", ["sweep simulate --f0 2.5 --omega 1.5 --k1 9 --k2 4 --c 0.1 "
+                        "--ffmax 0.2 --x0 0.5 --t-end 30 -o shaken-soft.nc"]),
 ]
 TOML = {
     "grid.toml": "[params]\nffmax = 0.05\n[sweep]\nx0 = {start = 1.5, stop = 5.0, num = 60}\n"
@@ -74,6 +76,9 @@ PICTURES = [
     ("fit-forced.png", "the same for a forced test (the file's force f0 cos(omega t) taken "
      "off: m a - f - Fd - Ff against x)",
      "identify shaken.nc -o fit.json --plot fit-forced.png --intervals wald"),
+    ("fit-records.png", "two records of one rig fitted together (one parameter set, the "
+     "gap's edges shared): each record's samples in its own colour, and a residual panel "
+     "for each", "identify shaken.nc shaken-soft.nc -o fit.json --plot fit-records.png"),
 ]
 
 

@@ -48,6 +48,7 @@ def write_kind(name, path):
 
 @pytest.mark.skipif(CHECKER is None, reason="compliance-checker is in the test extra")
 @pytest.mark.parametrize("name", list(FILES))
+@pytest.mark.slow
 def test_every_file_kind_is_cf_clean(tmp_path, name):
     path = write_kind(name, tmp_path / "file.nc")
     report = tmp_path / "report.json"

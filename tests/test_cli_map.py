@@ -35,6 +35,7 @@ max_cycles = 20
 """
 
 
+@pytest.mark.slow
 def test_map_from_a_toml_file(tmp_path):
     cfg = tmp_path / "s.toml"
     cfg.write_text(SMALL)
@@ -55,6 +56,7 @@ def test_map_from_a_toml_file(tmp_path):
         assert np.isfinite(ds.map_period.values).any()
 
 
+@pytest.mark.slow
 def test_flags_override_the_file_and_quiet_is_quiet(tmp_path):
     cfg = tmp_path / "s.toml"
     cfg.write_text(SMALL)
@@ -79,6 +81,7 @@ def test_cases_table_gives_a_case_dimension(tmp_path):
         assert list(ds.status.values) == ["moving", "stuck"]
 
 
+@pytest.mark.slow
 def test_bare_map_runs_the_built_in_default(tmp_path):
     res = run_cli("map", "-o", "map.nc", cwd=tmp_path)
     assert res.returncode == 0, res.stderr
@@ -102,6 +105,7 @@ def test_bare_map_runs_the_built_in_default(tmp_path):
     ("[sweep]\nx0 = [1.0]\n[run]\nmethod = 'euler'", "method must be one of"),
     ("[sweep]\nx0 = [1.0]\n[run]\nmax_cycles = 0", "max_cycles must be a whole number"),
 ])
+@pytest.mark.slow
 def test_bad_sweep_files_one_line_exit_2_no_file(tmp_path, text, needle):
     cfg = tmp_path / "bad.toml"
     cfg.write_text(text)
@@ -124,6 +128,7 @@ def test_default_definition_parses():
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+@pytest.mark.slow
 def test_an_interrupted_sweep_leaves_no_file(tmp_path, sig):
     # long enough to be interrupted: rk4 at a small dt, about 0.1 s a case
     cfg = tmp_path / "long.toml"
@@ -142,6 +147,7 @@ def test_an_interrupted_sweep_leaves_no_file(tmp_path, sig):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml"]
 
 
+@pytest.mark.slow
 def test_map_on_a_local_cluster_equals_the_local_run(tmp_path):
     pytest.importorskip("dask.distributed")
     cfg = tmp_path / "s.toml"

@@ -74,6 +74,7 @@ def test_flags_reach_the_model(tmp_path):
     (["--k1", "stiff"], "invalid float value: 'stiff'"),
     (["--t-end", "3.5e6"], "3.5e+09 samples"),
 ])
+@pytest.mark.slow
 def test_bad_input_is_one_line_exit_2_and_no_file(tmp_path, args, needle):
     path = tmp_path / "bad.nc"
     out = run_cli("simulate", *args, "-o", str(path))

@@ -73,6 +73,7 @@ def test_a_header_that_savetxt_writes_is_read(record, tmp_path, capsys):
     assert out.exists() and "k1" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_a_closed_pipe_ends_quietly_and_every_file_is_written(record, tmp_path):
     out, picture = tmp_path / "fit.json", tmp_path / "fit.png"
     command = [sys.executable, "-m", "identify.cli", str(record), "--m", "1", "--intervals",
@@ -112,6 +113,7 @@ def test_identify_help_shows_every_default(capsys):
     assert "seed of the bootstrap's noise (default 0)" in text
 
 
+@pytest.mark.slow
 def test_the_compile_notice_comes_only_when_compiling_and_after_the_checks(tmp_path):
     # numba's cache pointed at an empty folder: everything compiles
     env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
@@ -147,6 +149,7 @@ def test_sweep_response_takes_its_omega_axis_from_flags(tmp_path):
         assert ds.sizes["l"] == 3  # the built-in definition's other axis kept
 
 
+@pytest.mark.slow
 def test_sweep_continue_is_quiet_with_quiet_and_draws_a_bar_on_a_terminal(tmp_path):
     from helpers import read_terminal, run_on_terminal
 

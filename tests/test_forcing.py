@@ -168,6 +168,7 @@ HARD_FORCED = {
 
 
 @pytest.mark.parametrize("name", HARD_FORCED)
+@pytest.mark.slow
 def test_hard_forced_cases_agree_between_steppers_and_with_scipy(name):
     p, x0, v0 = HARD_FORCED[name]
     params = Params(m=1.0, f0=1.0, omega=1.9, **p)

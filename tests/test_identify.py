@@ -14,6 +14,7 @@ import pytest
 import xarray as xr
 
 import identify
+from identify.data import check_signals
 from identify.design import global_columns, regressors
 from sweep import Params, simulate
 from sweep.io import open_file
@@ -106,32 +107,52 @@ def test_model_selection_on_noisy_data():
                for n in c.notes)
 
 
-def test_bootstrap_intervals_cover_the_truth():
-    # pooled over the parameters determined and 100 noise draws of a 5 s record (the
+@pytest.mark.slow
+def test_bootstrap_intervals_cover_the_truth_with_the_estimate_inside():
+    # pooled over the parameters determined and 40 noise draws of a 5 s record (the
     # constant force, absent, is held at 0 when model selection leaves it out)
     p, gap, t, x, a, _ = record("asym", t_end=5.0)
     true = truth(p, gap)
     hits = total = 0
-    for seed in range(100):
+    for seed in range(40):
         xn, an = noisy(x, a, seed=1000 + seed)
-        result = identify.fit(t, xn, an, m=p.m, n_boot=100, seed=seed)
+        result = identify.fit(t, xn, an, m=p.m, intervals="bootstrap", n_boot=40,
+                              seed=seed)
+        assert result.estimator == "output error" and "bootstrap" in result.intervals
         for name, value in true.items():
             if result[name].fixed:
                 assert result[name].value == value == 0.0
                 continue
             lo, hi = result[name].ci95
+            assert lo < result[name].value < hi, name  # never at an end
             hits += lo <= value <= hi
             total += 1
     assert 0.90 <= hits / total <= 0.99, hits / total
 
 
-def test_wald_intervals_are_narrower_than_the_bootstrap():
+def test_bootstrap_and_wald_intervals_of_the_output_error_agree():
+    # both are right for the output error: their standard errors agree within the
+    # bootstrap's own spread (40 refits: about 11 %)
     p, gap, t, x, a, _ = record("asym", t_end=5.0)
     xn, an = noisy(x, a, seed=11)
-    boot = identify.fit(t, xn, an, m=p.m, n_boot=60)
-    wald = identify.fit(t, xn, an, m=p.m, intervals="wald")
+    boot = identify.fit(t, xn, an, m=p.m, intervals="bootstrap", n_boot=40)
+    wald = identify.fit(t, xn, an, m=p.m)
     assert "bootstrap" in boot.intervals and "Wald" in wald.intervals
-    assert boot["k1"].stderr > wald["k1"].stderr
+    for name in ("k1", "k2", "c", "x_gap", "x_upper"):
+        assert boot[name].value == wald[name].value
+        assert 0.7 < boot[name].stderr / wald[name].stderr < 1.4, name
+
+
+def test_equation_error_wald_intervals_carry_a_warning():
+    p, gap, t, x, a, _ = record("asym", t_end=5.0)
+    xn, an = noisy(x, a, seed=11)
+    ee = identify.fit(t, xn, an, m=p.m, output_error=False)
+    assert ee.estimator == "equation error" and ee.equation_error is None
+    assert any("understate" in n for n in ee.notes)
+    oe = identify.fit(t, xn, an, m=p.m)
+    assert oe.estimator == "output error"
+    assert oe.equation_error["k1"].value == ee["k1"].value
+    assert not any("understate" in n for n in oe.notes)
 
 
 def test_a_spring_never_reached_is_reported_unidentifiable(tmp_path):
@@ -175,15 +196,18 @@ def test_fit_dataset_and_simulating_the_fit_back():
     np.testing.assert_allclose(back, x, atol=1e-5)
 
 
-def test_output_error_refinement_matches_x():
+def test_output_error_follows_x_to_its_noise():
     p, gap, t, x, a, _ = record("asym", t_end=10.0)
     xn, an = noisy(x, a, seed=5)
-    result = identify.fit(t, xn, an, m=p.m, intervals="wald", output_error=True)
+    result = identify.fit(t, xn, an, m=p.m)
     oe = result.output_error
     noise = 0.01 * np.sqrt(np.mean(x**2))
-    assert oe["rms_x"] == pytest.approx(noise, rel=0.1)  # the fit reaches the noise floor
+    assert oe["rms_x"] == pytest.approx(noise, rel=0.05)  # the fit reaches the noise floor
+    assert oe["noise_x"] == pytest.approx(noise, rel=0.05)
+    assert oe["rms_x"] < oe["rms_x_equation_error_fit"]
     for name in ("k1", "k2", "l", "x_gap"):
-        assert oe[name] == pytest.approx(truth(p, gap)[name], rel=0.02, abs=0.02 * p.l)
+        est = result[name]
+        assert abs(est.value - truth(p, gap)[name]) < 4 * est.stderr, name
 
 
 # ----------------------------------------------------------------- bad input
@@ -214,6 +238,7 @@ def run_cli(*args):
                           text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_cli_on_csv_writes_json_and_a_plot(tmp_path):
     import matplotlib.image as mpimg
 
@@ -236,6 +261,7 @@ def test_cli_on_csv_writes_json_and_a_plot(tmp_path):
     assert img.shape[0] > 300 and img[..., :3].std() > 0.05
 
 
+@pytest.mark.slow
 def test_cli_on_a_simulation_file_with_renamed_columns(tmp_path):
     sim = tmp_path / "run.nc"
     from sweep.cli import main as sweep_main
@@ -264,6 +290,7 @@ def test_cli_on_a_simulation_file_with_renamed_columns(tmp_path):
     ("t,x,a\n" + "".join(f"{i},{i},2\n" for i in range(5)), [], "fewer than"),
     ("t,x,a\n" + "".join(f"{i},{i},2\n" for i in range(40)), ["--m", "0"], "m must be"),
 ])
+@pytest.mark.slow
 def test_cli_bad_input_one_line_exit_2(tmp_path, content, args, message):
     data = tmp_path / "bad.csv"
     data.write_text(content)
@@ -297,3 +324,89 @@ def test_a_filtered_stick_recorded_without_noise_is_at_rest():
         inside = (t > float(ds.rest_time) + margin) & (t < t[-1] - margin)
         assert inside.sum() > 20_000
         assert np.all(np.abs(est.v[inside]) <= 3.0 * est.noise_v)
+
+
+# ----------------------------------------------------------------- short events, times
+def test_a_short_stay_in_a_spring_does_not_pull_its_stiffness():
+    # one swing into spring 1 (about 0.6 s, 590 samples, as long as the velocity filter's
+    # window) then the decay in the gap: the equation error, whose regressors x and the
+    # filtered v are noisy and smoothed, puts k1 near 11.3 (truth 12) with intervals that
+    # exclude 12; the output error has no noisy regressor
+    p, gap = Params(m=1.5, k1=12.0, k2=3.0, l=3.0, c=0.08, ffmax=0.25), -0.25
+    ds = simulate(p, 3.3, 0.0, t_end=15.0, dt=1e-3)
+    t, x, a = ds.t.values, ds.x.values + gap, ds.a.values
+    assert 300 < np.sum(x > gap + p.l) < 1000
+    leaned, errors = 0, []
+    for seed in range(6):
+        xn, an = noisy(x, a, seed=300 + seed)
+        result = identify.fit(t, xn, an, m=p.m)
+        k1 = result["k1"]
+        assert k1.ci95[0] <= 12.0 <= k1.ci95[1] or abs(k1.value - 12.0) < 3 * k1.stderr
+        errors.append((k1.value - 12.0) / k1.stderr)
+        ee = result.equation_error["k1"]
+        leaned += not ee.ci95[0] <= 12.0 <= ee.ci95[1]
+        assert not result["k2"].identifiable  # spring 2 is never reached
+    assert leaned >= 4  # the equation error alone would be wrong here
+    assert abs(np.mean(errors)) < 1.5
+
+
+@pytest.mark.parametrize("rounding", ["float32", "microseconds", "datetime64"])
+def test_rounded_timestamps_are_accepted_with_a_fitted_step(rounding):
+    p, gap, t, x, a, _ = record("asym", t_end=25.0)
+    times = {"float32": lambda: t.astype(np.float32),
+             "microseconds": lambda: np.round(t * (1 + 3e-7) + 0.1234567, 6),
+             "datetime64": lambda: ((np.datetime64("2026-03-01T08:00:00", "ns")
+                                     + (t * 1e9).round().astype("timedelta64[ns]"))
+                                    .astype("int64")) / 1e9}[rounding]()
+    assert np.ptp(np.diff(times)) > 1e-9  # not uniform as written
+    sig = check_signals(times, x, a)
+    assert sig.dt == pytest.approx(1e-3, rel=1e-6)
+    assert any("rounded timestamps" in n for n in sig.notes)
+    assert np.max(np.abs(np.diff(sig.t) - sig.dt)) < 1e-12 * max(1.0, abs(sig.t[-1]))
+    xn, an = noisy(x, a, seed=3)
+    result = identify.fit(times, xn, an, m=p.m)
+    exact = identify.fit(t, xn, an, m=p.m)
+    assert any("rounded timestamps" in n for n in result.notes)
+    for name in ("k1", "k2", "c", "ffmax", "x_gap", "x_upper"):
+        assert result.value(name) == pytest.approx(exact.value(name), rel=1e-6, abs=1e-9)
+
+
+def test_a_gap_in_time_and_jitter_are_refused_where_they_are():
+    t = np.arange(2000) * 1e-3
+    x, a = np.sin(t), -np.sin(t)
+    gap = np.r_[t[:700], t[705:]]
+    with pytest.raises(ValueError, match=r"gap of 0.006 s \(6 steps of 0.001 s\) after "
+                                         r"sample 699 \(t = 0.699 s\)"):
+        check_signals(gap, x[:gap.size], a[:gap.size])
+    jitter = t + np.where(np.arange(t.size) == 1234, 4e-5, 0.0)
+    with pytest.raises(ValueError, match=r"sample 1234 .* lies 0.04 steps off the uniform"):
+        check_signals(jitter, x, a)
+
+
+def test_diagnostics_draw_every_record(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from identify.plot import fit_diagnostics
+
+    p = Params(m=1.0, k1=9.0, k2=4.0, l=4.0, c=0.1, ffmax=0.2)
+    records = []
+    for i, drive in enumerate((lambda s: 4 * np.cos(2.5 * s) - 4,
+                               lambda s: 4 * np.cos(3.5 * s) + 2)):
+        grid = np.arange(8001) * 1e-3
+        ds = simulate(p, 0.3, 0.0, t_end=8.0, dt=1e-3, force=(grid, drive(grid)))
+        xn, an = noisy(ds.x.values, ds.a.values, seed=i)
+        records.append({"t": ds.t.values, "x": xn, "a": an, "f": ds.f.values,
+                        "name": f"run {i + 1}"})
+    result = identify.fit_records([{k: r[k] for k in "txaf"} for r in records], m=1.0)
+    fig = fit_diagnostics(result, records=records)
+    assert len(fig.axes) == 3
+    legend = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert "run 1" in legend and "run 2" in legend
+    assert [ax.get_title().split(":")[0] for ax in fig.axes[1:]] == ["run 1", "run 2"]
+    # each record's samples are drawn against its own x: both springs appear
+    xs = np.concatenate([line.get_xdata() for line in fig.axes[0].lines[:2]])
+    assert xs.min() < -1.0 and xs.max() > 4.5
+    fig.savefig(tmp_path / "two.png")
+    with pytest.raises(ValueError, match="2 record"):
+        fit_diagnostics(result, records=records[:1])

@@ -87,11 +87,14 @@ def scales(p, a):
             "f_bias": p.m * np.max(np.abs(a))}
 
 
-def noisy_fit(record, draw, p, **kwargs):
-    """The fit of one noise draw of a record (v estimated)."""
+def noisy_fit(record, draw, p, force_noise=True, **kwargs):
+    """The fit of one noise draw of a record (v estimated); the force measured with
+    noise too, unless it is a drive known exactly (``force_noise=False``)."""
     t, x, v, a, f = record
-    return identify.fit(t, noisy(x, draw), noisy(a, draw + 100), None, m=p.m,
-                        f=None if f is None else noisy(f, draw + 200), **kwargs)
+    if f is not None and force_noise:
+        f = noisy(f, draw + 200)
+    return identify.fit(t, noisy(x, draw), noisy(a, draw + 100), None, m=p.m, f=f,
+                        **kwargs)
 
 
 # ----------------------------------------------------------------- forced tests
@@ -112,10 +115,11 @@ def test_forced_records_give_the_parameters(harmonic_records, name, given):
 
 
 @pytest.mark.parametrize("name", list(HARMONIC))
+@pytest.mark.slow
 def test_forced_records_with_one_percent_noise(harmonic_records, name):
     record = harmonic_records[name]
     for seed in SEEDS:
-        result = noisy_fit(record, seed, RIG, intervals="wald")
+        result = noisy_fit(record, seed, RIG, force_noise=False)
         check(result, truth(RIG, GAP), scales(RIG, record[3]),
               TOL_NOISY | {"x_gap": 0.02, "x_upper": 0.02, "l": 0.02},
               determined=[n for n in NAMES if n != "f_bias" or not result[n].fixed])
@@ -151,6 +155,7 @@ def broadband():
 
 
 @pytest.mark.parametrize("source", ["sweep", "scipy"])
+@pytest.mark.slow
 def test_a_broadband_force_gives_the_parameters(broadband, source):
     t, x, v, a, f = broadband[source]
     assert x.min() < GAP - 0.2 and x.max() > GAP + RIG.l + 0.2  # both springs, well in
@@ -165,6 +170,7 @@ def test_a_broadband_force_gives_the_parameters(broadband, source):
               determined=[n for n in NAMES if n != "f_bias" or not result[n].fixed])
 
 
+@pytest.mark.slow
 def test_the_mass_is_estimated_from_a_forced_record(harmonic_records):
     record = harmonic_records["near resonance"]
     for seed in SEEDS:
@@ -256,10 +262,11 @@ def test_a_spring_not_reached_is_undetermined_and_bounded(unreached, case, given
 
 
 @pytest.mark.parametrize("case", list(UNDETERMINED))
+@pytest.mark.slow
 def test_a_spring_not_reached_with_noise(unreached, case):
     p, gap, record = unreached[case]
     for seed in SEEDS:
-        result = noisy_fit(record, seed, p, intervals="wald")
+        result = noisy_fit(record, seed, p, force_noise=case != "neither")
         determined = check_verdict(result, case, p, gap)
         check(result, truth(p, gap), scales(p, record[3]),
               TOL_NOISY | {"x_gap": 0.02, "x_upper": 0.02, "l": 0.02}, determined)
@@ -289,6 +296,7 @@ def test_the_free_record_that_never_reaches_spring_1():
               [n for n in determined if n != "f_bias"])
 
 
+@pytest.mark.slow
 def test_edge_bounds_hold_at_a_flat_turning_point():
     # the truth right at the farthest x: spring 1 begins where this record turns, so
     # hundreds of samples lie within a noise sd of the edge; 300 noise draws
@@ -303,7 +311,8 @@ def test_edge_bounds_hold_at_a_flat_turning_point():
     for _ in range(300):
         xn = x + sigma * rng.standard_normal(x.size)
         an = a + 0.01 * rms(a) * rng.standard_normal(x.size)
-        bound = identify.fit(t, xn, an, v, m=p.m, intervals="wald")["x_upper"]
+        # the bound is the first stage's verdict, which the output error keeps
+        bound = identify.fit(t, xn, an, v, m=p.m, output_error=False)["x_upper"]
         misses += bound.lower_bound > edge
         naive += xn.max() - 3 * sigma > edge
     assert misses / 300 <= 0.01
@@ -349,6 +358,7 @@ def test_the_reach_rule_on_both_sides_of_its_threshold():
 
 
 # ----------------------------------------------------------------- several records
+@pytest.mark.slow
 def test_two_records_each_reaching_one_spring_determine_the_model(unreached):
     p, gap = WIDE, GAP
     first, second = unreached["spring 1"][2], unreached["spring 2"][2]
@@ -379,6 +389,7 @@ def test_records_that_state_another_mass_are_refused():
 
 # ----------------------------------------------------------------- a constant force
 @pytest.mark.parametrize("fraction,kept", [(0.002, None), (0.03, True)])
+@pytest.mark.slow
 def test_a_constant_force_is_kept_where_the_data_support_it(fraction, kept):
     f0, omega = HARMONIC["below resonance"]
     base = harmonic_record(RIG, GAP, f0, omega)
@@ -414,12 +425,12 @@ def test_a_constant_force_the_record_cannot_separate_is_not_reported():
 
 
 # ----------------------------------------------------------------- honest intervals
-def _coverage(record, p, gap, n_draws, n_boot=60):
-    """Per parameter determined: how often its 95 % interval held the truth, of how
-    many draws."""
+def _coverage(record, p, gap, n_draws):
+    """Per parameter determined: how often its default 95 % interval held the truth,
+    of how many draws."""
     hits, totals = {}, {}
     for draw in range(n_draws):
-        result = noisy_fit(record, 5000 + draw, p, n_boot=n_boot, seed=draw)
+        result = noisy_fit(record, 5000 + draw, p)
         for name, value in truth(p, gap).items():
             est = result[name]
             if not est.identifiable or est.fixed:
@@ -431,9 +442,11 @@ def _coverage(record, p, gap, n_draws, n_boot=60):
     return hits, totals
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("scene", ["forced", "one spring"])
-def test_bootstrap_intervals_are_honest(scene):
-    # 100 noise draws of a 5 s record, v estimated, bootstrap of 60 refits each
+def test_intervals_are_honest_with_a_noisy_force(scene):
+    # 100 noise draws of a 5 s record, v estimated, the force measured with 1 % noise
+    # (its share of the errors drawn by the output error)
     if scene == "forced":
         p, gap = RIG, GAP
         record = harmonic_record(p, gap, *HARMONIC["near resonance"], t_end=5.0)
@@ -458,6 +471,7 @@ def run_cli(*args):
                           text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_cli_on_a_forced_simulation_file(tmp_path):
     from sweep.cli import main as sweep_main
 
@@ -477,6 +491,7 @@ def test_cli_on_a_forced_simulation_file(tmp_path):
     assert json.loads(out.read_text())["m_estimate"]["value"] == pytest.approx(1.0, rel=1e-6)
 
 
+@pytest.mark.slow
 def test_cli_on_csv_with_a_force_column_and_several_files(tmp_path, harmonic_records):
     t, x, v, a, f = harmonic_records["below resonance"]
     paths = []
@@ -499,6 +514,7 @@ def test_cli_on_csv_with_a_force_column_and_several_files(tmp_path, harmonic_rec
     assert res.returncode == 0 and plot.stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_cli_refuses_a_bad_force_and_disagreeing_masses(tmp_path, harmonic_records):
     t, x, v, a, f = harmonic_records["below resonance"]
     bad = tmp_path / "bad.csv"
@@ -525,18 +541,19 @@ def test_cli_refuses_a_bad_force_and_disagreeing_masses(tmp_path, harmonic_recor
         identify.fit(t, x, a, f=f[:-1])
 
 
-def test_output_error_refinement_simulates_the_measured_force(broadband):
-    # the refinement runs sweep under the record's force as samples, linear between them
+def test_output_error_simulates_the_measured_force(broadband):
+    # the simulation runs under the record's force as samples, linear between them
     t, x, v, a, f = (s[:10001] for s in broadband["sweep"])
     xn = noisy(x, 1)
-    result = identify.fit(t, xn, noisy(a, 2), m=RIG.m, f=noisy(f, 3), intervals="wald",
-                          output_error=True)
-    oe = result.output_error
-    assert oe["rms_x"] == pytest.approx(0.01 * rms(x), rel=0.1)  # down to the noise
+    result = identify.fit(t, xn, noisy(a, 2), m=RIG.m, f=noisy(f, 3))
+    assert result.estimator == "output error"
+    assert result.output_error["rms_x"] == pytest.approx(0.01 * rms(x), rel=0.05)
     for name in ("k1", "k2", "x_gap", "x_upper"):
-        assert oe[name] == pytest.approx(truth(RIG, GAP)[name], rel=0.02, abs=0.02 * RIG.l)
+        est = result[name]
+        assert abs(est.value - truth(RIG, GAP)[name]) < 4 * est.stderr, name
 
 
+@pytest.mark.slow
 def test_a_file_whose_force_disagrees_with_its_forcing_attributes_is_refused(tmp_path):
     from sweep.io import open_file
 

@@ -110,6 +110,7 @@ def test_the_package_imports_form_no_cycle():
             visit(start, [start])
 
 
+@pytest.mark.slow
 def test_no_code_is_repeated_in_the_packages():
     # pylint's similarity checker at 6 lines, as docs/design.md promises
     lint = pytest.importorskip("pylint.lint")

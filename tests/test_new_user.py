@@ -71,6 +71,7 @@ def response_file(tmp_path_factory):
 # ---------------------------------------------------------------- plots of any sweep
 @pytest.mark.parametrize("flags", [[], ["--along", "c"], ["--against", "c"],
                                    ["--against", "x0", "--along", "c"]])
+@pytest.mark.slow
 def test_a_list_of_cases_plots(tmp_path, cases_file, flags):
     out = tmp_path / "cases.png"
     res = sweep_cli("plot", str(cases_file), "-o", str(out), *flags)
@@ -78,6 +79,7 @@ def test_a_list_of_cases_plots(tmp_path, cases_file, flags):
     assert out.stat().st_size > 10_000
 
 
+@pytest.mark.slow
 def test_a_grid_plots_along_x0_which_its_map_pools(tmp_path, three_axes):
     out = tmp_path / "x0.png"
     res = sweep_cli("plot", str(three_axes), "--along", "x0", "-o", str(out))
@@ -154,6 +156,7 @@ def test_the_eq8_legend_appears_only_where_eq8_is_drawn():
 
 
 @pytest.mark.parametrize("draw", ["time_history", "trajectories", "spectrum"])
+@pytest.mark.slow
 def test_long_titles_wrap_inside_the_figure(draw):
     ds = sweep.simulate(Params(c=0.1, ffmax=0.3, f0=1.0, omega=1.7), 0.0, t_end=20.0)
     fig = getattr(plot, draw)(ds)
@@ -190,6 +193,7 @@ def test_the_plot_module_is_an_attribute_of_the_package():
     assert sweep.plot is plot
 
 
+@pytest.mark.slow
 def test_a_video_format_without_its_writer_is_refused_before_rendering(tmp_path):
     from matplotlib import animation
 
@@ -230,6 +234,7 @@ def test_negative_numbers_in_any_notation_are_option_values(tmp_path):
         assert ds.attrs["v0"] == -1e-2 and ds.attrs["x0"] == -0.5
 
 
+@pytest.mark.slow
 def test_threads_above_the_cores_are_capped_with_a_note(tmp_path):
     res = sweep_cli("map", "--threads", "64", "--quiet", "-o", str(tmp_path / "m.nc"))
     assert res.returncode == 0, res.stderr
@@ -239,6 +244,7 @@ def test_threads_above_the_cores_are_capped_with_a_note(tmp_path):
 
 
 @pytest.mark.parametrize("delay", [0.5, 6.0])
+@pytest.mark.slow
 def test_ctrl_c_on_a_local_cluster_ends_in_one_line(tmp_path, delay):
     pytest.importorskip("dask.distributed")
     cfg = tmp_path / "long.toml"
@@ -255,6 +261,7 @@ def test_ctrl_c_on_a_local_cluster_ends_in_one_line(tmp_path, delay):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["long.toml"]
 
 
+@pytest.mark.slow
 def test_the_response_progress_counts_what_the_summary_counts(tmp_path):
     seen = []
     ds = sweep.frequency_response({"omega": np.linspace(1, 3, 11), "l": [0.0, 0.5]},
@@ -279,6 +286,7 @@ def records(tmp_path_factory):
     return run, csv
 
 
+@pytest.mark.slow
 def test_a_csv_without_a_mass_is_refused(tmp_path, records):
     _, csv = records
     line = one_line(identify_cli(str(csv), "-o", str(tmp_path / "f.json")))
@@ -286,6 +294,7 @@ def test_a_csv_without_a_mass_is_refused(tmp_path, records):
     assert not (tmp_path / "f.json").exists()
 
 
+@pytest.mark.slow
 def test_the_mass_used_is_printed_and_written(tmp_path, records):
     run, csv = records
     out = tmp_path / "f.json"
@@ -300,17 +309,31 @@ def test_the_mass_used_is_printed_and_written(tmp_path, records):
     assert json.loads(out.read_text())["m_source"] == "given by --m"
 
 
-def test_output_error_prints_the_refined_table_with_the_equation_error_beside(tmp_path,
-                                                                              records):
+def test_the_table_shows_the_output_error_with_the_equation_error_beside(tmp_path,
+                                                                         records):
     run, _ = records
+    with sweep.io.open_file(run) as ds:  # measured: 1 % noise on x and a
+        rng = np.random.default_rng(4)
+        x, a = (ds[n].values + 0.01 * ds[n].std().item() * rng.standard_normal(ds.t.size)
+                for n in ("x", "a"))
+        noisy = tmp_path / "noisy.csv"
+        np.savetxt(noisy, np.column_stack([ds.t, x, a]), delimiter=",", header="t,x,a",
+                   comments="")
     out = tmp_path / "f.json"
-    res = identify_cli(str(run), "-o", str(out), "--intervals", "wald", "--output-error")
+    res = identify_cli(str(noisy), "--m", "2", "-o", str(out))
     assert res.returncode == 0, res.stderr
     header = next(line for line in res.stdout.splitlines() if line.startswith("parameter"))
     assert "output error" in header and "equation error" in header
-    refined = json.loads(out.read_text())["output_error"]
+    fit = json.loads(out.read_text())
+    assert fit["estimator"] == "output error"
     row = next(line for line in res.stdout.splitlines() if line.startswith("k1 "))
-    assert float(row.split()[1]) == pytest.approx(refined["k1"], rel=1e-5)
+    assert float(row.split()[1]) == pytest.approx(fit["k1"]["value"], rel=1e-5)
+    assert float(row.split()[-1]) == pytest.approx(fit["equation_error"]["k1"]["value"],
+                                                   rel=1e-5)
+    res = identify_cli(str(noisy), "--m", "2", "-o", str(out), "--equation-error")
+    header = next(line for line in res.stdout.splitlines() if line.startswith("parameter"))
+    assert "equation error" in header and "output error" not in header
+    assert json.loads(out.read_text())["estimator"] == "equation error"
 
 
 def test_identify_on_a_sweep_file_says_what_it_needs(tmp_path):
@@ -320,6 +343,7 @@ def test_identify_on_a_sweep_file_says_what_it_needs(tmp_path):
     assert "is a sweep file" in line and "time, x and a" in line
 
 
+@pytest.mark.slow
 def test_the_gallery_shows_every_plot_kind(tmp_path):
     import runpy
 

@@ -39,6 +39,7 @@ def sweep_file(tmp_path_factory):
 
 
 @pytest.mark.parametrize("draw", ["time_history", "trajectories", "spectrum"])
+@pytest.mark.slow
 def test_figures_of_a_run(tmp_path, case_c, draw):
     fig = getattr(plot, draw)(case_c)
     fig.savefig(tmp_path / "f.png")
@@ -76,6 +77,7 @@ def test_x_a_shades_the_spring_energies(case_c):
     plt.close(ax.figure)
 
 
+@pytest.mark.slow
 def test_animation_gif(tmp_path, case_c):
     from PIL import Image
 
@@ -101,6 +103,7 @@ def run_cli(*args):
 @pytest.mark.parametrize("kind,suffix", [("history", "png"), ("trajectories", "png"),
                                          ("3d", "png"), ("spectrum", "png"),
                                          ("animation", "gif")])
+@pytest.mark.slow
 def test_sweep_plot_on_a_run(tmp_path, case_c, kind, suffix):
     data = write_netcdf(case_c, tmp_path / "run.nc")
     out = tmp_path / f"fig.{suffix}"
@@ -110,6 +113,7 @@ def test_sweep_plot_on_a_run(tmp_path, case_c, kind, suffix):
 
 
 @pytest.mark.parametrize("kind", ["map", "map-image"])
+@pytest.mark.slow
 def test_sweep_plot_on_a_sweep(tmp_path, sweep_file, kind):
     out = tmp_path / "map.png"
     res = run_cli("plot", str(sweep_file), "--kind", kind, "-o", str(out))
@@ -117,6 +121,7 @@ def test_sweep_plot_on_a_sweep(tmp_path, sweep_file, kind):
     assert_image(out)
 
 
+@pytest.mark.slow
 def test_sweep_plot_refuses_what_is_not_ours(tmp_path, sweep_file):
     foreign = tmp_path / "foreign.nc"
     xr.Dataset({"x": ("t", np.zeros(3))}).to_netcdf(foreign)
@@ -129,6 +134,7 @@ def test_sweep_plot_refuses_what_is_not_ours(tmp_path, sweep_file):
         assert len(res.stderr.strip().splitlines()) == 1 and not out.exists()
 
 
+@pytest.mark.slow
 def test_paper_figures_script(tmp_path, monkeypatch):
     monkeypatch.setattr(sys, "argv", ["paper_figures.py", str(tmp_path)])
     runpy.run_path(str(SCRIPTS / "paper_figures.py"), run_name="__main__")
@@ -136,6 +142,7 @@ def test_paper_figures_script(tmp_path, monkeypatch):
         assert_image(tmp_path / f"fig{n}.png")
 
 
+@pytest.mark.slow
 def test_walkthrough_runs_to_the_end(tmp_path, monkeypatch):
     monkeypatch.setattr(sys, "argv", ["walkthrough.py", str(tmp_path)])
     runpy.run_path(str(SCRIPTS / "walkthrough.py"), run_name="__main__")
@@ -144,6 +151,7 @@ def test_walkthrough_runs_to_the_end(tmp_path, monkeypatch):
     assert (tmp_path / "map.nc").is_file()
 
 
+@pytest.mark.slow
 def test_walkthrough_runs_as_a_notebook_in_a_jupyter_kernel(tmp_path, monkeypatch):
     jupytext = pytest.importorskip("jupytext")
     nbclient = pytest.importorskip("nbclient")

@@ -50,6 +50,7 @@ def test_every_toml_block_is_a_valid_sweep_file():
             assert config.parse(block, "the README").axes
 
 
+@pytest.mark.slow
 def test_every_block_of_the_usage_section_runs_as_written(tmp_path):
     shutil.copytree(ROOT / "scripts", tmp_path / "scripts")
     env = dict(os.environ, MPLBACKEND="Agg",

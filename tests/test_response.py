@@ -149,6 +149,7 @@ tolerance = 1e-8
 """
 
 
+@pytest.mark.slow
 def test_sweep_response_writes_a_response_file_and_its_pictures(tmp_path, capsys):
     config = tmp_path / "frf.toml"
     config.write_text(RESPONSE_TOML)

@@ -151,6 +151,7 @@ def _sweep(*args):
                           text=True, timeout=300)
 
 
+@pytest.mark.slow
 def test_cli_simulate_with_a_force_file(tmp_path):
     from sweep.io import open_file
 

@@ -5,7 +5,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
+
 from sweep.io import open_file
+
+pytestmark = pytest.mark.slow  # every script runs whole
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 

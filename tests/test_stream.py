@@ -64,6 +64,7 @@ def test_a_streamed_list_of_cases_is_the_in_memory_file(tmp_path):
 
 
 @pytest.mark.parametrize("seed", range(6))
+@pytest.mark.slow
 def test_streamed_grids_on_random_scenes_are_the_in_memory_files(tmp_path, seed):
     # axes in any order (x0 first, last or absent), asymmetric springs, friction on
     # and off, undamped cases that reach the cycle limit, blocks of any size
@@ -185,6 +186,7 @@ def test_a_stale_temporary_file_is_left_alone(tmp_path):
         ".out.nc.abc123.part", "out.nc"]
 
 
+@pytest.mark.slow
 def test_sigterm_ends_a_million_case_map_within_a_second(tmp_path):
     big = tmp_path / "big.toml"
     big.write_text("[params]\nffmax = 0.01\n[sweep]\n"

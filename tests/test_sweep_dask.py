@@ -36,6 +36,7 @@ def test_unreachable_scheduler_is_a_clear_error(monkeypatch):
         run({"x0": [3.0]}, scheduler="tcp://127.0.0.1:1")
 
 
+@pytest.mark.slow
 def test_a_frequency_response_on_dask_equals_the_local_one(client):
     from sweep import frequency_response
 
@@ -55,6 +56,7 @@ def test_a_frequency_response_on_dask_equals_the_local_one(client):
     assert steps[-1] == seen[-1]
 
 
+@pytest.mark.slow
 def test_sweep_response_runs_on_a_local_cluster(tmp_path):
     from sweep.cli import main
     from sweep.io import read_netcdf
@@ -68,6 +70,7 @@ def test_sweep_response_runs_on_a_local_cluster(tmp_path):
         assert dict(ds.sizes) == {"omega": 2, "l": 2, "direction": 2, "strobe": 32}
 
 
+@pytest.mark.slow
 def test_a_sweep_streamed_from_a_local_cluster_is_the_local_file(client, tmp_path):
     from sweep.io import write_netcdf
 

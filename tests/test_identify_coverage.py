@@ -1,0 +1,58 @@
+"""Intervals that cover and estimates that do not lean, over 100 noise draws of the
+scenes of ``scripts/bench_identify_coverage.py`` (records from an independent scipy
+solution restarted at every event; 1 % noise on x and a, and on v when it is given).
+
+A 95 % interval holds the truth in a fraction of 100 draws that is binomial about 0.95
+(standard deviation 0.022): each parameter must lie in [0.88, 1.0] (below 0.88 has a
+chance of 0.2 % if the level is right), each scene's parameters pooled in [0.90, 0.98].
+The mean error over the spread of the estimates must be within 0.3 (a lean the
+intervals would hide), the mean relative error within 0.2 % (springs and edges) and
+1 % (c and ffmax).  The forced scenes, slower, are in the benchmark's table.
+"""
+
+import numpy as np
+import pytest
+
+from bench_identify_coverage import NAMES, SCENES, noisy_fit, record, truth
+
+pytestmark = pytest.mark.slow
+
+DRAWS = 100
+ACCURACY = {"c": 0.01, "ffmax": 0.01}
+
+
+@pytest.fixture(scope="module")
+def records():
+    return {key: record(SCENES[key]) for key in ("a", "c", "d")}
+
+
+@pytest.mark.parametrize("key,v_given", [("a", False), ("a", True), ("c", False),
+                                         ("c", True), ("d", False)])
+def test_default_intervals_cover_and_estimates_do_not_lean(records, key, v_given):
+    scene, rec = SCENES[key], records[key]
+    true = truth(scene)
+    errors = {n: [] for n in NAMES}
+    hits = {n: 0 for n in NAMES}
+    for seed in range(DRAWS):
+        result = noisy_fit(scene, rec, 1000 + seed, v_given)
+        assert result.estimator == "output error", result.notes
+        for name in NAMES:
+            est = result.params.get(name)
+            if est is None or not est.identifiable or est.fixed:
+                continue
+            lo, hi = est.ci95
+            assert lo < est.value < hi
+            errors[name].append(est.value - true[name])
+            hits[name] += lo <= true[name] <= hi
+    determined = [n for n in NAMES if errors[n]]
+    # the scene's own verdicts: scene c never reaches spring 2
+    expected = {"k1", "c", "ffmax", "x_upper"} if key == "c" else set(NAMES) - {"m"}
+    assert set(determined) == expected
+    for name in determined:
+        assert len(errors[name]) == DRAWS, name  # determined in every draw
+        err = np.asarray(errors[name])
+        assert 0.88 <= hits[name] / DRAWS <= 1.0, (name, hits[name])
+        assert abs(err.mean()) <= 0.3 * err.std(ddof=1), (name, err.mean(), err.std())
+        assert abs(err.mean()) <= ACCURACY.get(name, 0.002) * abs(true[name]), name
+    pooled = sum(hits[n] for n in determined) / (DRAWS * len(determined))
+    assert 0.90 <= pooled <= 0.98, (pooled, hits)
