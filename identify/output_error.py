@@ -244,13 +244,9 @@ def _force_noise_covariance(records, change, J, m) -> np.ndarray:
         moved = [rec if not level else replace(rec, sig=replace(rec.sig, f=rec.sig.f + e))
                  for rec, level, e in zip(records, levels, noise)]
         dr = change(moved)
-        i = 0
-        for rec, e in zip(records, noise):
-            i += rec.n
-            if rec.used_a is not None:
-                k = int(rec.used_a.sum())
-                dr[i:i + k] -= e[rec.used_a] / m / rec.noise_a
-                i += k
+        for (rec, _, of_a), e in zip(_layout(records), noise):
+            if of_a is not None:
+                dr[of_a] -= e[rec.used_a] / m / rec.noise_a
         steps.append(np.linalg.lstsq(J, dr, rcond=None)[0])
     steps = np.array(steps)
     return steps.T @ steps / FORCE_DRAWS
@@ -259,15 +255,11 @@ def _force_noise_covariance(records, change, J, m) -> np.ndarray:
 def _reweight(records, r) -> bool:
     """Set each signal's weight to its residual's rms (a measured force's noise, for
     one, adds to that of a); True when a weight moved by more than ``REWEIGHT_TOL``."""
-    moved, i = False, 0
-    for rec in records:
-        rx = r[i:i + rec.n] * rec.noise_x
-        i += rec.n
-        pairs = [("noise_x", rx)]
-        if rec.used_a is not None:
-            k = int(rec.used_a.sum())
-            pairs.append(("noise_a", r[i:i + k] * rec.noise_a))
-            i += k
+    moved = False
+    for rec, of_x, of_a in _layout(records):
+        pairs = [("noise_x", r[of_x] * rec.noise_x)]
+        if of_a is not None:
+            pairs.append(("noise_a", r[of_a] * rec.noise_a))
         for name, part in pairs:
             level = _rms(part)
             if level > 0.0 and abs(level / getattr(rec, name) - 1.0) > REWEIGHT_TOL:
@@ -278,11 +270,21 @@ def _reweight(records, r) -> bool:
 
 def _x_errors(records, r) -> list[np.ndarray]:
     """Each record's simulated minus measured x [m] from the weighted residual."""
-    out, i = [], 0
+    return [r[of_x] * rec.noise_x for rec, of_x, _ in _layout(records)]
+
+
+def _layout(records):
+    """(record, slice of its x, slice of its a or None) in the stacked residual, which
+    holds each record's x then its a at the samples used, record after record."""
+    i = 0
     for rec in records:
-        out.append(r[i:i + rec.n] * rec.noise_x)
-        i += rec.n + (0 if rec.used_a is None else int(rec.used_a.sum()))
-    return out
+        of_x = slice(i, i + rec.n)
+        i += rec.n
+        of_a = None
+        if rec.used_a is not None:
+            k = int(rec.used_a.sum())
+            of_a, i = slice(i, i + k), i + k
+        yield rec, of_x, of_a
 
 
 def _covariance(J, r, n_params) -> np.ndarray:
