@@ -237,8 +237,8 @@ def fit_records(records: Sequence[Signals | Mapping], m: float | None = None, *,
     result.notes[:0] = [note for s in signals for note in s.notes]
     if any(s.f is not None for s in signals) and not fit_m:
         _check_mass_against_data(result, problem, best)
-    refined = None
-    if output_error and _noise_free(signals):
+    refined, noise_free = None, _noise_free(signals)
+    if output_error and noise_free:
         result.notes.append("the records are free of noise to within rounding (noise of x "
                             f"at most {NOISE_FREE:g} of its rms): the equation error is "
                             "exact, and no output-error refinement is made")
@@ -248,7 +248,7 @@ def fit_records(records: Sequence[Signals | Mapping], m: float | None = None, *,
         _bootstrap_output_error(result, refined, signals, problem, n_boot, seed)
     elif intervals == "bootstrap":
         _bootstrap(result, best, problem, n_boot, seed)
-    elif refined is None and not _noise_free(signals):
+    elif refined is None and not noise_free:
         result.notes.append("the Wald intervals of the equation error understate the "
                             "errors when x and v are noisy (they take the regressors as "
                             "exact); intervals='bootstrap' (--intervals bootstrap) gives "
