@@ -12,6 +12,13 @@ difference of P (recomputed at each accepted point).  A family of orbits in the 
 (shift-invariant: DP - I has a zero column) is followed on (v, p) alone with the member
 centred in the gap.
 
+A step is redone shorter when it turns too far, strays from its predictor or has a
+multiplier cross 1 without a fold (it has likely landed on a neighbouring branch); x and
+v are rescaled as the orbit grows; a family's end is crossed from the located end; a
+border that no step crosses (DP jumps where a stick phase or a contact appears) is
+passed, or turned at, by solving the orbit afresh beside it; a branch that comes back
+along itself is stopped (``docs/forced-response.md``, "How a branch stays on itself").
+
 Special points are found where a test function changes sign between two points and
 then located by a secant-bisection search on the arclength from the earlier point:
 fold (the tangent's p component), period doubling (det(DP + I)), branch point
@@ -30,7 +37,7 @@ import numpy as np
 
 from ._kernels import corrector
 from ._kernels.record import Model
-from .orbits import Image, centring_shift, in_gap
+from .orbits import Image, NoConvergence, centring_shift, in_gap, solve_orbit
 
 #: The parameters a branch can be continued in.
 PARAMETERS = ("omega", "f0")
@@ -40,6 +47,8 @@ SPECIAL_POINTS = ("fold", "period_doubling", "branch_point", "grazing_1", "grazi
 #: Why a branch ended.
 ENDS = {"stop": "the parameter left [start, stop]",
         "isola": "the branch returned to its first point (an isola)",
+        "retrace": "the branch came back along points it had passed (it was stopped "
+                   "there rather than traced twice)",
         "max_points": "max_points was reached",
         "corrector": "the corrector failed at the smallest step"}
 
@@ -56,8 +65,33 @@ _HALVINGS = 6
 _STRAY = 0.5
 #: Smallest arclength step (scaled) before the branch is given up.
 _SMALLEST_STEP = 1e-7
-#: Search iterations at most when a special point is located.
-_LOCATE_ITERATIONS = 40
+#: Smallest cosine of the angle the tangent may turn through in one step; a step that
+#: turns more is halved (where two branches cross at a small angle, a long step can land
+#: on the other one, and the branch then comes back along it).
+_LEAST_TURN_COSINE = 0.995
+#: Largest distance of a corrected point from the predictor's line, per unit step.
+_MOST_DEVIATION = 0.05
+#: Below this arclength step a turn or a fold without a multiplier at 1 is taken as it
+#: is (a kink of the branch, as where sticking sets in, halving does not smooth).
+_KINK_STEP = 1e-3
+#: Change of an orbit's size (or of omega) from the scales of x and v in use that
+#: rescales them.
+_RESCALE = 1.5
+#: Offsets of the start (in units of the scales of x and v) from which the other arm
+#: of a nonsmooth fold is looked for.
+_OTHER_ARM_SEARCH = (1e-4, 1e-3, 1e-2)
+#: Points back along the branch among which the one passed nearest a parameter is
+#: looked for.
+_ARM_LOOKBACK = 20
+#: A new point within this many steps of the first one closes an isola.
+_ISOLA_DISTANCE = 0.5
+#: A point this close (in chords) to the arc between two earlier points lies on it.
+_ON_ARC = 1e-3
+#: How far ahead (in steps) the end of a family is looked for when a step leaves it.
+_END_REACH = 1.5
+#: Search iterations at most when a special point is located (bisection alone takes a
+#: bracket of one step to the tolerance in about 40).
+_LOCATE_ITERATIONS = 80
 
 
 @dataclass
@@ -86,6 +120,27 @@ class Tracer:
         self.tolerance = tolerance
         omega0 = model.omega
         self.scale = np.array([length, length * omega0, step])
+
+    def rescale(self, points: list["Point"], length: float, omega: float) -> bool:
+        """Take x and v onto the scales (``length``, ``length`` omega) when either has
+        moved by more than ``_RESCALE`` from the one in use, converting every point;
+        whether it did.
+
+        A branch that climbs a resonance grows its orbit many times and, continued in
+        omega, changes its velocities with omega: on scales fixed at the first point two
+        orbits far apart in the motion can be close in u, and a step lands on either."""
+        ratios = (length / self.scale[0], length * omega / self.scale[1])
+        if all(1.0 / _RESCALE < ratio < _RESCALE for ratio in ratios):
+            return False
+        scale = np.array([length, length * omega, self.scale[2]])
+        factor = self.scale / scale
+        for point in points:
+            point.u = point.u * factor
+            point.tangent = point.tangent * factor
+            point.tangent /= np.linalg.norm(point.tangent)
+            point.h_p = point.h_p * factor[:2]
+        self.scale = scale
+        return True
 
     # -- the map and its derivatives at a point
 
@@ -211,8 +266,12 @@ class Tracer:
                 du = np.zeros(3)
                 du[1 + j] = h
                 jac[:, j] = (equations(u + du)[2] - equations(u - du)[2]) / (2 * h)
+            try:
+                du = np.linalg.solve(jac, -values)
+            except np.linalg.LinAlgError:
+                return None
             u = u.copy()
-            u[1:] += np.linalg.solve(jac, -values)
+            u[1:] += du
         return None
 
     # -- test functions of the special points
@@ -236,17 +295,22 @@ class Tracer:
         """The point between ``start`` and the point ``step`` further along its tangent
         where ``test`` vanishes, to the tolerance in p: Illinois' secant steps kept in
         the bracket (bisection when a step would leave it, or when the bracket has not
-        halved in three steps: a test with a kink, as at grazing or stick onset, stalls
+        halved in two steps: a test with a kink, as at grazing or stick onset, stalls
         a secant), ending when a step moves p by less than the tolerance."""
         lo, hi, f_lo, f_hi = 0.0, step, f_start, f_end
         best, previous = None, None
-        widths = [math.inf] * 3
+        widths = [math.inf] * 2
         for _ in range(_LOCATE_ITERATIONS):
             sigma = hi - f_hi * (hi - lo) / (f_hi - f_lo) if f_hi != f_lo else 0.5 * (lo + hi)
-            if not (lo < sigma < hi) or hi - lo > 0.5 * widths[-3]:
+            if not (lo < sigma < hi) or hi - lo > 0.5 * widths[-2]:
                 sigma = 0.5 * (lo + hi)
-            point = self.advance(start, sigma)
-            if point is None:
+            # at a branch point itself the corrector's system is singular: step aside
+            for trial in (sigma, 0.5 * (lo + sigma), 0.5 * (sigma + hi)):
+                point = self.advance(start, trial)
+                if point is not None:
+                    sigma = trial
+                    break
+            else:
                 return best
             best = point
             f = test(point)
@@ -313,16 +377,26 @@ def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float
     points = [point]
     ds = 0.5
     end = "max_points"
+    border = None  # the point just past a multiplier's crossing of 1 without a fold
+    trail = np.array([point.u])  # every point's u, for the retrace check
     while len(points) < max_points:
         current = points[-1]
-        new = tracer.advance(current, ds, fresh=False)
-        found, new = ([], None) if new is None else _step_points(tracer, current, new, ds)
+        found, new = _attempt(tracer, current, ds, smooth=ds > _KINK_STEP)
         if new is None:
             ds *= 0.5
-            if ds < _SMALLEST_STEP:
+            if ds >= _SMALLEST_STEP:
+                continue
+            if current is border:
+                _turn_back_at_a_border(points)
+                border, ds = None, _KINK_STEP
+                continue
+            new, turned = _past_a_border(tracer, points)
+            if new is None:
                 end = "corrector"
                 break
-            continue
+            if turned:
+                current.special.append("fold")
+            found, ds = [], _KINK_STEP
         p_new = new.u[2]
         if not lo <= p_new <= hi:
             bound = hi if p_new > hi else lo
@@ -335,10 +409,17 @@ def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float
             break
         points.extend(found)
         points.append(new)
+        border = new if _multiplier_leapt(current, new) else None
+        model_new = tracer.model_at(tracer.state(new.u)[1])
+        if tracer.rescale(points, _length(model_new, new.image), model_new.omega):
+            trail = np.array([q.u for q in points])
+        else:
+            trail = _appended(trail, [q.u for q in found] + [new.u])
         if on_point is not None:
             on_point(new.u[2] * step)
-        if len(points) > 8 and np.linalg.norm(new.u - points[0].u) < 0.5 * ds:
-            end = "isola"
+        closed = _closed(points, trail, ds)
+        if closed is not None:
+            end = closed
             break
         if new.iterations <= 3:
             ds = min(1.5 * ds, 1.0)
@@ -347,6 +428,173 @@ def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float
     if len(points) > max_points:  # special points located on the last step
         points, end = points[:max_points], "max_points"
     return Branch(points, end, tracer)
+
+
+def _attempt(tracer: Tracer, current: Point, ds: float, smooth: bool
+             ) -> tuple[list[Point], Point | None]:
+    """The special points of a step of ``ds`` from ``current`` and the point it
+    reaches (None when the corrector fails, or, if ``smooth``, the step is not
+    ``_smooth_step``)."""
+    new = tracer.advance(current, ds, fresh=False)
+    if new is not None and smooth and not _smooth_step(current, new):
+        new = None
+    if new is not None:
+        return _step_points(tracer, current, new, ds)
+    if current.family:  # the step may have crossed the end of the family
+        return _leave_family(tracer, current, ds)
+    return [], None
+
+
+def _past_a_border(tracer: Tracer, points: list[Point]) -> tuple[Point | None, bool]:
+    """The branch taken on past a border no arclength step crosses, from its last
+    point (where, say, a stick phase appears or shrinks to nothing and DP jumps): an
+    orbit solved afresh a little ahead in p, or, when none lies ahead (a nonsmooth
+    fold: two orbits, one of each kind, lie on the near side), the one a little behind
+    that is not on the arm the branch came along.  Returns the new point (None when
+    neither is found) and whether the branch turned back.
+
+    The new point's tangent points away from the border."""
+    current = points[-1]
+    z, p = tracer.state(current.u)
+    sense = math.copysign(1.0, current.u[2] - points[-2].u[2])
+    for turned in (False, True):
+        side = -sense if turned else sense
+        at = p + side * _KINK_STEP * tracer.scale[2]
+        model = tracer.model_at(at)
+        near = []
+        if turned:  # the orbit of the arm the branch came along is not the other arm
+            passed = min(points[-_ARM_LOOKBACK:],
+                         key=lambda q: abs(tracer.state(q.u)[1] - at))
+            try:
+                orbit = solve_orbit(model, tracer.state(passed.u)[0], tracer.order,
+                                    tracer.tolerance)
+                near.append(np.array([orbit.x0, orbit.v0]))
+            except NoConvergence:
+                return None, True
+        for guess in _guesses(z, tracer.scale[:2], turned):
+            try:
+                orbit = solve_orbit(model, guess, tracer.order, tracer.tolerance)
+            except NoConvergence:
+                continue
+            found = np.array([orbit.x0, orbit.v0])
+            far = np.any(np.abs(found - z) > _OTHER_ARM_SEARCH[-1] * tracer.scale[:2])
+            known = any(np.all(np.abs(found - q) <= 1e-6 * tracer.scale[:2]) for q in near)
+            if orbit.family or far or known:
+                continue
+            u = np.array([*(found / tracer.scale[:2]), at / tracer.scale[2]])
+            point = tracer.finish(u, tracer.image(u), False, None)
+            if point.tangent @ (u - current.u) < 0:
+                point.tangent = -point.tangent
+            return point, turned
+    return None, True
+
+
+def _guesses(z: np.ndarray, scale: np.ndarray, spread: bool):
+    """z itself (unless ``spread``), then z offset along x and v by each of
+    ``_OTHER_ARM_SEARCH`` times ``scale``."""
+    if not spread:
+        yield z
+    for size in _OTHER_ARM_SEARCH:
+        for direction in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            yield z + size * scale * np.array(direction)
+
+
+def _smooth_step(current: Point, new: Point) -> bool:
+    """Whether the step from ``current`` to ``new`` stays on one smooth branch: the
+    tangent turns by less than ``_LEAST_TURN_COSINE`` allows, the new point lies near
+    the predictor's line, and a multiplier crosses 1 (det(DP - I) changes sign) where,
+    and only where, the parameter turns back (a fold).  A multiplier at 1 without a
+    fold is a branch point, which a branch of a system without symmetry does not meet:
+    far more often the step landed on another branch close by, so it is shortened until
+    the crossing is either gone or within ``_KINK_STEP``.  A turn without a multiplier
+    at 1 is a step that came back along another branch."""
+    if new.tangent @ current.tangent < _LEAST_TURN_COSINE:
+        return False
+    travel = new.u - current.u
+    along = travel @ current.tangent
+    if np.linalg.norm(travel - along * current.tangent) > _MOST_DEVIATION * abs(along):
+        return False
+    if current.family or new.family:  # a family has a multiplier at 1 throughout
+        return True
+    folded = current.tangent[2] * new.tangent[2] < 0
+    crossed = _det_dp_minus_i(current) * _det_dp_minus_i(new) < 0
+    return folded == crossed
+
+
+def _multiplier_leapt(current: Point, new: Point) -> bool:
+    """Whether a multiplier crossed 1 from ``current`` to ``new`` without a fold."""
+    if current.family or new.family or current.tangent[2] * new.tangent[2] < 0:
+        return False
+    return _det_dp_minus_i(current) * _det_dp_minus_i(new) < 0
+
+
+def _turn_back_at_a_border(points: list[Point]) -> None:
+    """Send the branch back from its last point, just past a multiplier's crossing of
+    1 that no orbit lies beyond: a nonsmooth fold, relabelled so.
+
+    Where DP jumps (a contact or a stick begins or ends on the way) a multiplier can
+    leap across 1.  Then, as for a border collision of a piecewise-smooth map, the
+    branch goes on when the count of real multipliers above 1 keeps its parity and
+    turns back when it does not; but a branch point of a symmetric oscillator (a
+    multiplier passing 1 steeply) looks the same over a short step, so the branch is
+    first taken on, and turned back only where no orbit lies ahead."""
+    last = points[-1]
+    last.tangent = -last.tangent
+    for point in reversed(points[:-1]):
+        if "branch_point" in point.special:
+            point.special[point.special.index("branch_point")] = "fold"
+            break
+        if point.special == []:
+            break
+
+
+def _det_dp_minus_i(point: Point) -> float:
+    jac = point.image.jac
+    return (jac[0, 0] - 1.0) * (jac[1, 1] - 1.0) - jac[0, 1] * jac[1, 0]
+
+
+def _appended(trail: np.ndarray, rows: list[np.ndarray]) -> np.ndarray:
+    """``trail`` with ``rows`` after its rows (a copy in C: cheaper than building the
+    array from every point again)."""
+    return np.concatenate([trail, np.array(rows)]) if rows else trail
+
+
+def _closed(points: list[Point], trail: np.ndarray, ds: float) -> str | None:
+    """"isola" when the newest point is back at the first, passed the same way;
+    "retrace" when it lies on the branch already traced (on the cubic through two
+    earlier neighbours and their tangents), passed the other way; else None.
+
+    The two arms of a sharp fold pass close to each other the other way, so nearness
+    alone does not mean a retrace: the new point must lie on the earlier arc."""
+    if len(points) <= 8:
+        return None
+    new = points[-1]
+    earlier = trail[:len(points) - 4]
+    nearest = int(np.argmin(np.linalg.norm(earlier - new.u, axis=1)))
+    same_way = new.tangent @ points[nearest].tangent > 0
+    if same_way:
+        first = nearest == 0 and np.linalg.norm(new.u - points[0].u) < _ISOLA_DISTANCE * ds
+        return "isola" if first else None
+    for a, b in ((nearest - 1, nearest), (nearest, nearest + 1)):
+        if 0 <= a and b < len(earlier) and _on_arc(points[a], points[b], new.u):
+            return "retrace"
+    return None
+
+
+def _on_arc(a: Point, b: Point, u: np.ndarray) -> bool:
+    """Whether u lies on the cubic Hermite arc from ``a`` to ``b`` (their tangents as
+    its ends' directions), to ``_ON_ARC`` of the arc's chord."""
+    chord = b.u - a.u
+    h = np.linalg.norm(chord)
+    if h == 0.0:
+        return False
+    tau = (u - a.u) @ chord / h**2
+    if not 0.0 <= tau <= 1.0:
+        return False
+    h00, h10 = 2 * tau**3 - 3 * tau**2 + 1, tau**3 - 2 * tau**2 + tau
+    h01, h11 = -2 * tau**3 + 3 * tau**2, tau**3 - tau**2
+    arc = h00 * a.u + h10 * h * a.tangent + h01 * b.u + h11 * h * b.tangent
+    return np.linalg.norm(u - arc) <= _ON_ARC * h
 
 
 def _grazed_edges(model: Model) -> list[str]:
@@ -372,24 +620,46 @@ def _step_points(tracer: Tracer, current: Point, new: Point, ds: float
         fits = tracer.error(*tracer.centre(new.u, new.image)) <= tracer.tolerance
     if new.family == fits:
         return _special_points(tracer, current, new, ds), new
-    leaving = new.family
-    if leaving:  # the centred member stopped fitting between current and new
-        family_side, towards = current, current.tangent
-    else:  # orbits that touch the springs stopped doing so: new is a family member
-        new = tracer.finish(*tracer.centre(new.u, new.image), True, current.tangent,
-                            new.iterations)
-        family_side, towards = new, -new.tangent
-    end = tracer.family_end(family_side)
-    found = []
-    if end is not None and (end.u - family_side.u) @ towards > 0:
-        end.special = _grazed_edges(model) + ["family_end"]
-        found = [end]
-    if not leaving:
-        return found, new
-    origin = found[0] if found else current
-    rest = ds - np.linalg.norm(origin.u - current.u)
-    regular = tracer.advance(origin, max(rest, 0.1 * ds), family=False)
-    return (found, regular) if regular is not None else ([], None)
+    if new.family:  # the centred member stopped fitting between current and new
+        return _leave_family(tracer, current, ds)
+    # orbits that touch the springs stopped doing so: new is a family member
+    new = tracer.finish(*tracer.centre(new.u, new.image), True, current.tangent,
+                        new.iterations)
+    end = _family_end_ahead(tracer, new, -new.tangent, math.inf)
+    return ([end] if end is not None else []), new
+
+
+def _family_end_ahead(tracer: Tracer, point: Point, towards: np.ndarray,
+                      reach: float) -> Point | None:
+    """The end of ``point``'s family when it lies ahead along ``towards`` within an
+    arclength ``reach``, labelled with the edges it grazes; else None."""
+    end = tracer.family_end(point)
+    if end is None:
+        return None
+    ahead = (end.u - point.u) @ towards
+    if not 0.0 < ahead <= reach:
+        return None
+    model = tracer.model_at(tracer.state(end.u)[1])
+    end.special = _grazed_edges(model) + ["family_end"]
+    return end
+
+
+def _leave_family(tracer: Tracer, current: Point, ds: float
+                  ) -> tuple[list[Point], Point | None]:
+    """The step of ``ds`` from the family member ``current`` across the end of its
+    family: the located end, and the orbit touching the springs a step beyond it (None
+    when the end is not within the step or the step beyond fails).
+
+    Past the end the centred member penetrates the springs; with unequal springs it is
+    no orbit (the orbits there are shifted towards the softer spring), so the family's
+    own corrector cannot cross the end and the branch is taken on from the end itself.
+    """
+    end = _family_end_ahead(tracer, current, current.tangent, _END_REACH * ds)
+    if end is None:
+        return [], None
+    rest = ds - np.linalg.norm(end.u - current.u)
+    regular = tracer.advance(end, max(rest, 0.1 * ds), family=False)
+    return ([end], regular) if regular is not None else ([], None)
 
 
 def _special_points(tracer: Tracer, current: Point, new: Point, ds: float) -> list[Point]:
@@ -397,12 +667,15 @@ def _special_points(tracer: Tracer, current: Point, new: Point, ds: float) -> li
     before, after = tracer.tests(current), tracer.tests(new)
     found: list[tuple[float, Point]] = []
     folded = before["fold"] * after["fold"] < 0
+    crossed = before["branch_point"] * after["branch_point"] < 0
     for name in SPECIAL_POINTS:
         f0, f1 = before[name], after[name]
         if not (math.isfinite(f0) and math.isfinite(f1)) or (f0 < 0) == (f1 < 0):
             continue
         if name == "branch_point" and folded:
             continue  # det(DP - I) changes sign at a fold as well
+        if name == "fold" and not (crossed or current.family or new.family):
+            continue  # the parameter turns at a kink, where no multiplier is 1
         if name == "stick_onset" and not (f0 > 0 >= f1 or f1 > 0 >= f0):
             continue
         point = tracer.locate(current, ds, lambda q, n=name: tracer.tests(q)[n], f0, f1)

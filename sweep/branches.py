@@ -30,7 +30,7 @@ from .model import Params
 from .orbits import Image, family_range, is_stable, multipliers, solve_orbit, warm_start
 
 #: Points of a branch at most, by default.
-MAX_POINTS = 2000
+MAX_POINTS = 5000
 #: Steps across [start, stop] by default (the largest step in the parameter).
 STEPS = 100
 #: What a branch file holds per point besides the parameter, the multipliers and flags.
