@@ -28,7 +28,8 @@ pseudo-arclength continuation (``sweep.continuation``, step at most 0.0175 rad/s
 brute-force grid's spacing, unstable parts and special points included, tolerance
 1e-12), against the brute-force response above measured in the same run on the same
 threads; with corrector iterations per point and both methods' accuracy on the linear
-case (l = 0, ffmax = 0).
+case (l = 0, ffmax = 0).  Then the folds of the branch at l = 0.44 m followed in f0 and
+its family end in l (``sweep.bifurcation_curve``): points, time, time per point.
 
 The cases are damped ones like the paper's case B: x0 in [1.5, 5] m times c in
 [0.1, 0.5] N s/m (a square grid), k1 = k2 = 4 N/m, l = 1 m, t_end = 30 s, dt = 1e-3 s.
@@ -519,6 +520,7 @@ def continuation_table(args):
           f"{cont_err:.1e} (tolerance 1e-12), brute force {brute_err:.1e} (tolerance "
           f"{FRF_RUN['tolerance']:g}), largest relative amplitude error against the "
           "closed-form FRF")
+    curve_table(branches.sel(l=clearances[4]))
     if args.continuation_figure:
         import matplotlib
 
@@ -533,6 +535,41 @@ def continuation_table(args):
         fig.savefig(args.continuation_figure, dpi=120)
         plt.close(fig)
         print(f"figure: {args.continuation_figure}")
+
+
+def curve_table(branch):
+    """Curves of special points of one benchmark branch in a second parameter: every
+    fold followed in f0 over [0.3, 2] N, and the end of the family (where its orbits
+    graze both stops) in l over [0.2, 1] m; points, time and time per point, with the
+    largest deviation of the family end's range from l along its curve."""
+    from sweep import bifurcation_curve
+
+    branch = branch.isel(point=slice(0, int(branch.points)))
+    named = [(i, s.split()) for i, s in enumerate(branch.special.values) if s]
+    folds = [i for i, names in named if "fold" in names]
+    end = next(i for i, names in named if "family_end" in names)
+    bifurcation_curve(branch, folds[0], "f0", 0.9, 1.1)  # load the kernels
+    print(f"\n## curves of special points, from the branch at l = "
+          f"{float(branch.l):.4g} m (tolerance 1e-11)\n")
+    print("| curve | second parameter | points | codimension-two points | time | "
+          "per point |\n|---|---|---|---|---|---|")
+    runs = [(f"fold at omega = {float(branch.omega[i]):.4f}", i, "f0", 0.3, 2.0)
+            for i in folds]
+    runs.append((f"family end (grazing both stops) at omega = {float(branch.omega[end]):.4f}",
+                 end, "l", 0.2, 1.0))
+    for name, i, parameter, lo, hi in runs:
+        t0 = time.perf_counter()
+        curve = bifurcation_curve(branch, i, parameter, lo, hi)
+        wall = time.perf_counter() - t0
+        n = int(curve.points)
+        found = [s for s in curve.special.values if s]
+        extra = ""
+        if parameter == "l":
+            spread = np.max(np.abs(curve.x_max.values - curve.x_min.values - curve.l.values))
+            extra = f" (range - l at most {spread:.1e} m)"
+        print(f"| {name} | {parameter} in [{lo:g}, {hi:g}] | {n} | "
+              f"{', '.join(found) or 'none'}{extra} | {wall:.2f} s | "
+              f"{1e3 * wall / n:.1f} ms |", flush=True)
 
 
 def free_vibration(args):

@@ -28,6 +28,10 @@ FILES = [
     ("cases.nc", ["sweep map cases.toml -o cases.nc"]),
     ("frf.nc", ["sweep response -o frf.nc"]),
     ("branch.nc", ["sweep continue -o branch.nc"]),
+    ("curves.toml", []),
+    ("curves.nc", ["sweep continue curves.toml -o curves.nc"]),
+    ("frf2.toml", []),
+    ("frf2.nc", ["sweep response frf2.toml -o frf2.nc"]),
     ("shaken.nc", ["sweep simulate --f0 6 --omega 3 --k1 9 --k2 4 --c 0.1 --ffmax 0.2 "
                    "--x0 0 --t-end 30 -o shaken.nc"]),
     ("shaken-soft.nc", ["sweep simulate --f0 2.5 --omega 1.5 --k1 9 --k2 4 --c 0.1 "
@@ -39,6 +43,11 @@ TOML = {
     "cases.toml": "[cases]\nx0 = [2.0, 2.5, 3.0, 3.5, 4.0, 4.5, 2.2, 2.8, 3.6, 4.2]\n"
                   "c = [0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5]\n"
                   "[run]\nt_end = 40.0\n",
+    "curves.toml": "[curve]\nfrom_file = \"branch.nc\"\nkind = \"fold\"\nparameter = \"f0\"\n"
+                   "start = 0.3\nstop = 2.0\n",
+    "frf2.toml": "[params]\nc = 0.2\nffmax = 0.1\nl = 0.5\n[sweep]\n"
+                 "omega = {start = 0.9, stop = 2.1, num = 41}\n"
+                 "f0 = {start = 0.3, stop = 1.4, num = 23}\n",
 }
 #: (picture, what it shows, command).
 PICTURES = [
@@ -70,6 +79,12 @@ PICTURES = [
      "sweeps of the same oscillator", "sweep plot branch.nc --over frf.nc -o branch.png"),
     ("multipliers.png", "the Floquet multipliers of every orbit of that branch, with the "
      "unit circle", "sweep plot branch.nc --kind multipliers -o multipliers.png"),
+    ("curves.png", "the folds of that branch followed in f0: the two folds of its "
+     "resonance meet in a cusp, inside them three orbits coexist (shaded)",
+     "sweep plot curves.nc -o curves.png"),
+    ("curves-over.png", "the same curves over a brute-force response swept in omega and "
+     "f0 (grey: the up sweep's amplitude; dashed: where the up and down sweeps differ)",
+     "sweep plot curves.nc --over frf2.nc -o curves-over.png"),
     ("fit.png", "a fit's diagnostics: the restoring force the data show against x with "
      "the fitted spring law over it, and the residuals",
      "identify c.nc -o fit.json --plot fit.png --intervals wald"),

@@ -5,7 +5,8 @@ Public API: :class:`Params`, :func:`simulate` (one run), :func:`run` (a sweep),
 run to its periodic steady state), :func:`frequency_response` (forced steady states,
 omega swept up and down), :func:`periodic_orbit` (a forced periodic orbit by shooting,
 with its Floquet multipliers), :func:`continuation` (a branch of such orbits through
-folds, with its special points), :data:`METHODS` (the steppers), ``sweep.plot``
+folds, with its special points), :func:`bifurcation_curve` (a special point of a branch
+followed in a second parameter), :data:`METHODS` (the steppers), ``sweep.plot``
 (pictures from Datasets) and ``sweep.io`` (reading and writing files).
 
 Each name is imported on first use, so that ``import sweep`` (and the ``sweep``
@@ -22,7 +23,8 @@ _EXPORTS = {
     "METHODS": "common", "Params": "model", "frequency_response": "response",
     "period_map": "maps", "run": "grid", "simulate": "simulation",
     "steady_state": "response", "periodic_orbit": "orbits",
-    "continuation": "branches", "plot": None, "io": None,
+    "continuation": "branches", "bifurcation_curve": "bifurcation", "plot": None,
+    "io": None,
 }
 
 __all__ = ["__version__", *_EXPORTS]

@@ -127,7 +127,7 @@ IDENTIFIED: dict[str, str] = {
 }
 
 #: File kinds (global attribute ``kind``) this package writes.
-FILE_KINDS: tuple[str, ...] = ("simulation", "sweep", "response", "branch")
+FILE_KINDS: tuple[str, ...] = ("simulation", "sweep", "response", "branch", "curve")
 
 #: The time axis of every history: plain seconds from the start of the run, named ``t``
 #: (as in a CSV header and scipy's ``solve_ivp``), so that ``xarray.open_dataset`` reads

@@ -338,7 +338,7 @@ class Branch:
     tracer: Tracer
 
 
-def _length(model: Model, image: Image) -> float:
+def scale_length(model: Model, image: Image) -> float:
     """The length L [m] that scales x: the largest of the orbit's amplitude, the gap and
     the static deflection f0 / k under the stiffer spring (so that a branch climbing a
     resonance from a small orbit is not cut into steps of that orbit's size)."""
@@ -359,7 +359,7 @@ def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float
     branch switched onto at a special point.  By default the branch sets off along its
     tangent into the interval.
     """
-    length = _length(model, first)
+    length = scale_length(model, first)
     tracer = Tracer(model._replace(**{parameter: float(start)}), parameter, order,
                     tolerance, step, length)
     lo, hi = bounds[0] / step, bounds[1] / step
@@ -411,7 +411,7 @@ def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float
         points.append(new)
         border = new if _multiplier_leapt(current, new) else None
         model_new = tracer.model_at(tracer.state(new.u)[1])
-        if tracer.rescale(points, _length(model_new, new.image), model_new.omega):
+        if tracer.rescale(points, scale_length(model_new, new.image), model_new.omega):
             trail = np.array([q.u for q in points])
         else:
             trail = _appended(trail, [q.u for q in found] + [new.u])
@@ -508,11 +508,15 @@ def _smooth_step(current: Point, new: Point) -> bool:
     far more often the step landed on another branch close by, so it is shortened until
     the crossing is either gone or within ``_KINK_STEP``.  A turn without a multiplier
     at 1 is a step that came back along another branch."""
-    if new.tangent @ current.tangent < _LEAST_TURN_COSINE:
+    # a family member's x is set by the centring, not by the step: judge (v, p) alone
+    first = 1 if current.family and new.family else 0
+    tangent = current.tangent[first:] / np.linalg.norm(current.tangent[first:])
+    if new.tangent[first:] @ tangent < _LEAST_TURN_COSINE * np.linalg.norm(
+            new.tangent[first:]):
         return False
-    travel = new.u - current.u
-    along = travel @ current.tangent
-    if np.linalg.norm(travel - along * current.tangent) > _MOST_DEVIATION * abs(along):
+    travel = new.u[first:] - current.u[first:]
+    along = travel @ tangent
+    if np.linalg.norm(travel - along * tangent) > _MOST_DEVIATION * abs(along):
         return False
     if current.family or new.family:  # a family has a multiplier at 1 throughout
         return True
@@ -633,6 +637,8 @@ def _family_end_ahead(tracer: Tracer, point: Point, towards: np.ndarray,
                       reach: float) -> Point | None:
     """The end of ``point``'s family when it lies ahead along ``towards`` within an
     arclength ``reach``, labelled with the edges it grazes; else None."""
+    if tracer.model.k1 == 0.0 or tracer.model.k2 == 0.0:
+        return None  # with one spring every shift away from it is an orbit: no end
     end = tracer.family_end(point)
     if end is None:
         return None
@@ -708,7 +714,7 @@ def branch_switch(model: Model, parameter: str, state: np.ndarray, p: float,
     if special == "period_doubling":
         order *= 2
     image = Image.of(model, state, order)
-    length = _length(model, image)
+    length = scale_length(model, image)
     tracer = Tracer(model, parameter, order, tolerance, step, length)
     u = np.array([state[0] / length, state[1] / tracer.scale[1], p / step])
     jac = tracer.jacobian(image, tracer.h_p(u))

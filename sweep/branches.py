@@ -51,6 +51,22 @@ def _whole(name: str, value, least: int) -> int:
     return int(value)
 
 
+def point_of_one_branch(ds, index, what: str) -> int:
+    """``index`` (negative from the end) as a point of the one branch ``ds`` holds; a
+    one-line ValueError naming ``what`` otherwise."""
+    if not isinstance(ds, xr.Dataset) or ds.attrs.get("kind") != "branch":
+        raise ValueError(f"{what} needs a branch Dataset (sweep.continuation or a sweep "
+                         "continue file)")
+    if set(ds.special.dims) != {"point"}:
+        raise ValueError(f"{what} needs one branch: select it first (the Dataset has "
+                         f"dimensions {', '.join(ds.special.dims)})")
+    n = int(ds.points)
+    if isinstance(index, bool) or not isinstance(index, (int, np.integer)) \
+            or not -n <= index < n:
+        raise ValueError(f"{what} index must be a whole number in [0, {n}), got {index!r}")
+    return int(index) % n
+
+
 def _from_point(from_point) -> tuple[float, np.ndarray, str, int, np.ndarray]:
     """(p, state, special, order, the branch's direction) of the point a switched branch
     starts from."""
@@ -58,17 +74,7 @@ def _from_point(from_point) -> tuple[float, np.ndarray, str, int, np.ndarray]:
         ds, index = from_point
     except (TypeError, ValueError):
         raise ValueError("from_point must be (branch Dataset, point index)") from None
-    if not isinstance(ds, xr.Dataset) or ds.attrs.get("kind") != "branch":
-        raise ValueError("from_point must be (branch Dataset, point index): the Dataset "
-                         "is not a branch")
-    if set(ds.special.dims) != {"point"}:
-        raise ValueError("from_point needs one branch: select it first (the Dataset has "
-                         f"dimensions {', '.join(ds.special.dims)})")
-    n = int(ds.sizes["point"])
-    if isinstance(index, bool) or not isinstance(index, (int, np.integer)) \
-            or not -n <= index < n:
-        raise ValueError(f"from_point index must be a whole number in [0, {n}), got "
-                         f"{index!r}")
+    index = point_of_one_branch(ds, index, "from_point")
     special = str(ds.special.values[index]).split()
     kind = next((name for name in ("period_doubling", "branch_point") if name in special),
                 None)
@@ -76,9 +82,9 @@ def _from_point(from_point) -> tuple[float, np.ndarray, str, int, np.ndarray]:
         raise ValueError(f"from_point {index} must be a period_doubling or branch_point "
                          f"point, it is {' '.join(special) or 'an ordinary point'}")
     parameter = ds.attrs["parameter"]
-    index = index % n
     state = np.array([float(ds.orbit_x0[index]), float(ds.orbit_v0[index])])
     # the branch's own direction there, from its neighbours
+    n = int(ds.points)
     ends = [j for j in (index - 1, index + 1) if 0 <= j < n and int(ds.stable[j]) >= 0]
     if len(ends) < 2:
         raise ValueError(f"from_point {index} is an end of its branch: no direction there")

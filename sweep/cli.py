@@ -176,7 +176,11 @@ def _build_parser() -> argparse.ArgumentParser:
                     "branches at a period doubling or branch point of a branch file), "
                     "[run] (tolerance) and optionally [sweep] of other parameters (one "
                     "branch each); with no file, a built-in example (a resonance curve "
-                    "with a hysteresis band).")
+                    "with a hysteresis band).  A file with [curve] instead (from_file, a "
+                    "branch file; point, or kind for every special point of a kind; "
+                    "parameter, start, stop, step, max_points) follows special points "
+                    "of the branch in a second parameter: folds, period doublings, "
+                    "grazings, ends of families, into a file of kind curve.")
     scont.add_argument("config", nargs="?", metavar="CONFIG.toml",
                        help="continuation definition ([params], [continuation], [run], "
                             "[sweep])")
@@ -208,12 +212,16 @@ def _build_parser() -> argparse.ArgumentParser:
     splot.add_argument("-o", "--output", required=True, metavar="FIG.png",
                        help="image to write (.png, .pdf, .svg; .gif or .mp4 for an animation)")
     splot.add_argument("--kind",
-                       choices=SIMULATION_PLOTS + SWEEP_PLOTS + RESPONSE_PLOTS + BRANCH_PLOTS,
+                       choices=SIMULATION_PLOTS + SWEEP_PLOTS + RESPONSE_PLOTS + BRANCH_PLOTS
+                       + CURVE_PLOTS,
                        help="what to draw (default: history for a run, map for a sweep, "
-                            "resonance for a response, branch for a branch)")
+                            "resonance for a response, branch for a branch, curves for "
+                            "curves)")
     splot.add_argument("--over", metavar="RESPONSE.nc",
                        help="with a branch file: draw the brute-force up and down sweep of "
-                            "a `sweep response` file beneath the branch")
+                            "a `sweep response` file beneath the branch; with a curve file: "
+                            "a response swept in both parameters beneath the curves "
+                            "(amplitude as colour, the jumps outlined)")
     splot.add_argument("--along", metavar="PARAM",
                        help="for a sweep or a response: the swept parameter that labels "
                             "the lines (or colours the points)")
@@ -367,7 +375,11 @@ def _continue(args: argparse.Namespace) -> None:
     from .branches import continuation
     from .io import read_netcdf, write_netcdf
 
-    kwargs = config.load(args.config, "continue").run_kwargs()
+    definition = config.load(args.config, "continue")
+    if definition.curve:
+        _curves(args, definition)
+        return
+    kwargs = definition.run_kwargs()
     params = dict(kwargs.pop("params"))
     parameter = kwargs.get("parameter", "omega")
     for name in PARAMETERS:
@@ -402,10 +414,44 @@ def _continue(args: argparse.Namespace) -> None:
           file=sys.stderr)
 
 
+def _curves(args: argparse.Namespace, definition) -> None:
+    """``sweep continue`` of a [curve] file: each chosen special point of the branch
+    file followed in the second parameter, into one file of kind ``curve``."""
+    from .bifurcation import bifurcation_curve, curves_file, special_points
+    from .io import read_netcdf, write_netcdf
+
+    given = [f"--{name}" for name in PARAMETERS if getattr(args, name, None) is not None]
+    given += ["--order"] if args.order is not None else []
+    if given:
+        raise ValueError(f"{given[0]}: a [curve] file takes the oscillator and the order "
+                         "from its branch file")
+    curve = dict(definition.curve)
+    source = curve.pop("from_file")
+    with read_netcdf(source) as branch:
+        branch.load()
+    if branch.attrs["kind"] != "branch":
+        raise ValueError(f"from_file {source!r} is a {branch.attrs['kind']} file, not a "
+                         "branch (sweep continue)")
+    overrides = {"start": args.start, "stop": args.stop, "step": args.step,
+                 "max_points": args.max_points, "tolerance": args.tolerance}
+    curve |= definition.run | {k: v for k, v in overrides.items() if v is not None}
+    chosen = [curve.pop("point")] if "point" in curve else \
+        special_points(branch, curve["kind"])
+    curves = [bifurcation_curve(branch, i, **curve) for i in chosen]
+    ds = curves_file(curves)
+    write_netcdf(ds, args.output)
+    found = sum(len(str(s).split()) for s in ds.special.values.ravel())
+    print(f"wrote {args.output}: {len(curves)} curve(s) of "
+          f"{', '.join(sorted(set(c.attrs['curve'] for c in curves)))} in "
+          f"{ds.attrs['parameters'].replace(' ', ' and ')}, {int(ds.points.sum())} points, "
+          f"{found} codimension-two points", file=sys.stderr)
+
+
 SIMULATION_PLOTS = ("history", "trajectories", "3d", "spectrum", "animation")
 SWEEP_PLOTS = ("map", "map-image")
 RESPONSE_PLOTS = ("resonance", "bifurcation")
 BRANCH_PLOTS = ("branch", "multipliers")
+CURVE_PLOTS = ("curves",)
 
 
 def _plot(args: argparse.Namespace) -> None:
@@ -421,15 +467,16 @@ def _plot(args: argparse.Namespace) -> None:
         ds.load()
     file_kind = ds.attrs["kind"]
     allowed = {"simulation": SIMULATION_PLOTS, "sweep": SWEEP_PLOTS,
-               "response": RESPONSE_PLOTS, "branch": BRANCH_PLOTS}.get(file_kind, ())
+               "response": RESPONSE_PLOTS, "branch": BRANCH_PLOTS,
+               "curve": CURVE_PLOTS}.get(file_kind, ())
     kind = args.kind or (allowed[0] if allowed else None)
     if kind not in allowed:
         raise ValueError(f"--kind {kind} does not apply to a file of kind {file_kind!r}; "
                          f"allowed: {', '.join(allowed) or 'none yet'}")
     over = None
     if args.over is not None:
-        if file_kind != "branch":
-            raise ValueError("--over applies to a branch file (sweep continue)")
+        if file_kind not in ("branch", "curve"):
+            raise ValueError("--over applies to a branch or curve file (sweep continue)")
         with read_netcdf(args.over) as over:
             over.load()
     if kind == "map-image" and "case" in ds.dims:
@@ -458,6 +505,8 @@ def _plot(args: argparse.Namespace) -> None:
             fig = plot.resonance_curves(ds, along=args.along, sel=sel).figure
         elif kind == "branch":
             fig = plot.branch(ds, over=over, along=args.along, sel=sel).figure
+        elif kind == "curves":
+            fig = plot.curves(ds, over=over).figure
         elif kind == "multipliers":
             fig = plot.multipliers(ds, sel=sel).figure
         elif kind == "bifurcation":

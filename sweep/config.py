@@ -26,7 +26,7 @@ import numpy as np
 
 from ._names import DEFAULT_MAX_CYCLES, INPUTS
 
-TABLES = ("params", "sweep", "cases", "run", "continuation")
+TABLES = ("params", "sweep", "cases", "run", "continuation", "curve")
 RUN_KEYS = {"t_end": float, "dt": float, "method": str, "max_cycles": int, "threads": int,
             "compression": str}
 RESPONSE_RUN_KEYS = {"transient": int, "tolerance": float, "max_periods": int,
@@ -35,6 +35,10 @@ CONTINUE_RUN_KEYS = {"tolerance": float, "threads": int}
 #: Keys of the ``[continuation]`` table of ``sweep continue``.
 CONTINUATION_KEYS = {"parameter": str, "start": float, "stop": float, "step": float,
                      "max_points": int, "order": int, "from_file": str, "from_point": int}
+#: Keys of the ``[curve]`` table of ``sweep continue``: a special point of a branch file
+#: (``point``, or every point of a ``kind``) followed in a second parameter.
+CURVE_KEYS = {"from_file": str, "point": int, "kind": str, "parameter": str,
+              "start": float, "stop": float, "step": float, "max_points": int}
 KINDS = ("map", "response", "continue")
 
 
@@ -48,6 +52,7 @@ class SweepDefinition:
     run: dict[str, Any] = field(default_factory=dict)
     kind: str = "map"
     continuation: dict[str, Any] = field(default_factory=dict)
+    curve: dict[str, Any] = field(default_factory=dict)
 
     def run_kwargs(self) -> dict[str, Any]:
         """Keyword arguments for ``sweep.run`` or, for kind ``"response"``,
@@ -191,7 +196,10 @@ def parse(text: str, where: str = "<string>", kind: str = "map") -> SweepDefinit
 
 
 def _parse_continuation(doc: dict, where: str) -> SweepDefinition:
-    """A ``sweep continue`` file: [params], [continuation], optional [sweep] and [run]."""
+    """A ``sweep continue`` file: [params], [continuation], optional [sweep] and [run];
+    or [curve] and an optional [run]."""
+    if "curve" in doc:
+        return _parse_curve(doc, where)
     if "cases" in doc:
         raise ValueError(f"{where}: a continuation takes [sweep] (other parameters, one "
                          "branch each), not [cases]")
@@ -278,3 +286,32 @@ def _axis(value, what: str, where: str) -> np.ndarray:
     if not value:
         raise ValueError(f"{where}: {what} is empty")
     return np.array([_number(v, f"{what}[{i}]", where) for i, v in enumerate(value)])
+
+
+def _parse_curve(doc: dict, where: str) -> SweepDefinition:
+    """A ``sweep continue`` file of curves: [curve] and an optional [run] (tolerance);
+    the oscillator is the branch file's."""
+    others = [t for t in ("params", "sweep", "continuation") if t in doc]
+    if others:
+        raise ValueError(f"{where}: [curve] takes the oscillator from its branch file: "
+                         f"give no [{others[0]}] with it")
+    definition = SweepDefinition(kind="continue")
+    for key, value in doc["curve"].items():
+        if key not in CURVE_KEYS:
+            raise ValueError(f"{where}: unknown key [curve] {key}; allowed: "
+                             + ", ".join(CURVE_KEYS))
+        definition.curve[key] = _typed(value, CURVE_KEYS[key], f"[curve] {key}", where)
+    missing = [k for k in ("from_file", "parameter", "start", "stop")
+               if k not in definition.curve]
+    if missing:
+        raise ValueError(f"{where}: [curve] needs {', '.join(missing)}")
+    if ("point" in definition.curve) == ("kind" in definition.curve) \
+            and "point" not in definition.curve:
+        raise ValueError(f"{where}: [curve] needs point (an index of the branch file) or "
+                         "kind (every special point of that kind)")
+    for key, value in doc.get("run", {}).items():
+        if key != "tolerance":
+            raise ValueError(f"{where}: unknown key [run] {key} with [curve]; allowed: "
+                             "tolerance")
+        definition.run[key] = _typed(value, float, f"[run] {key}", where)
+    return definition

@@ -25,6 +25,9 @@ TITLES = {
     "branch": "a branch of forced periodic orbits of an oscillator with clearance, viscous "
               "damping and dry friction, by pseudo-arclength continuation, with their "
               "stability",
+    "curve": "curves of special points (folds, period doublings, grazings, ends of "
+             "families) of forced periodic orbits of an oscillator with clearance, viscous "
+             "damping and dry friction, in two parameters",
 }
 assert tuple(TITLES) == FILE_KINDS
 

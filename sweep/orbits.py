@@ -18,6 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
+from ._kernels.corrector import family_middle
 from ._kernels.monodromy import strobe_map
 from ._kernels.record import Model
 from ._kernels.steady import orbit_outputs
@@ -147,14 +148,19 @@ def in_gap(model: Model, x_max: float, x_min: float) -> bool:
 
 
 def centring_shift(model: Model, image: Image) -> float:
-    """The shift in x [m] that centres the orbit of ``image`` in the gap."""
-    return 0.5 * model.l - 0.5 * (image.x_max + image.x_min)
+    """The shift in x [m] that centres the orbit of ``image`` in the gap (with one
+    spring: puts it l / 2 clear of that spring, ``_kernels.corrector.family_middle``)."""
+    middle = family_middle(model.l, model.k1, model.k2, image.x_max, image.x_min)
+    return middle - 0.5 * (image.x_max + image.x_min)
 
 
 def family_range(model: Model, image: Image) -> tuple[float, float]:
     """The shifts [m] of a centred family member that keep it clear of the springs."""
-    half = 0.5 * (model.l - (image.x_max - image.x_min))
-    return (-half if model.k2 > 0.0 else -math.inf, half if model.k1 > 0.0 else math.inf)
+    if model.k1 > 0.0 and model.k2 > 0.0:
+        half = 0.5 * (model.l - (image.x_max - image.x_min))
+        return -half, half
+    return (-image.x_min if model.k2 > 0.0 else -math.inf,
+            model.l - image.x_max if model.k1 > 0.0 else math.inf)
 
 
 def orbit_of(model: Model, image: Image, order: int, iterations: int) -> Orbit:

@@ -7,7 +7,8 @@ paper and the gap crossings shaded), ``trajectories`` (the paper's Figs. 3, 5, 7
 ``spectrum``, ``animate``.  Sweeps: ``period_amplitude`` (lines) and ``period_image``
 (colour map).  Frequency responses: ``resonance_curves`` (amplitude against omega, up
 and down) and ``bifurcation`` (the stroboscopic samples against omega or f0).  Branches
-of periodic orbits: ``branch`` and ``multipliers`` (``sweep.branchplot``).
+of periodic orbits: ``branch`` and ``multipliers`` (``sweep.branchplot``).  Curves of
+special points in two parameters: ``curves`` (``sweep.curveplot``).
 """
 
 from __future__ import annotations
@@ -592,3 +593,4 @@ def _strobe_points(ax, points, against, colour, direction):
 
 # branches of periodic orbits live in their own module; they are pictures of this set
 from .branchplot import branch, multipliers  # noqa: E402
+from .curveplot import curves  # noqa: E402

@@ -275,3 +275,19 @@ def test_thirty_random_oscillators_branches_hold(params):
     branch = points(sweep.continuation(params, 3.5, 0.5, step=0.02))
     assert str(branch.branch_end.values) in ("stop", "isola")
     assert_stable_points_are_steady(params, branch)
+
+
+@pytest.mark.parametrize("k1, k2", [(4.0, 0.0), (0.0, 4.0)])
+def test_with_one_spring_the_family_never_ends(k1, k2):
+    # the mass free between one stop and nothing: every shift away from the stop is an
+    # orbit, whatever the amplitude, so the family is the whole branch
+    params = dict(m=1.0, k1=k1, k2=k2, l=0.5, c=0.2, ffmax=0.0, f0=1.0)
+    branch = points(sweep.continuation(params, 3.5, 0.5, step=0.02))
+    assert str(branch.branch_end.values) == "stop"
+    assert np.all(branch.family.values == 1) and not branch.special.values.any()
+    omega = branch.omega.values
+    np.testing.assert_allclose(branch.amplitude, 1.0 / (omega * np.hypot(omega, 0.2)),
+                               rtol=1e-10)
+    # the member kept is the one l / 2 clear of the stop
+    near = branch.x_max if k1 > 0 else branch.x_min
+    np.testing.assert_allclose(near, 0.25, atol=1e-12)

@@ -32,8 +32,29 @@ FILES = {
     "periodic orbit": lambda: sweep.periodic_orbit(FORCED, poincare=4),
     "branch": lambda: sweep.continuation({"c": 0.2, "ffmax": 0.1, "f0": 1.0, "l": 0.5}, 1.5,
                                          2.5, step=0.1, axes={"k2": [4.0, 8.0]}),
+    "curve": lambda: _curve(),
+    "curves, several": lambda: _curves(),
 }
 FORCED = Params(c=0.1, ffmax=0.3, f0=1.0, omega=1.7)
+
+
+def _fold_branch():
+    clearance = dict(m=1.0, k1=4.0, k2=8.0, l=0.5, c=0.2, ffmax=0.0, f0=1.0)
+    return sweep.continuation(clearance, 1.5, 2.6, step=0.02)
+
+
+def _curve():
+    branch = _fold_branch()
+    fold = [i for i, s in enumerate(branch.special.values) if "fold" in s][0]
+    return sweep.bifurcation_curve(branch, fold, "f0", 0.5, 1.2)
+
+
+def _curves():
+    from sweep.bifurcation import curves_file, special_points
+
+    branch = _fold_branch()
+    return curves_file([sweep.bifurcation_curve(branch, i, "f0", 0.5, 1.2)
+                        for i in special_points(branch, "fold")])
 
 
 def write_kind(name, path):

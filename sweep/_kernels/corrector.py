@@ -60,11 +60,24 @@ def h_p(model, which, u, scale, order):
 
 
 @njit(cache=True)
+def family_middle(l, k1, k2, x_max, x_min):
+    """Where the middle of a family member's range goes [m]: the middle of the gap
+    between two springs; with one spring, the member whose nearest point lies l / 2
+    from it (every shift away from it is an orbit too, so the family never ends)."""
+    if k1 > 0.0 and k2 == 0.0:
+        return 0.5 * l - 0.5 * (x_max - x_min)
+    if k2 > 0.0 and k1 == 0.0:
+        return 0.5 * l + 0.5 * (x_max - x_min)
+    return 0.5 * l
+
+
+@njit(cache=True)
 def centred(model, which, u, scale, order, image):
     """The member of a family centred in the gap: (u, its image, omega).  A member clear
     of the springs maps shifted members to shifted images, so its image is shifted
     rather than computed again."""
-    shift = 0.5 * model.l - 0.5 * (image[4] + image[5])
+    shift = family_middle(model.l, model.k1, model.k2, image[4], image[5]) \
+        - 0.5 * (image[4] + image[5])
     w = u.copy()
     w[0] += shift / scale[0]
     clear = ((image[5] > 0.0 or model.k2 == 0.0) and (image[4] < model.l or model.k1 == 0.0)
