@@ -255,3 +255,38 @@ def test_a_curve_file_takes_no_model_flags(branch_file, capsys, monkeypatch):
                                         'parameter = "f0"\nstart = 0.5\nstop = 1.2\n')
     assert main(["continue", "c.toml", "--k1", "5", "-o", "c.nc"]) == 2
     assert "--k1: a [curve] file takes the oscillator" in capsys.readouterr().err
+
+
+#: One stiff stop at the rest position, no gap, no friction: a period doubling at 2.441
+#: rad/s, and a model homogeneous in (x, f0) (no length of its own).
+ONE_STOP = dict(m=1.0, k1=25.0, k2=1.0, l=0.0, c=0.05, ffmax=0.0, f0=1.0)
+
+
+@pytest.fixture(scope="module")
+def one_stop():
+    branch = points(sweep.continuation(ONE_STOP, 2.0, 3.0, step=0.02))
+    (pd,) = where(branch, "period_doubling")
+    return branch, pd
+
+
+def test_a_period_doubling_curve_in_f0_is_vertical_without_a_gap(one_stop):
+    branch, pd = one_stop
+    curve = points(sweep.bifurcation_curve(branch, pd, "f0", 0.5, 1.5))
+    assert curve.attrs["curve"] == "period_doubling"
+    assert str(curve.curve_end.values) == "stop stop"
+    # homogeneous: scaling x and f0 together changes nothing, so omega stays put
+    np.testing.assert_allclose(curve.omega, float(branch.omega[pd]), rtol=1e-9)
+    np.testing.assert_allclose(curve.amplitude / curve.f0,
+                               float(branch.amplitude[pd]) / 1.0, rtol=1e-8)
+    np.testing.assert_allclose(curve.multiplier_real.min("multiplier"), -1.0, atol=1e-8)
+
+
+def test_a_period_doubling_curve_in_c_against_the_one_parameter_branch(one_stop):
+    branch, pd = one_stop
+    curve = points(sweep.bifurcation_curve(branch, pd, "c", 0.02, 0.12))
+    assert str(curve.curve_end.values) == "stop stop"
+    for at in (0, -1):  # c = 0.02 and 0.12, located on the bounds
+        c, omega = float(curve.c[at]), float(curve.omega[at])
+        one = points(sweep.continuation(ONE_STOP | {"c": c}, 3.0, 2.0, step=0.02))
+        doublings = one.omega.values[where(one, "period_doubling")]
+        assert np.min(np.abs(doublings - omega)) <= 1e-8, (c, doublings, omega)
