@@ -1,5 +1,5 @@
 """The sweep kernel of two or more source trees, alternated in one process: free
-vibration on the README's kernel distribution, one thread.
+vibration on the kernel distribution of docs/benchmarks.md, one thread.
 
     python scripts/bench_kernel_ab.py TREE_A TREE_B [...] [--rounds 60]
 
@@ -36,7 +36,7 @@ N_CASES, MAX_CYCLES, BLOCK = 20_000, 64, 4096
 
 
 def case_values(n: int) -> dict:
-    """The README's kernel distribution: m = 1, k1 = k2 = 4, l = 1, c in [0.05, 0.5],
+    """The kernel distribution of docs/benchmarks.md: m = 1, k1 = k2 = 4, l = 1, c in [0.05, 0.5],
     ffmax in [0, 0.5], x0 in [1.5, 5], v0 = 0, no forcing."""
     rng = np.random.default_rng(0)
     return dict(m=1.0, k1=4.0, k2=4.0, l=1.0, c=rng.uniform(0.05, 0.5, n),

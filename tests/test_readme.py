@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _usage_blocks():
     text = (ROOT / "README.md").read_text()
-    usage = text[text.index("## Using it"):text.index("## Accuracy")]
+    usage = text[text.index("## Using it"):text.index("## Documentation")]
     return re.findall(r"```(\w+)\n(.*?)```", usage, flags=re.S)
 
 
