@@ -18,7 +18,7 @@ from ._kernels.steady import orbit_outputs
 from ._names import PARAMETERS, STEADY_OUTPUTS, attrs, units_summary
 from .arclength import scale_length
 from .branches import point_of_one_branch
-from .common import finite_float, model_record
+from .common import finite_float, model_record, whole_number
 from .curves import CURVE_ENDS, CURVE_POINTS, KINDS, CurvePoint, System, centred, \
     may_take, trace_curve
 from .io import global_attrs
@@ -142,9 +142,7 @@ def bifurcation_curve(branch: xr.Dataset, point: int, parameter: str, start: flo
     step = (hi - lo) / STEPS if step is None else finite_float("step", step, unit)
     if not step > 0.0:
         raise ValueError(f"step must be > 0, got {step:g}")
-    if isinstance(max_points, bool) or not isinstance(max_points, (int, np.integer)) \
-            or max_points < 2:
-        raise ValueError(f"max_points must be a whole number >= 2, got {max_points!r}")
+    max_points = whole_number("max_points", max_points, 2)
     tolerance = finite_float("tolerance", tolerance, "1")
     if not tolerance > 0.0:
         raise ValueError(f"tolerance must be > 0, got {tolerance:g}")

@@ -13,6 +13,7 @@ import numpy as np
 
 from ._kernels.grid import run_cases
 from ._names import PER_CYCLE, RUN_SUMMARY
+from .common import whole_number
 
 #: Locally, blocks adapt to about ``CHUNK_SECONDS`` of work each (the unit of progress
 #: reports and of interruption).
@@ -78,8 +79,7 @@ def threads(n: int | None):
         yield
         return
     cores = numba.config.NUMBA_NUM_THREADS
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
-        raise ValueError(f"threads must be a whole number >= 1, got {n!r}")
+    whole_number("threads", n, 1)
     if n > cores:
         warnings.warn(f"threads = {n} is more than the {cores} cores numba can use here: "
                       f"running on {cores}", RuntimeWarning, stacklevel=3)

@@ -24,7 +24,7 @@ from ._names import INPUTS, MODEL_FIELDS, ORBIT_DEFAULTS, RESPONSE_START, STEADY
     attrs, units_summary
 from .arclength import ENDS, PARAMETERS, SPECIAL_POINTS, Branch, branch_switch, trace
 from .cases import axis_coord, check_axes, fixed_params
-from .common import before_kernels, finite_float, model_record
+from .common import before_kernels, finite_float, model_record, whole_number
 from .io import global_attrs
 from .model import Params
 from .orbits import Image, family_range, is_stable, multipliers, solve_orbit, warm_start
@@ -43,12 +43,6 @@ def _check_parameter(parameter) -> str:
         raise ValueError(f"parameter must be one of {', '.join(PARAMETERS)} (the "
                          f"continued parameter), got {parameter!r}")
     return parameter
-
-
-def _whole(name: str, value, least: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < least:
-        raise ValueError(f"{name} must be a whole number >= {least}, got {value!r}")
-    return int(value)
 
 
 def point_of_one_branch(ds, index, what: str) -> int:
@@ -169,8 +163,8 @@ def continuation(params: Params | Mapping[str, float], start: float, stop: float
         "step", step, INPUTS[parameter][0])
     if not step > 0.0:
         raise ValueError(f"step must be > 0, got {step:g}")
-    max_points = _whole("max_points", max_points, 2)
-    order = _whole("order", order, 1)
+    max_points = whole_number("max_points", max_points, 2)
+    order = whole_number("order", order, 1)
     tolerance = finite_float("tolerance", tolerance, "1")
     if not tolerance > 0.0:
         raise ValueError(f"tolerance must be > 0, got {tolerance:g}")
@@ -220,7 +214,7 @@ def continuation(params: Params | Mapping[str, float], start: float, stop: float
         report(k, PROGRESS_STEPS)
         return branch
 
-    workers = _whole("threads", threads, 1) if threads is not None else os.cpu_count() or 1
+    workers = whole_number("threads", threads, 1) if threads is not None else os.cpu_count() or 1
     before_kernels(strobe_map)
     with ThreadPoolExecutor(max_workers=min(workers, len(combos))) as pool:
         branches = list(pool.map(one, range(len(combos))))

@@ -25,6 +25,15 @@ assert tuple(METHODS) == METHOD_NAMES
 RK4_STABILITY_LIMIT = 2.785
 
 
+def whole_number(name: str, value, least: int, meaning: str = "") -> int:
+    """``value`` as an int >= ``least`` (a bool is not one), or ValueError naming
+    ``name`` (and what it counts, ``meaning``)."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < least:
+        what = f" ({meaning})" if meaning else ""
+        raise ValueError(f"{name} must be a whole number >= {least}{what}, got {value!r}")
+    return int(value)
+
+
 def finite_float(name: str, value, unit: str) -> float:
     """``value`` as a finite float, or ValueError naming ``name``."""
     if isinstance(value, bool):

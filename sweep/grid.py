@@ -15,7 +15,7 @@ from ._names import DEFAULT_MAX_CYCLES, INPUTS, RUN_DEFAULTS, PER_CYCLE, RUN_SUM
 from .blocks import Progress, run_local
 from .cases import CaseTable, axis_coord, check_axes, check_forcing, fixed_params, worst_case
 from ._kernels.grid import run_cases
-from .common import METHODS, before_kernels, check_time_grid, finite_float
+from .common import METHODS, before_kernels, check_time_grid, finite_float, whole_number
 from .io import global_attrs
 from .model import Params
 
@@ -89,12 +89,9 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
     params = fixed_params(params, axes)
     fixed = params.as_dict() | {"x0": finite_float("x0", x0, "m"),
                                 "v0": finite_float("v0", v0, "m/s")}
-    if isinstance(max_cycles, bool) or not isinstance(max_cycles, (int, np.integer)) \
-            or max_cycles < 1:
-        raise ValueError(f"max_cycles must be a whole number >= 1, got {max_cycles!r}")
-    if chunk is not None and (isinstance(chunk, bool) or
-                              not isinstance(chunk, (int, np.integer)) or chunk < 1):
-        raise ValueError(f"chunk must be a whole number >= 1, got {chunk!r}")
+    whole_number("max_cycles", max_cycles, 1)
+    if chunk is not None:
+        whole_number("chunk", chunk, 1)
     checked = check_axes(axes, fixed, mode)
     cases = CaseTable(fixed, checked, mode)
     check_forcing(cases)

@@ -23,7 +23,7 @@ from ._kernels.monodromy import strobe_map
 from ._kernels.record import Model
 from ._kernels.steady import orbit_outputs
 from ._names import ORBIT_DEFAULTS, RESPONSE_DEFAULTS, RESPONSE_START, STEADY_OUTPUTS, attrs
-from .common import finite_float, model_record
+from .common import finite_float, model_record, whole_number
 from .model import Params
 from .response import steady_dataset
 
@@ -225,13 +225,6 @@ def warm_start(model: Model, x0: float, v0: float, periods: int) -> np.ndarray:
     return Image.of(model, (x0, v0), periods).end
 
 
-def _check_order(order) -> int:
-    if isinstance(order, bool) or not isinstance(order, (int, np.integer)) or order < 1:
-        raise ValueError(f"order must be a whole number >= 1 (forcing periods), got "
-                         f"{order!r}")
-    return int(order)
-
-
 def _check_guess(guess) -> np.ndarray:
     try:
         z = np.asarray(guess, dtype=float)
@@ -296,7 +289,7 @@ def periodic_orbit(params: Params, guess: Sequence[float] | None = None, order: 
         When Newton's method does not converge (no orbit is returned).
     """
     check_forced(params)
-    order = _check_order(order)
+    order = whole_number("order", order, 1, "forcing periods")
     tolerance = finite_float("tolerance", tolerance, "1")
     if not tolerance > 0.0:
         raise ValueError(f"tolerance must be > 0, got {tolerance:g}")

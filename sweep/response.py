@@ -22,7 +22,7 @@ from ._kernels.steady import steady_state as _steady_state
 from ._names import CASE_COLUMNS, INPUTS, RESPONSE_DEFAULTS, RESPONSE_START, RUN_SUMMARY, STEADY_OUTPUTS, attrs, units_summary
 from .blocks import threads as _threads
 from .cases import axis_coord, case_table, check_axes, check_forcing, fixed_params
-from .common import before_kernels, finite_float, model_record
+from .common import before_kernels, finite_float, model_record, whole_number
 from .io import global_attrs
 from .model import Params
 from .simulation import simulate
@@ -34,12 +34,6 @@ CONTINUED = ("omega", "f0")
 Progress = Callable[[int, int], None]
 #: Continuation steps per call of the kernel (the unit of progress and interruption).
 STEPS_PER_BLOCK = 10
-
-
-def _whole(name: str, value, least: int) -> int:
-    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < least:
-        raise ValueError(f"{name} must be a whole number >= {least}, got {value!r}")
-    return int(value)
 
 
 def frequency_response(axes: Mapping[str, Sequence[float]],
@@ -145,7 +139,8 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
                 progress(done * per_chain, total * per_chain)
 
         parts = map_blocks(_continuation, cases, (steps, settings, poincare),
-                           scheduler, chunk=_whole("chunk", chunk, 1), progress=chains_done)
+                           scheduler, chunk=whole_number("chunk", chunk, 1),
+                           progress=chains_done)
         results = tuple(np.concatenate([part[j] for part in parts], axis=2)
                         for j in range(2))
     settings = dict(transient=transient, tolerance=tolerance, max_periods=max_periods,
@@ -157,9 +152,10 @@ def _check_settings(transient, tolerance, max_periods, max_order, poincare):
     tolerance = finite_float("tolerance", tolerance, "1")
     if tolerance < 0.0:
         raise ValueError(f"tolerance must be >= 0, got {tolerance}")
-    return (_whole("transient", transient, 0), tolerance,
-            _whole("max_periods", max_periods, 1), _whole("max_order", max_order, 1),
-            _whole("poincare", poincare, 0))
+    return (whole_number("transient", transient, 0), tolerance,
+            whole_number("max_periods", max_periods, 1),
+            whole_number("max_order", max_order, 1),
+            whole_number("poincare", poincare, 0))
 
 
 def steady_state(params: Params, x0: float = 0.0, v0: float = 0.0, *, dt: float = 1e-3,
@@ -265,7 +261,7 @@ def _continuation(cases, steps, settings, poincare, threads=None, progress=None)
     out = np.full((n_steps, 2, n_chains, len(STEADY_OUTPUTS)), np.nan)
     strobe = np.full((n_steps, 2, n_chains, 2, poincare), np.nan)
     state = np.ascontiguousarray(cases[:, [X0, V0]].T)
-    with _threads(None if threads is None else _whole("threads", threads, 1)):
+    with _threads(None if threads is None else whole_number("threads", threads, 1)):
         done, total = 0, 2 * n_steps * n_chains
         for d in range(2):
             order = np.arange(n_steps) if d == 0 else np.arange(n_steps - 1, -1, -1)
