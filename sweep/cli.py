@@ -490,34 +490,41 @@ def _plot(args: argparse.Namespace) -> None:
             raise ValueError(f"--frames must be >= 2, got {args.frames}")
         plot.animate(ds, args.output, frames=args.frames)
     else:
-        if kind == "history":
-            fig = plot.time_history(ds)
-        elif kind == "trajectories":
-            fig = plot.trajectories(ds, surface=args.surface)
-        elif kind == "3d":
-            fig = plot.trajectory_3d(ds, surface=args.surface).figure
-        elif kind == "spectrum":
-            fig = plot.spectrum(ds)
-        elif kind == "map":
-            fig = plot.period_amplitude(ds, along=args.along, against=args.against,
-                                        sel=sel).figure
-        elif kind == "resonance":
-            fig = plot.resonance_curves(ds, along=args.along, sel=sel).figure
-        elif kind == "branch":
-            fig = plot.branch(ds, over=over, along=args.along, sel=sel).figure
-        elif kind == "curves":
-            fig = plot.curves(ds, over=over).figure
-        elif kind == "multipliers":
-            fig = plot.multipliers(ds, sel=sel).figure
-        elif kind == "bifurcation":
-            fig = plot.bifurcation(ds, against=args.against, along=args.along,
-                                   sel=sel).figure
-        else:
-            fig = plot.period_image(ds, along=args.along, sel=sel).figure
+        fig = _figure(PLOTTERS[kind](plot, ds, args, sel, over))
         fig.tight_layout()
         fig.savefig(args.output, dpi=120)
         plt.close(fig)
     print(f"wrote {args.output}", file=sys.stderr)
+
+
+#: What each ``--kind`` draws: (plot module, Dataset, arguments, selection, over) ->
+#: a Figure or Axes.
+PLOTTERS = {
+    "history": lambda plot, ds, args, sel, over: plot.time_history(ds),
+    "trajectories": lambda plot, ds, args, sel, over: plot.trajectories(
+        ds, surface=args.surface),
+    "3d": lambda plot, ds, args, sel, over: plot.trajectory_3d(ds, surface=args.surface),
+    "spectrum": lambda plot, ds, args, sel, over: plot.spectrum(ds),
+    "map": lambda plot, ds, args, sel, over: plot.period_amplitude(
+        ds, along=args.along, against=args.against, sel=sel),
+    "map-image": lambda plot, ds, args, sel, over: plot.period_image(
+        ds, along=args.along, sel=sel),
+    "resonance": lambda plot, ds, args, sel, over: plot.resonance_curves(
+        ds, along=args.along, sel=sel),
+    "bifurcation": lambda plot, ds, args, sel, over: plot.bifurcation(
+        ds, against=args.against, along=args.along, sel=sel),
+    "branch": lambda plot, ds, args, sel, over: plot.branch(
+        ds, over=over, along=args.along, sel=sel),
+    "multipliers": lambda plot, ds, args, sel, over: plot.multipliers(ds, sel=sel),
+    "curves": lambda plot, ds, args, sel, over: plot.curves(ds, over=over),
+}
+assert set(PLOTTERS) | {"animation"} == set(SIMULATION_PLOTS + SWEEP_PLOTS + RESPONSE_PLOTS
+                                             + BRANCH_PLOTS + CURVE_PLOTS)
+
+
+def _figure(drawn):
+    """The Figure of what a plotter returned (a Figure, or Axes)."""
+    return getattr(drawn, "figure", drawn)
 
 
 def _selection(items) -> dict[str, float]:
