@@ -28,7 +28,7 @@ from scipy import optimize
 
 from sweep.common import METHODS, check_time_grid
 from sweep.model import Params
-from sweep.simulation import NO_FORCE, run_kernel
+from sweep.simulation import run_kernel
 
 from .data import Signals
 from .derivative import MIN_WINDOW, choose_window, noise_level
@@ -110,7 +110,7 @@ def simulate(values: dict[str, float], record: Record, x0: float, v0: float,
     # f0 cos(omega t) runs exactly from t = 0; otherwise the force's samples are used
     exact = sig.harmonic is not None and bias == 0.0 and sig.t[0] == 0.0
     f0, omega = sig.harmonic if exact else (0.0, 0.0)
-    force = NO_FORCE
+    force = None
     if sig.f is not None and f0 == 0.0:
         force = np.vstack([t, sig.f[:n] + bias])
     elif bias != 0.0:

@@ -9,6 +9,7 @@ import xarray as xr
 
 from ._kernels.drive import DRIVERS, LOG_KIND, LOG_T, LOG_V, LOG_X
 from ._kernels.record import FreeModel, TimeGrid
+from ._kernels.sampled import no_force
 from ._names import EVENT_KINDS, HISTORY, PARAMETERS, RUN_DEFAULTS, TIME, TIME_ATTRS, attrs, units_summary
 from .common import METHODS, before_kernels, check_time_grid, event_bound, finite_float, model_record
 from .io import global_attrs
@@ -22,13 +23,14 @@ OUTPUTS = ("full", "events")
 
 
 #: No sampled force: the (2, 0) array the driver takes.
-NO_FORCE = np.empty((2, 0))
 
 
 def run_kernel(params: Params, x0: float, v0: float, grid: TimeGrid, method_code: int,
-               store: bool, max_maxima: int = 2**62, force: np.ndarray = NO_FORCE):
-    """Call the driver kernel; returns (samples or None, event log, status, rest time,
-    rest position, event limit hit)."""
+               store: bool, max_maxima: int = 2**62, force: np.ndarray | None = None):
+    """Call the driver kernel (``force``: a sampled force as (2, n) times and values, or
+    None); returns (samples or None, event log, status, rest time, rest position, event
+    limit hit)."""
+    force = no_force() if force is None else force
     size = grid.n_out if store else 0
     before_kernels(DRIVERS[method_code])
     samples = (np.empty(size), np.empty(size), np.empty(size))
@@ -108,7 +110,7 @@ def simulate(params: Params, x0: float, v0: float = RUN_DEFAULTS["v0"],
             f"{max_bytes / 1e9:.3g} GB; use output='events' (CLI: --events-only) for "
             "events and cycle metrics only, or a larger dt"
         )
-    samples_f = NO_FORCE if force is None else check_force(force, params, t_end, method)
+    samples_f = no_force() if force is None else check_force(force, params, t_end, method)
     code = METHODS[method][0]
     samples, log, status, rest_t, rest_x, limit_hit = run_kernel(params, x0, v0, grid, code,
                                                                  store, force=samples_f)
