@@ -278,11 +278,10 @@ class Tracer:
 
     def tests(self, point: Point) -> dict[str, float]:
         image, model = point.image, self.model
-        tr = image.jac[0, 0] + image.jac[1, 1]
         values = {
             "fold": point.tangent[2],
-            "period_doubling": 1.0 + tr + image.det,
-            "branch_point": math.nan if point.family else 1.0 - tr + image.det,
+            "period_doubling": image.det_shifted(-1.0),
+            "branch_point": math.nan if point.family else image.det_shifted(1.0),
             "grazing_1": math.nan if point.family else image.x_max - model.l,
             "grazing_2": math.nan if point.family else image.x_min,
             "stick_onset": image.margin if model.ffmax > 0.0 else math.nan,
@@ -521,7 +520,7 @@ def _smooth_step(current: Point, new: Point) -> bool:
     if current.family or new.family:  # a family has a multiplier at 1 throughout
         return True
     folded = current.tangent[2] * new.tangent[2] < 0
-    crossed = _det_dp_minus_i(current) * _det_dp_minus_i(new) < 0
+    crossed = current.image.det_shifted(1.0) * new.image.det_shifted(1.0) < 0
     return folded == crossed
 
 
@@ -529,7 +528,7 @@ def _multiplier_leapt(current: Point, new: Point) -> bool:
     """Whether a multiplier crossed 1 from ``current`` to ``new`` without a fold."""
     if current.family or new.family or current.tangent[2] * new.tangent[2] < 0:
         return False
-    return _det_dp_minus_i(current) * _det_dp_minus_i(new) < 0
+    return current.image.det_shifted(1.0) * new.image.det_shifted(1.0) < 0
 
 
 def _turn_back_at_a_border(points: list[Point]) -> None:
@@ -550,11 +549,6 @@ def _turn_back_at_a_border(points: list[Point]) -> None:
             break
         if point.special == []:
             break
-
-
-def _det_dp_minus_i(point: Point) -> float:
-    jac = point.image.jac
-    return (jac[0, 0] - 1.0) * (jac[1, 1] - 1.0) - jac[0, 1] * jac[1, 0]
 
 
 def _appended(trail: np.ndarray, rows: list[np.ndarray]) -> np.ndarray:

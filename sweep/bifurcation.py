@@ -14,10 +14,9 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ._kernels.steady import orbit_outputs
-from ._names import PARAMETERS, STEADY_OUTPUTS, attrs, units_summary
+from ._names import PARAMETERS, attrs, units_summary
 from .arclength import scale_length
-from .branches import point_of_one_branch
+from .branches import ORBIT_METRICS, orbit_metrics, point_of_one_branch
 from .common import finite_float, model_record, whole_number
 from .curves import CURVE_ENDS, CURVE_POINTS, KINDS, CurvePoint, System, centred, \
     may_take, trace_curve
@@ -32,9 +31,6 @@ STEPS = 100
 #: Default tolerance: each point solves its equations to this (the map's residual over
 #: the amplitude, the test function scaled).
 TOLERANCE = 1e-11
-#: What a curve file holds per point besides the parameters, multipliers and names.
-_STEADY = ("amplitude", "x_max", "x_min", "penetration_1", "penetration_2",
-           "stick_fraction")
 
 
 def _start(branch: xr.Dataset, point) -> tuple[int, list[str]]:
@@ -184,17 +180,15 @@ def _dataset(system: System, points: list[CurvePoint], start_point: int,
     first_parameter, parameter = system.names
     n = len(points)
     floats = {name: np.full(n, np.nan) for name in
-              (first_parameter, parameter, *_STEADY, "orbit_x0", "orbit_v0")}
+              (first_parameter, parameter, *ORBIT_METRICS, "orbit_x0", "orbit_v0")}
     mu = np.full((n, 2), np.nan, dtype=complex)
     special = np.full(n, "", dtype=object)
-    out = np.empty(len(STEADY_OUTPUTS))
-    strobe = np.empty((2, 0))
     for i, point in enumerate(points):
         z, q1, q2 = system.state(point.u)
-        orbit_outputs(system.model_at(point.u), z[0], z[1], system.order, out, strobe)
         floats[first_parameter][i], floats[parameter][i] = q1, q2
-        for name in _STEADY:
-            floats[name][i] = out[list(STEADY_OUTPUTS).index(name)]
+        for name, value in zip(ORBIT_METRICS,
+                               orbit_metrics(system.model_at(point.u), z, system.order)):
+            floats[name][i] = value
         floats["orbit_x0"][i], floats["orbit_v0"][i] = z
         mu[i] = multipliers(point.image.jac, point.image.det)
         special[i] = " ".join(point.special)

@@ -33,9 +33,18 @@ from .orbits import Image, family_range, is_stable, multipliers, solve_orbit, wa
 MAX_POINTS = 5000
 #: Steps across [start, stop] by default (the largest step in the parameter).
 STEPS = 100
-#: What a branch file holds per point besides the parameter, the multipliers and flags.
-_STEADY = ("amplitude", "x_max", "x_min", "penetration_1", "penetration_2",
-           "stick_fraction")
+#: What a branch or curve file holds per point besides the parameters, the multipliers
+#: and flags: the metrics of the orbit there.
+ORBIT_METRICS = ("amplitude", "x_max", "x_min", "penetration_1", "penetration_2",
+                 "stick_fraction")
+
+
+def orbit_metrics(model, z, order: int) -> list[float]:
+    """The ``ORBIT_METRICS`` of the periodic orbit of ``order`` forcing periods through
+    the state z (x [m], v [m/s]) at phase 0."""
+    out = np.empty(len(STEADY_OUTPUTS))
+    orbit_outputs(model, z[0], z[1], order, out, np.empty((2, 0)))
+    return [out[list(STEADY_OUTPUTS).index(name)] for name in ORBIT_METRICS]
 
 
 def _check_parameter(parameter) -> str:
@@ -247,24 +256,21 @@ def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dat
     n_points = max(len(b.points) for b in branches)
     n_branches = len(branches)
     floats = {name: np.full((n_branches, n_points), np.nan) for name in
-              (parameter, *_STEADY, "orbit_x0", "orbit_v0", "family_shift_min",
+              (parameter, *ORBIT_METRICS, "orbit_x0", "orbit_v0", "family_shift_min",
                "family_shift_max")}
     iterations = np.full((n_branches, n_points), -1, dtype=np.int32)
     mu = np.full((n_branches, n_points, 2), np.nan, dtype=complex)
     flags = {name: np.full((n_branches, n_points), -1, dtype=np.int8)
              for name in ("stable", "family")}
     special = np.full((n_branches, n_points), "", dtype=object)
-    out = np.empty(len(STEADY_OUTPUTS))
-    strobe = np.empty((2, 0))
     for b, branch in enumerate(branches):
         tracer = branch.tracer
         for i, point in enumerate(branch.points):
             z, p = tracer.state(point.u)
             model = tracer.model_at(p)
-            orbit_outputs(model, z[0], z[1], tracer.order, out, strobe)
             floats[parameter][b, i] = p
-            for name in _STEADY:
-                floats[name][b, i] = out[list(STEADY_OUTPUTS).index(name)]
+            for name, value in zip(ORBIT_METRICS, orbit_metrics(model, z, tracer.order)):
+                floats[name][b, i] = value
             floats["orbit_x0"][b, i], floats["orbit_v0"][b, i] = z
             image = point.image
             mu[b, i] = multipliers(image.jac, image.det)

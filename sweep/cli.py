@@ -373,7 +373,7 @@ def _continue(args: argparse.Namespace) -> None:
     _notice_compiling("continue")
     from . import config
     from .branches import continuation
-    from .io import read_netcdf, write_netcdf
+    from .io import write_netcdf
 
     definition = config.load(args.config, "continue")
     if definition.curve:
@@ -398,12 +398,7 @@ def _continue(args: argparse.Namespace) -> None:
     source = kwargs.pop("from_file", None)
     index = kwargs.pop("from_point", None)
     if source is not None:
-        with read_netcdf(source) as branch:
-            branch.load()
-        if branch.attrs["kind"] != "branch":
-            raise ValueError(f"from_file {source!r} is a {branch.attrs['kind']} file, not a "
-                             "branch (sweep continue)")
-        kwargs["from_point"] = (branch, index)
+        kwargs["from_point"] = (_branch_file(source), index)
     ds = continuation(**kwargs, progress=_progress_bar(args, "continue", "parts"))
     _unless_interrupted()
     write_netcdf(ds, args.output)
@@ -414,11 +409,24 @@ def _continue(args: argparse.Namespace) -> None:
           file=sys.stderr)
 
 
+def _branch_file(source: str):
+    """The branch file ``source`` (``from_file`` of a continuation or curve file),
+    loaded; a one-line error when it is another kind of file."""
+    from .io import read_netcdf
+
+    with read_netcdf(source) as branch:
+        branch.load()
+    if branch.attrs["kind"] != "branch":
+        raise ValueError(f"from_file {source!r} is a {branch.attrs['kind']} file, not a "
+                         "branch (sweep continue)")
+    return branch
+
+
 def _curves(args: argparse.Namespace, definition) -> None:
     """``sweep continue`` of a [curve] file: each chosen special point of the branch
     file followed in the second parameter, into one file of kind ``curve``."""
     from .bifurcation import bifurcation_curve, curves_file, special_points
-    from .io import read_netcdf, write_netcdf
+    from .io import write_netcdf
 
     given = [f"--{name}" for name in PARAMETERS if getattr(args, name, None) is not None]
     given += ["--order"] if args.order is not None else []
@@ -426,12 +434,7 @@ def _curves(args: argparse.Namespace, definition) -> None:
         raise ValueError(f"{given[0]}: a [curve] file takes the oscillator and the order "
                          "from its branch file")
     curve = dict(definition.curve)
-    source = curve.pop("from_file")
-    with read_netcdf(source) as branch:
-        branch.load()
-    if branch.attrs["kind"] != "branch":
-        raise ValueError(f"from_file {source!r} is a {branch.attrs['kind']} file, not a "
-                         "branch (sweep continue)")
+    branch = _branch_file(curve.pop("from_file"))
     overrides = {"start": args.start, "stop": args.stop, "step": args.step,
                  "max_points": args.max_points, "tolerance": args.tolerance}
     curve |= definition.run | {k: v for k, v in overrides.items() if v is not None}

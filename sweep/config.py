@@ -305,8 +305,7 @@ def _parse_curve(doc: dict, where: str) -> SweepDefinition:
                if k not in definition.curve]
     if missing:
         raise ValueError(f"{where}: [curve] needs {', '.join(missing)}")
-    if ("point" in definition.curve) == ("kind" in definition.curve) \
-            and "point" not in definition.curve:
+    if "point" not in definition.curve and "kind" not in definition.curve:
         raise ValueError(f"{where}: [curve] needs point (an index of the branch file) or "
                          "kind (every special point of that kind)")
     for key, value in doc.get("run", {}).items():

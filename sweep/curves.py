@@ -111,15 +111,14 @@ class System:
         model = self.model_at(u)
         length, speed = self.scale[0], self.scale[1]
         dx, dv = image.residual
-        jac = image.jac
         if self.kind == "family_end":
             middle = 0.5 * (image.x_max + image.x_min) - 0.5 * model.l
             span = image.x_max - image.x_min - model.l
             return np.array([dv / speed, middle / length, span / length]), image
         if self.kind == "fold":
-            g = (jac[0, 0] - 1.0) * (jac[1, 1] - 1.0) - jac[0, 1] * jac[1, 0]
+            g = image.det_shifted(1.0)
         elif self.kind == "period_doubling":
-            g = (jac[0, 0] + 1.0) * (jac[1, 1] + 1.0) - jac[0, 1] * jac[1, 0]
+            g = image.det_shifted(-1.0)
         elif self.kind == "grazing_1":
             g = (image.x_max - model.l) / length
         else:
@@ -188,16 +187,14 @@ def _tests(system: System, point: CurvePoint, previous: CurvePoint | None
     """Test functions of the codimension-two points at ``point`` (NaN: not tested on
     this kind of curve)."""
     image, model = point.image, system.model_at(point.u)
-    jac = image.jac
-    tr = jac[0, 0] + jac[1, 1]
     projected = point.tangent[2:] / max(np.linalg.norm(point.tangent[2:]), 1e-300)
     reference = previous.tangent[2:] if previous is not None else point.tangent[2:]
     kind = system.kind
     return {
         "cusp": float(projected @ reference) if kind == "fold" else math.nan,
         "turn": float(point.tangent[3]),
-        "fold": 1.0 - tr + image.det if kind not in ("fold", "family_end") else math.nan,
-        "period_doubling": (1.0 + tr + image.det
+        "fold": image.det_shifted(1.0) if kind not in ("fold", "family_end") else math.nan,
+        "period_doubling": (image.det_shifted(-1.0)
                             if kind not in ("period_doubling", "family_end") else math.nan),
         "grazing_1": (image.x_max - model.l
                       if kind not in ("grazing_1", "family_end") else math.nan),

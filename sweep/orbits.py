@@ -128,6 +128,11 @@ class Image:
         return cls(z, np.array([x, v]), jac, float(det), float(x_max), float(x_min),
                    int(reversals), int(sticks), float(margin))
 
+    def det_shifted(self, shift: float) -> float:
+        """det(DP - shift I) = det DP - shift tr DP + shift^2: 0 where a multiplier is
+        ``shift`` (1 at a fold or branch point, -1 at a period doubling)."""
+        return self.det - shift * (self.jac[0, 0] + self.jac[1, 1]) + shift * shift
+
     @property
     def residual(self) -> np.ndarray:
         return self.end - self.z
