@@ -6,8 +6,8 @@ Public API: :func:`fit`, :func:`fit_records`, :func:`fit_dataset`, :func:`load`,
 
 import numpy as np
 
-from sweep._names import TIME
-from sweep._version import __version__
+from sweep import __version__
+from sweep.io import TIME
 
 from .data import load, time_variable
 from .fit import fit, fit_records

@@ -6,9 +6,9 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from sweep._version import __version__
-from sweep.cliutil import OneLineParser as _Parser
-from sweep.cliutil import join_negative_values, print_quietly
+from sweep import __version__
+from sweep.io.terminal import OneLineParser as _Parser
+from sweep.io.terminal import join_negative_values, print_quietly
 
 from .data import load
 from .fit import DEFAULT_BOOT, INTERVALS, fit_records

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sweep.tables import read_csv
+from sweep.io.csv_files import read_csv
 
 #: File endings read as netCDF (anything else as CSV).
 NETCDF_SUFFIXES = (".nc", ".nc4", ".netcdf", ".cdf")

@@ -26,9 +26,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import optimize
 
-from sweep.common import METHODS, check_time_grid
+from sweep.motion.checks import METHODS, check_time_grid
 from sweep.model import Params
-from sweep.simulation import run_kernel
+from sweep.motion.simulation import run_kernel
 
 from .data import Signals
 from .derivative import MIN_WINDOW, choose_window, noise_level

@@ -8,11 +8,11 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 
-from sweep._names import IDENTIFIED
-from sweep.figures import wrap
+from sweep.plot.axes import wrap
 
 from .data import Signals
 from .fit import predict_acceleration
+from .result import PARAMETERS
 
 _TITLE_SIZE = 8
 
@@ -103,7 +103,7 @@ def _arrays(record, i):
 
 def _title(result, n_records):
     parts = []
-    for name, unit in IDENTIFIED.items():
+    for name, unit in PARAMETERS.items():
         e = result.params[name]
         parts.append(f"{name} = {e.value:.4g} {unit}" if e.identifiable else f"{name}: -")
     source = f" ({n_records} records)" if n_records > 1 else ""

@@ -8,7 +8,13 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from sweep._names import IDENTIFIED as PARAMETERS
+from sweep.model import UNITS
+
+#: Identified quantities, in the order a fit reports them: name -> units.
+PARAMETERS: dict[str, str] = {
+    **{name: UNITS[name] for name in ("k1", "k2", "l", "c", "ffmax")},
+    "x_gap": "m", "x_upper": "m", "f_bias": "N",
+}
 
 
 @dataclass

@@ -44,13 +44,20 @@ def case_values(n: int) -> dict:
                 x0=rng.uniform(1.5, 5.0, n), v0=0.0)
 
 
+def _first_module(root: Path, package: str, *names: str):
+    """The first of ``names`` (the module's place in newer, then older trees) that the
+    tree has, imported."""
+    name = next(n for n in names if (root / (n.replace(".", "/") + ".py")).exists())
+    return importlib.import_module(f"{package}.{name}")
+
+
 def load(tree: str, work: Path):
     """The tree's kernel as a function of a block of cases, and the case table."""
     name = "ab_" + "".join(c if c.isalnum() else "_" for c in str(Path(tree).resolve()))
     # copy2 keeps the modification times, so numba's cache of an unchanged tree holds
     shutil.copytree(Path(tree) / "sweep", work / name, dirs_exist_ok=True,
                     ignore=shutil.ignore_patterns("__pycache__"))
-    kernels = importlib.import_module(f"{name}._kernels.grid")
+    kernels = _first_module(work / name, name, "_kernels.batch", "_kernels.grid")
     if hasattr(kernels, "CASE_COLUMNS"):  # the kernel before the model record
         columns = kernels.CASE_COLUMNS
         per_cycle = np.empty((kernels.N_PER_CYCLE, BLOCK, MAX_CYCLES))
@@ -67,7 +74,7 @@ def load(tree: str, work: Path):
             return per_cycle[:, :n, :used].copy()
     else:
         names = importlib.import_module(f"{name}._names")
-        common = importlib.import_module(f"{name}.common")
+        common = _first_module(work / name, name, "motion.checks", "common")
         params = importlib.import_module(f"{name}.model").Params()
         columns = names.CASE_COLUMNS
         grid = common.check_time_grid(params, 30.0, 1e-3, "exact")

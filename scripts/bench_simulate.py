@@ -17,17 +17,20 @@ import argparse
 import json
 import platform
 import statistics
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from baselines import TimeCap, scipy_events, scipy_sign
-from sweep import Params, simulate
-from sweep._kernels.events import EXACT, RK4
-from sweep.common import check_time_grid
-from sweep.model import is_turning_point
-from sweep.simulation import run_kernel
+# the independent baselines (scipy with event restarts, naive RK4) are the tests' own
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from baselines import TimeCap, scipy_events, scipy_sign  # noqa: E402
+from sweep import Params, simulate  # noqa: E402
+from sweep._kernels.events import EXACT, RK4  # noqa: E402
+from sweep.motion.checks import check_time_grid  # noqa: E402
+from sweep.model import is_turning_point  # noqa: E402
+from sweep.motion.simulation import run_kernel  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 CASES = {"A": Params(), "B": Params(c=0.3), "C": Params(ffmax=0.9)}

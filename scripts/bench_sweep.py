@@ -50,9 +50,11 @@ from pathlib import Path
 
 import numpy as np
 
-from baselines import scipy_events, scipy_forced
-from bench_simulate import machine
-from sweep import frequency_response, run
+# the independent baselines (scipy with event restarts, naive RK4) are the tests' own
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from baselines import scipy_events, scipy_forced  # noqa: E402
+from bench_simulate import machine  # noqa: E402
+from sweep import frequency_response, run  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 T_END, DT = 30.0, 1e-3
@@ -146,10 +148,10 @@ from sweep import Params, run
 from sweep._names import CASE_COLUMNS, PER_CYCLE, RUN_SUMMARY
 from sweep._kernels.drive import LOG_DIR, LOG_KIND, LOG_T, LOG_X, run as drive
 from sweep._kernels.events import EXACT, event_bound, is_turning_point
-from sweep._kernels.grid import run_cases
+from sweep._kernels.batch import run_cases
 from sweep._kernels.record import V0, X0, free_model_of
 from sweep._kernels.sampled import no_force
-from sweep.common import check_time_grid
+from sweep.motion.checks import check_time_grid
 
 threads, n, max_cycles, ROUNDS = int(sys.argv[1]), int(sys.argv[2]), 64, int(sys.argv[3])
 numba.set_num_threads(threads)

@@ -14,9 +14,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from sweep import config, run  # noqa: E402
+from sweep import run  # noqa: E402
+from sweep.io import config  # noqa: E402
 from sweep.io import write_netcdf  # noqa: E402
-from sweep.maps import with_period_map  # noqa: E402
+from sweep.batch.period_map import with_period_map  # noqa: E402
 from sweep.plot import period_amplitude  # noqa: E402
 
 SWEEPS = Path(__file__).resolve().parent / "sweeps"

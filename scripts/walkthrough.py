@@ -24,7 +24,7 @@ import identify  # noqa: E402
 import sweep  # noqa: E402
 from sweep import plot  # noqa: E402
 from sweep.io import open_file, write_netcdf  # noqa: E402
-from sweep.maps import with_period_map  # noqa: E402
+from sweep.batch.period_map import with_period_map  # noqa: E402
 
 # a Jupyter kernel's own arguments are not ours: only a script reads the command line
 script_args = [] if "ipykernel" in sys.modules else sys.argv[1:]

@@ -24,17 +24,20 @@ from __future__ import annotations
 import argparse
 import math
 import statistics
+import sys
 import time
 from pathlib import Path
 
 import numpy as np
 
-from baselines import TimeCap, naive_rk4, scipy_events, scipy_sign
-from bench_simulate import machine
-from sweep import METHODS, Params, simulate
-from sweep.common import check_time_grid
-from sweep.model import is_turning_point
-from sweep.simulation import run_kernel
+# the independent baselines (scipy with event restarts, naive RK4) are the tests' own
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from baselines import TimeCap, naive_rk4, scipy_events, scipy_sign  # noqa: E402
+from bench_simulate import machine  # noqa: E402
+from sweep import METHODS, Params, simulate  # noqa: E402
+from sweep.motion.checks import check_time_grid  # noqa: E402
+from sweep.model import is_turning_point  # noqa: E402
+from sweep.motion.simulation import run_kernel  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 _F_STAR = math.sqrt(112.0 / 3.0) - 4.0  # |Fs| at case A's first minimum

@@ -9,35 +9,27 @@ folds, with its special points), :func:`bifurcation_curve` (a special point of a
 followed in a second parameter), :data:`METHODS` (the steppers), ``sweep.plot``
 (pictures from Datasets) and ``sweep.io`` (reading and writing files).
 
+The folders are the layers (``docs/design.md``, "Layers"): ``model`` and ``_kernels``
+at the bottom, then ``io``, ``motion`` (one run), ``batch`` (many runs), ``forced``
+(steady states, orbits, branches, curves), ``plot`` and ``cli``.
+
 Each name is imported on first use, so that ``import sweep`` (and the ``sweep``
 command's ``--help``) loads neither numba nor xarray nor matplotlib until they are
 needed.
 """
 
-import importlib
-
+from ._lazy import lazy_exports
 from ._version import __version__
 
 #: Public names and the modules that define them.
 _EXPORTS = {
-    "METHODS": "common", "Params": "model", "frequency_response": "response",
-    "period_map": "maps", "run": "grid", "simulate": "simulation",
-    "steady_state": "response", "periodic_orbit": "orbits",
-    "continuation": "branches", "bifurcation_curve": "bifurcation", "plot": None,
+    "METHODS": "motion.checks", "Params": "model", "frequency_response": "forced.response",
+    "period_map": "batch.period_map", "run": "batch.runner", "simulate": "motion.simulation",
+    "steady_state": "forced.response", "periodic_orbit": "forced.orbits",
+    "continuation": "forced.branches", "bifurcation_curve": "forced.bifurcation", "plot": None,
     "io": None,
 }
 
 __all__ = ["__version__", *_EXPORTS]
 
-
-def __getattr__(name: str):
-    if name not in _EXPORTS:
-        raise AttributeError(f"module 'sweep' has no attribute {name!r}")
-    module = importlib.import_module(f".{_EXPORTS[name] or name}", __name__)
-    value = module if _EXPORTS[name] is None else getattr(module, name)
-    globals()[name] = value
-    return value
-
-
-def __dir__():
-    return sorted(__all__)
+__getattr__, __dir__ = lazy_exports(__name__, _EXPORTS, eager=("__version__",))

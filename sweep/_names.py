@@ -119,12 +119,15 @@ ORBIT_OUTPUTS: dict[str, tuple[str, str]] = {
                              "omega)"),
 }
 
-#: Identified quantities, in the order a fit reports them: name -> units.
-IDENTIFIED: dict[str, str] = {
-    "k1": PARAMETERS["k1"][0], "k2": PARAMETERS["k2"][0], "l": PARAMETERS["l"][0],
-    "c": PARAMETERS["c"][0], "ffmax": PARAMETERS["ffmax"][0], "x_gap": "m",
-    "x_upper": "m", "f_bias": "N",
-}
+#: Special points a branch of periodic orbits reports.
+SPECIAL_POINTS: tuple[str, ...] = ("fold", "period_doubling", "branch_point", "grazing_1",
+                                   "grazing_2", "stick_onset", "family_end")
+#: Special points a curve in two parameters can follow.
+CURVE_KINDS: tuple[str, ...] = ("fold", "period_doubling", "family_end", "grazing_1",
+                                "grazing_2")
+#: Codimension-two points reported on a curve.
+CURVE_POINTS: tuple[str, ...] = ("cusp", "turn", "fold", "period_doubling", "grazing_1",
+                                 "grazing_2", "stick_onset")
 
 #: File kinds (global attribute ``kind``) this package writes.
 FILE_KINDS: tuple[str, ...] = ("simulation", "sweep", "response", "branch", "curve")

@@ -23,6 +23,9 @@ from numba import njit
 
 from ._names import PARAMETER_DEFAULTS, PARAMETERS, TURNING_POINTS
 
+#: Units of the parameters of ``Params``: name -> units.
+UNITS: dict[str, str] = {name: units for name, (units, _) in PARAMETERS.items()}
+
 
 @dataclass(frozen=True)
 class Params:

@@ -1,5 +1,4 @@
 import json
-import sys
 from pathlib import Path
 
 import pytest
@@ -13,7 +12,3 @@ REFERENCE = Path(__file__).resolve().parent / "data" / "cases.json"
 def reference_cases():
     """The reference cases by name."""
     return {c["name"]: c for c in json.loads(REFERENCE.read_text())["cases"]}
-
-# The independent baselines (scipy with event restarts, naive RK4) live in scripts/ so
-# that the benchmarks use the very same ones.
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "scripts"))

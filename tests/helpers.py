@@ -1,4 +1,9 @@
-"""Small helpers shared by the tests (not references: those live in scripts/baselines)."""
+"""Small helpers shared by the tests (not references: those live in tests/baselines.py)."""
+
+import contextlib
+import io
+import sys
+from types import SimpleNamespace
 
 from sweep._kernels.record import Model
 from sweep._kernels.regions import make_region
@@ -53,3 +58,33 @@ def read_terminal(master, until=None, timeout=600.0):
         if until is not None and until.encode() in out:
             break
     return out.decode(errors="replace")
+
+
+def run_command(command, *args, cwd=None):
+    """A console command run in this process as its ``main(argv)``, with what it prints
+    captured: an object with ``returncode``, ``stdout`` and ``stderr``, as
+    ``subprocess.run(..., capture_output=True, text=True)`` returns.  ``command`` is
+    ``"sweep"`` or ``"identify"``; numba's thread count is restored afterwards."""
+    import numba
+
+    from identify.cli import main as identify_main
+    from sweep.cli import main as sweep_main
+
+    main = {"sweep": sweep_main, "identify": identify_main}[command]
+    out, err = io.StringIO(), io.StringIO()
+    argv, threads = sys.argv, numba.get_num_threads()
+    sys.argv = [command, *map(str, args)]
+    try:
+        with contextlib.ExitStack() as stack:
+            if cwd is not None:
+                stack.enter_context(contextlib.chdir(cwd))
+            stack.enter_context(contextlib.redirect_stdout(out))
+            stack.enter_context(contextlib.redirect_stderr(err))
+            try:
+                code = main([str(a) for a in args])
+            except SystemExit as exit_:  # argparse's errors and --help
+                code = exit_.code if isinstance(exit_.code, int) else int(exit_.code is not None)
+    finally:
+        sys.argv = argv
+        numba.set_num_threads(threads)
+    return SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())

@@ -50,7 +50,7 @@ def _curve():
 
 
 def _curves():
-    from sweep.bifurcation import curves_file, special_points
+    from sweep.forced.bifurcation import curves_file, special_points
 
     branch = _fold_branch()
     return curves_file([sweep.bifurcation_curve(branch, i, "f0", 0.5, 1.2)

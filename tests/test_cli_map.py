@@ -2,7 +2,6 @@
 
 import math
 import signal
-import subprocess
 import sys
 import time
 
@@ -10,15 +9,14 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from helpers import read_terminal, run_on_terminal
-from sweep import config
+from helpers import read_terminal, run_command, run_on_terminal
+from sweep.io import config
 from sweep.cli import main
 from sweep.io import open_file
 
 
 def run_cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "sweep.cli", *args], capture_output=True,
-                          text=True, timeout=600, cwd=cwd)
+    return run_command("sweep", *args, cwd=cwd)
 
 
 SMALL = """

@@ -1,8 +1,6 @@
 """`sweep simulate` and the netCDF it writes: real files through netCDF4."""
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -11,11 +9,11 @@ import xarray as xr
 from sweep import Params, __version__, simulate
 from sweep.cli import main
 from sweep.io import open_file, read_netcdf, write_netcdf
+from helpers import run_command
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "sweep.cli", *args], capture_output=True,
-                          text=True, timeout=300)
+    return run_command("sweep", *args)
 
 
 def test_version():

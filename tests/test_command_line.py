@@ -180,7 +180,7 @@ def test_a_colour_map_of_a_list_of_cases_points_to_the_map(tmp_path, capsys):
 
 
 def test_titles_break_between_settings_never_inside_one():
-    from sweep.figures import wrap
+    from sweep.plot.axes import wrap
 
     fig, ax = plt.subplots(figsize=(3.0, 3.0))
     text = ("Heading\nm = 1 kg, k1 = 4 N/m, k2 = 4 N/m, l = 1 m, c = 0.2 N s/m, "

@@ -4,7 +4,7 @@ brute-force steady states (stable orbits only) and scipy.
 References: the linear frequency-response function and its monodromy; Den Hartog's
 closed form (no stops); ``sweep.frequency_response`` at tolerance 1e-13, an
 independent method (running the motion until it repeats) valid for stable orbits only;
-scipy solutions with their own event logic (``scripts/baselines.scipy_forced``) for an
+scipy solutions with their own event logic (``tests/baselines.scipy_forced``) for an
 unstable orbit.
 """
 
@@ -144,7 +144,7 @@ def test_the_middle_orbit_is_unstable_and_confirmed_by_scipy(hysteresis):
 
 def _jacobian(params, z):
     from sweep._kernels.monodromy import strobe_map
-    from sweep.common import model_record
+    from sweep.motion.checks import model_record
 
     return strobe_map(model_record(params), z[0], z[1], 1)[2]
 

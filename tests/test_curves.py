@@ -7,7 +7,7 @@ family is where f0 = l omega sqrt(m^2 omega^2 + c^2) / 2); the scaling (x, l, f0
 continuation (its folds located by the tangent's turn, a different method); the
 brute-force frequency response (the motion run to its steady state, swept up and
 down); scipy's solution of the orbit with its own event logic
-(``scripts/baselines.scipy_forced``).
+(``tests/baselines.scipy_forced``).
 """
 
 import math

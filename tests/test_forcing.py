@@ -2,7 +2,7 @@
 
 References: scipy DOP853 at rtol 1e-13 on one region; the resonant closed form
 t sin(omega t) / (2 omega) of the undamped oscillator; an independent event-restarting
-scipy solution with its own stick rule and Brent-located releases (scripts/baselines).
+scipy solution with its own stick rule and Brent-located releases (tests/baselines.py).
 """
 
 import math

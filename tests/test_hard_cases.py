@@ -17,7 +17,7 @@ from sweep._kernels.drive import _REANCHOR, DRIVERS, LOG_KIND
 from sweep._kernels.events import END, EXACT, RK4
 from sweep._kernels.record import FreeModel
 from sweep._names import EVENT_KINDS
-from sweep.common import check_time_grid, model_record
+from sweep.motion.checks import check_time_grid, model_record
 from sweep.model import energy, is_turning_point
 
 METHODS = ["exact", "rk4"]

@@ -6,8 +6,6 @@ with fixed seeds; the fit never sees its own output.
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -19,6 +17,7 @@ from identify.design import global_columns, regressors
 from sweep import Params, simulate
 from sweep.io import open_file
 from sweep.model import spring_forces
+from helpers import run_command
 
 # name: (params, x0 in the data's coordinates, gap position)
 CASES = {
@@ -234,8 +233,7 @@ def test_mass_must_be_positive(m):
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "identify.cli", *args], capture_output=True,
-                          text=True, timeout=300)
+    return run_command("identify", *args)
 
 
 @pytest.mark.slow

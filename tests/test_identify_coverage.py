@@ -1,5 +1,5 @@
 """Intervals that cover and estimates that do not lean, over 100 noise draws of the
-scenes of ``scripts/bench_identify_coverage.py`` (records from an independent scipy
+scenes of ``tests/coverage_scenes.py`` (records from an independent scipy
 solution restarted at every event; 1 % noise on x and a, and on v when it is given).
 
 A 95 % interval holds the truth in a fraction of 100 draws that is binomial about 0.95
@@ -13,7 +13,7 @@ intervals would hide), the mean relative error within 0.2 % (springs and edges) 
 import numpy as np
 import pytest
 
-from bench_identify_coverage import NAMES, SCENES, noisy_fit, record, truth
+from coverage_scenes import NAMES, SCENES, noisy_fit, record, truth
 
 pytestmark = pytest.mark.slow
 

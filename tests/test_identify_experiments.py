@@ -4,15 +4,13 @@ of one rig, a constant force, a fitted mass.
 
 Data come from the simulator with known parameters (harmonic forcing, or a sampled
 force), from an independent scipy solution restarted at every event
-(``scripts/baselines.scipy_driven``) for the broadband force, and from synthetic force
+(``tests/baselines.scipy_driven``) for the broadband force, and from synthetic force
 samples for the reach rule.  Records are 30 s at dt = 1e-3 s unless stated; noise is
 1 % of each signal's RMS on x, a and f, with fixed seeds.
 """
 
 import json
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -22,6 +20,7 @@ from baselines import scipy_driven
 from identify.fit import edge_allowance
 from identify.select import REACH_SNR
 from sweep import Params, simulate
+from helpers import run_command
 
 #: The rig of the forced tests: gap [-0.3, 0.7] m, the stiffer spring's linear
 #: resonance sqrt(k1 / m) = 3 rad/s.
@@ -467,8 +466,7 @@ def test_intervals_are_honest_with_a_noisy_force(scene):
 
 # ----------------------------------------------------------------- the command line
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "identify.cli", *args], capture_output=True,
-                          text=True, timeout=300)
+    return run_command("identify", *args)
 
 
 @pytest.mark.slow

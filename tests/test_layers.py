@@ -9,20 +9,48 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("sweep", "identify")
 
-#: What each layer may import from the two packages (module names relative to the
-#: repository, prefixes allowed).
+#: The layers, bottom up (``docs/design.md``, "Layers"): each package of ``sweep`` (or
+#: module at its top) and what it may import from the two packages besides itself.
+#: An entry allows that module and everything under it.
+_BASE = ("sweep._names", "sweep._lazy")
+_ONE_RUN = (*_BASE, "sweep._kernels", "sweep.model", "sweep.io")
 ALLOWED = {
     "sweep._names": (),
+    "sweep._lazy": (),
     "sweep._version": (),
     "sweep.model": ("sweep._names",),
-    "sweep._kernels": ("sweep._kernels", "sweep._names", "sweep.model"),
+    "sweep._kernels": ("sweep._names", "sweep.model"),
+    "sweep.io": (*_BASE, "sweep._version"),
+    "sweep.motion": _ONE_RUN,
+    "sweep.batch": (*_ONE_RUN, "sweep.motion"),
+    "sweep.forced": (*_ONE_RUN, "sweep.motion", "sweep.batch"),
+    "sweep.plot": (*_BASE, "sweep.model", "sweep.io", "sweep.batch.period_map"),
+    "sweep.cli": ("sweep",),
+    "sweep": ("sweep._lazy", "sweep._version"),
+    # identification builds on the public API, the model, one run, files and pictures
+    "identify": ("identify", "=sweep", "sweep.model", "sweep.motion", "sweep.io",
+                 "sweep.plot"),
 }
-#: Third-party modules only some layers may use.
-HEAVY = {"xarray": ("sweep._kernels", "sweep.model", "sweep._names"),
-         "matplotlib": ("sweep._kernels", "sweep.model", "sweep._names", "sweep.grid",
-                        "sweep.simulation", "sweep.response", "sweep.blocks", "sweep.cases",
-                        "sweep.io", "sweep.config", "identify.fit", "identify.select",
-                        "identify.design")}
+#: Third-party modules and the layers that may import them (nothing else may).
+ONLY_IN = {"matplotlib": ("sweep.plot", "sweep.cli", "identify.plot", "identify.cli"),
+           "dask": ("sweep.batch.distributed",)}
+#: Third-party modules these layers must not import (the kernels, the model and what the
+#: command line's parsers load stay free of xarray).
+NEVER_IN = {"xarray": ("sweep._kernels", "sweep.model", "sweep._names", "sweep._lazy",
+                       "sweep._version", "sweep.io.terminal", "sweep.io.config",
+                       "sweep.io.csv_files", "sweep.cli")}
+
+
+def _under(name, prefixes):
+    """Whether module ``name`` is one of ``prefixes`` or lies under one (``=p``: p
+    itself only)."""
+    return any(name == p[1:] if p.startswith("=") else name == p or name.startswith(p + ".")
+               for p in prefixes)
+
+
+def _layer(name):
+    """The most specific layer ``name`` belongs to."""
+    return max((layer for layer in ALLOWED if _under(name, (layer,))), key=len, default=None)
 
 
 def _modules():
@@ -62,18 +90,32 @@ def _internal(module, names):
     return []
 
 
+def test_every_module_belongs_to_a_layer():
+    assert not [name for name in MODULES if _layer(name) is None]
+    assert set(ALLOWED) >= {f"sweep.{p.name}" for p in (ROOT / "sweep").iterdir()
+                            if p.is_dir() and (p / "__init__.py").exists()}
+
+
 @pytest.mark.parametrize("name", list(MODULES))
 def test_each_layer_imports_only_what_lies_below_it(name):
+    layer = _layer(name)
     for module, names in _imports(name, MODULES[name]):
-        for layer, allowed in ALLOWED.items():
-            if name == layer or name.startswith(layer + "."):
-                for target in _internal(module, names):
-                    assert target.startswith(allowed) and allowed, (name, target)
+        for target in _internal(module, names):
+            assert _under(target, (layer, *ALLOWED[layer])), (name, target)
         top = module.split(".")[0]
-        if top in HEAVY:
-            assert not name.startswith(HEAVY[top]), (name, module)
-        if top == "dask":
-            assert name == "sweep.distributed", name
+        if top in ONLY_IN:
+            assert _under(name, ONLY_IN[top]), (name, module)
+        if top in NEVER_IN:
+            assert not _under(name, NEVER_IN[top]), (name, module)
+
+
+def test_identify_uses_no_private_name_of_sweep():
+    for name in (n for n in MODULES if n.startswith("identify")):
+        for module, names in _imports(name, MODULES[name]):
+            if module.startswith("sweep"):
+                assert not any(part.startswith("_") for part in module.split(".")), module
+                assert not [n for n in names if n.startswith("_") and not n.startswith("__")], \
+                    (name, module)
 
 
 @pytest.mark.parametrize("name", list(MODULES))

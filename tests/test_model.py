@@ -110,8 +110,8 @@ def test_nothing_compiles_when_the_package_is_imported():
     import subprocess
     import sys
 
-    code = ("import numba.core.dispatcher as d, sweep.model, sweep.grid, sweep.simulation\n"
-            "import sweep.response, sweep.cli\n"
+    code = ("import numba.core.dispatcher as d, sweep.model, sweep.batch.runner, sweep.motion.simulation\n"
+            "import sweep.forced.response, sweep.cli\n"
             "compiled = [f for f in vars(sweep.model).values()\n"
             "            if isinstance(f, d.Dispatcher) and f.signatures]\n"
             "print(len(compiled))")
@@ -135,7 +135,7 @@ def test_cached_on_disk_tells_a_first_run_from_a_later_one(tmp_path, monkeypatch
     import importlib
     import sys
 
-    from sweep.common import cached_on_disk
+    from sweep.motion.checks import cached_on_disk
 
     (tmp_path / "fresh_kernel.py").write_text(
         "from numba import njit\n@njit(cache=True)\ndef twice(x):\n    return 2.0 * x\n")

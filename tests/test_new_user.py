@@ -19,17 +19,16 @@ import sweep  # noqa: E402
 from sweep import Params, plot  # noqa: E402
 from sweep.cli import main  # noqa: E402
 from sweep.io import write_netcdf  # noqa: E402
-from sweep.maps import with_period_map  # noqa: E402
+from sweep.batch.period_map import with_period_map  # noqa: E402
+from helpers import run_command  # noqa: E402
 
 
 def sweep_cli(*args, cwd=None):
-    return subprocess.run([sys.executable, "-m", "sweep.cli", *args], capture_output=True,
-                          text=True, timeout=600, cwd=cwd)
+    return run_command("sweep", *args, cwd=cwd)
 
 
 def identify_cli(*args):
-    return subprocess.run([sys.executable, "-m", "identify.cli", *args], capture_output=True,
-                          text=True, timeout=600)
+    return run_command("identify", *args)
 
 
 def flat(title):

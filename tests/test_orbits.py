@@ -5,7 +5,7 @@ eigenvalues are exp(lambda T)); det DP = exp(-c T / m) times the product of a+ /
 the sliding reversals (Liouville's formula with the saltation matrices), computed here
 from the orbit's events; central differences of the stroboscopic map computed by
 ``sweep.simulate``; Den Hartog's closed form; scipy solutions with their own event logic
-(``scripts/baselines.scipy_forced``).
+(``tests/baselines.scipy_forced``).
 """
 
 import math
@@ -16,8 +16,8 @@ from baselines import scipy_forced
 
 import sweep
 from sweep._kernels.monodromy import strobe_map
-from sweep.common import model_record
-from sweep.orbits import NoConvergence, solve_orbit
+from sweep.motion.checks import model_record
+from sweep.forced.orbits import NoConvergence, solve_orbit
 
 
 def forced(**kw):

@@ -1,7 +1,6 @@
 """Every picture and plot command writes a readable, non-blank image (Agg backend)."""
 
 import runpy
-import subprocess
 import sys
 from pathlib import Path
 
@@ -16,7 +15,8 @@ import xarray as xr  # noqa: E402
 
 from sweep import Params, plot, run, simulate  # noqa: E402
 from sweep.io import open_file, write_netcdf  # noqa: E402
-from sweep.maps import with_period_map  # noqa: E402
+from sweep.batch.period_map import with_period_map  # noqa: E402
+from helpers import run_command  # noqa: E402
 
 SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 
@@ -52,7 +52,7 @@ def test_time_history_letters_the_events(case_c):
     letters = [t.get_text() for t in fig.axes[0].texts]
     assert letters[:4] == ["S", "A", "B", "C"]
     not_end = int((case_c.event_kind.values != "end").sum())  # 'end' gets no letter
-    assert len(letters) == min(not_end, plot.LETTERED)
+    assert len(letters) == min(not_end, plot.histories.LETTERED)
     plt.close(fig)
 
 
@@ -96,8 +96,7 @@ def test_maps(tmp_path, sweep_file, draw):
 
 
 def run_cli(*args):
-    return subprocess.run([sys.executable, "-m", "sweep.cli", *args], capture_output=True,
-                          text=True, timeout=300)
+    return run_command("sweep", *args)
 
 
 @pytest.mark.parametrize("kind,suffix", [("history", "png"), ("trajectories", "png"),

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from sweep import config
+from sweep.io import config
 
 ROOT = Path(__file__).resolve().parents[1]
 

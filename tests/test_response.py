@@ -2,7 +2,7 @@
 
 References: the linear frequency-response function; Den Hartog's 1931 closed form for
 Coulomb friction without stops (``docs/numerical-methods.md``); scipy solutions with their own
-force law and stick rule (scripts/baselines.scipy_forced) for subharmonic orbits.
+force law and stick rule (tests/baselines.scipy_forced) for subharmonic orbits.
 """
 
 import math

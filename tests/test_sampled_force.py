@@ -4,16 +4,13 @@ closed form in every region; the whole run is held against scipy restarted at ev
 event and at every sample of the force, and against the harmonic closed forms when the
 samples come from f0 cos(omega t)."""
 
-import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
 from baselines import scipy_driven
-from helpers import region
+from helpers import region, run_command
 from sweep import Params, simulate
 from sweep._kernels.regions import FREE, RAMP, closed_form
 
@@ -147,8 +144,7 @@ def test_a_bad_sampled_force_is_refused(force, params, method, message):
 
 
 def _sweep(*args):
-    return subprocess.run([sys.executable, "-m", "sweep.cli", *args], capture_output=True,
-                          text=True, timeout=300)
+    return run_command("sweep", *args)
 
 
 @pytest.mark.slow

@@ -16,8 +16,8 @@ import xarray as xr
 import sweep
 from sweep.io import write_netcdf
 from sweep._names import PER_CYCLE
-from sweep.maps import PAIR_BUDGET, MapBuilder
-from sweep.stream import ChunkStager, chunk_shape
+from sweep.batch.period_map import PAIR_BUDGET, MapBuilder
+from sweep.batch.streamed import ChunkStager, chunk_shape
 
 
 def _read(path):
@@ -218,7 +218,7 @@ def test_the_maps_interpolant_is_scipys_pchip(seed):
     # random, monotone and oscillating data with ties of slope and 2 to 40 points
     from scipy.interpolate import PchipInterpolator
 
-    from sweep.maps import pchip
+    from sweep.batch.period_map import pchip
 
     rng = np.random.default_rng(seed)
     for k in range(60):

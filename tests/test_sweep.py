@@ -9,8 +9,8 @@ import xarray as xr
 import sweep
 from sweep import Params, period_map, run, simulate
 from sweep.io import open_file, read_netcdf, write_netcdf
-from sweep.maps import MAP_DIM, with_period_map
-from sweep.metrics import PER_CYCLE
+from sweep.batch.period_map import MAP_DIM, with_period_map
+from sweep.motion.metrics import PER_CYCLE
 
 
 def eq8(x_max, l, k1=4.0, k2=4.0, m=1.0):
@@ -173,7 +173,7 @@ def _per_case_message(axes, fixed):
     """The message of the first bad value by the rules of Params applied value by
     value (how axes were checked before the check was vectorised)."""
     from sweep import Params
-    from sweep.common import finite_float
+    from sweep.motion.checks import finite_float
 
     for name, values in axes.items():
         for i, value in enumerate(np.asarray(values, float)):

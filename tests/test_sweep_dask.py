@@ -31,7 +31,7 @@ def test_dask_equals_local(client, method):
 
 
 def test_unreachable_scheduler_is_a_clear_error(monkeypatch):
-    monkeypatch.setattr("sweep.distributed.CONNECT_TIMEOUT", 2.0)
+    monkeypatch.setattr("sweep.batch.distributed.CONNECT_TIMEOUT", 2.0)
     with pytest.raises(ValueError, match="cannot reach the Dask scheduler"):
         run({"x0": [3.0]}, scheduler="tcp://127.0.0.1:1")
 

@@ -1,4 +1,4 @@
-"""The corrector of the pseudo-arclength continuation, jitted (``sweep.arclength``
+"""The corrector of the pseudo-arclength continuation, jitted (``sweep.forced.arclength``
 holds the method and its documentation; this is its inner loop, so that a point of a
 branch costs a few runs of the map and no Python per iteration).
 

@@ -27,13 +27,13 @@ import math
 import numpy as np
 from numba import literally, njit
 
+from . import sampled
 from ..model import active_spring, region_of
 from .events import (
     CREEP, CREEPING, CYCLE_LIMIT, END, ESCAPE, ESCAPED, EXACT, MOVING, NO_EVENT, RELEASE, RK4,
     START_TURN, STUCK, event_direction, is_turning_point, locate, propagate, release,
     settle, start,
 )
-from . import sampled
 from .record import sample_time
 from .regions import UNFORCED, acceleration, closed_form, make_region, step_map, unforced
 

@@ -14,9 +14,9 @@ from numba import njit, prange
 
 from .._names import STEADY_OUTPUTS
 from .drive import LOG_KIND, LOG_T, LOG_V, LOG_X, run
-from .sampled import no_force
 from .events import EXACT, RELEASE, START_STICK, STICK, TURN, event_bound
 from .record import Model, TimeGrid, model_of
+from .sampled import no_force
 
 #: Outputs of one steady state: positions in ``sweep._names.STEADY_OUTPUTS``.
 AMPLITUDE = tuple(STEADY_OUTPUTS).index("amplitude")

@@ -10,14 +10,14 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ._kernels.events import EXACT
-from ._names import DEFAULT_MAX_CYCLES, INPUTS, RUN_DEFAULTS, PER_CYCLE, RUN_SUMMARY, STATUSES, attrs, units_summary
+from .._kernels.batch import run_cases
+from .._kernels.events import EXACT
+from .._names import DEFAULT_MAX_CYCLES, INPUTS, RUN_DEFAULTS, PER_CYCLE, RUN_SUMMARY, STATUSES, attrs, units_summary
+from ..io.netcdf import global_attrs
+from ..model import Params
+from ..motion.checks import METHODS, before_kernels, check_time_grid, finite_float, whole_number
 from .blocks import Progress, run_local
 from .cases import CaseTable, axis_coord, check_axes, check_forcing, fixed_params, worst_case
-from ._kernels.grid import run_cases
-from .common import METHODS, before_kernels, check_time_grid, finite_float, whole_number
-from .io import global_attrs
-from .model import Params
 
 #: Cases per block of a Dask task.
 DEFAULT_CHUNK = 2048
@@ -100,7 +100,7 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
     layout = _layout(checked, fixed, mode, settings, method)
     writer = None
     if output is not None:
-        from .stream import SweepWriter, compression_of
+        from .streamed import SweepWriter, compression_of
 
         writer = SweepWriter(output, layout, compression=compression_of(compression),
                              period_map=period_map)
@@ -115,7 +115,7 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
             results = run_dask(cases, settings, scheduler, chunk=chunk or DEFAULT_CHUNK,
                                progress=progress, sink=writer and writer.write)
         if writer is not None:
-            from .io import open_file
+            from ..io.netcdf import open_file
 
             return open_file(writer.finish())
     except BaseException:
@@ -124,7 +124,7 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
         raise
     ds = _dataset(results, layout)
     if period_map:
-        from .maps import with_period_map
+        from .period_map import with_period_map
 
         ds = with_period_map(ds)
     return ds

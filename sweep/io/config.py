@@ -24,7 +24,7 @@ from typing import Any
 
 import numpy as np
 
-from ._names import DEFAULT_MAX_CYCLES, INPUTS
+from .._names import DEFAULT_MAX_CYCLES, INPUTS
 
 TABLES = ("params", "sweep", "cases", "run", "continuation", "curve")
 RUN_KEYS = {"t_end": float, "dt": float, "method": str, "max_cycles": int, "threads": int,

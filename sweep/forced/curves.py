@@ -34,13 +34,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._names import CURVE_POINTS
 from .orbits import Image, centring_shift
 
-#: The kinds of curve, in the order a point's names are read when none is given.
-KINDS = ("fold", "period_doubling", "family_end", "grazing_1", "grazing_2")
-#: Codimension-two points reported on a curve.
-CURVE_POINTS = ("cusp", "turn", "fold", "period_doubling", "grazing_1", "grazing_2",
-                "stick_onset")
 #: Why a curve ended.
 CURVE_ENDS = {"stop": "the second parameter left [start, stop]",
               "bound": "a parameter left the values it can take (> 0, or >= 0 for l, c, "

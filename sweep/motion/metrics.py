@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from ._kernels.metrics import count_maxima, cycle_outputs
-from ._names import PER_CYCLE, STATUSES, attrs
+from .._kernels.metrics import count_maxima, cycle_outputs
+from .._names import PER_CYCLE, STATUSES, attrs
 
 
 def cycle_dataset(log: np.ndarray, *, l: float, status: int, rest_time: float,

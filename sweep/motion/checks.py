@@ -7,11 +7,11 @@ import os
 
 import numpy as np
 
-from ._kernels.events import EXACT, RK4
-from ._kernels.events import event_bound as _event_bound
-from ._kernels.record import FreeModel, Model, TimeGrid, model_of
-from ._names import METHOD_NAMES, MODEL_FIELDS
-from .model import Params
+from .._kernels.events import EXACT, RK4
+from .._kernels.events import event_bound as _event_bound
+from .._kernels.record import FreeModel, Model, TimeGrid, model_of
+from .._names import METHOD_NAMES, MODEL_FIELDS
+from ..model import Params
 
 #: Steppers by name: kernel code and a one-line description.
 METHODS: dict[str, tuple[int, str]] = {

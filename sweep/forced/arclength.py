@@ -35,15 +35,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._kernels import corrector
-from ._kernels.record import Model
+from .._kernels import corrector
+from .._kernels.record import Model
+from .._names import SPECIAL_POINTS
 from .orbits import Image, NoConvergence, centring_shift, in_gap, solve_orbit
 
 #: The parameters a branch can be continued in.
 PARAMETERS = ("omega", "f0")
-#: Names of the special points, in the order they are reported.
-SPECIAL_POINTS = ("fold", "period_doubling", "branch_point", "grazing_1", "grazing_2",
-                  "stick_onset", "family_end")
 #: Why a branch ended.
 ENDS = {"stop": "the parameter left [start, stop]",
         "isola": "the branch returned to its first point (an isola)",

@@ -18,13 +18,13 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from ._kernels.corrector import family_middle
-from ._kernels.monodromy import strobe_map
-from ._kernels.record import Model
-from ._kernels.steady import orbit_outputs
-from ._names import ORBIT_DEFAULTS, RESPONSE_DEFAULTS, RESPONSE_START, STEADY_OUTPUTS, attrs
-from .common import finite_float, model_record, whole_number
-from .model import Params
+from .._kernels.corrector import family_middle
+from .._kernels.monodromy import strobe_map
+from .._kernels.record import Model
+from .._kernels.steady import orbit_outputs
+from .._names import ORBIT_DEFAULTS, RESPONSE_DEFAULTS, RESPONSE_START, STEADY_OUTPUTS, attrs
+from ..model import Params
+from ..motion.checks import finite_float, model_record, whole_number
 from .response import steady_dataset
 
 #: Backtracking halves a Newton step at most this many times before taking it anyway.

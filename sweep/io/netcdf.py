@@ -12,8 +12,8 @@ from pathlib import Path
 
 import xarray as xr
 
-from ._names import DISTRIBUTION, FILE_KINDS, TIME, TIME_ATTRS
-from ._version import __version__
+from .._names import DISTRIBUTION, FILE_KINDS, TIME, TIME_ATTRS
+from .._version import __version__
 #: The ``title`` of each file kind.
 TITLES = {
     "simulation": "one run of an oscillator with clearance, viscous damping and dry "

@@ -1,7 +1,7 @@
 """Branches of forced periodic orbits as Datasets: ``sweep.continuation`` and the file
 kind ``branch`` (``docs/forced-response.md``, "Continuation of periodic orbits").
 
-The numerical method is in ``sweep.arclength``; this module checks the inputs, starts
+The numerical method is in ``sweep.forced.arclength``; this module checks the inputs, starts
 each branch (one per combination of the other swept parameters, run in parallel
 threads: the map's kernel releases the GIL) and lays the points out on a dimension
 ``point``, NaN-padded where branches differ in length.
@@ -18,15 +18,15 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ._kernels.monodromy import strobe_map
-from ._kernels.steady import orbit_outputs
-from ._names import INPUTS, MODEL_FIELDS, ORBIT_DEFAULTS, RESPONSE_START, STEADY_OUTPUTS, \
-    attrs, units_summary
-from .arclength import ENDS, PARAMETERS, SPECIAL_POINTS, Branch, branch_switch, trace
-from .cases import axis_coord, check_axes, fixed_params
-from .common import before_kernels, finite_float, model_record, whole_number
-from .io import global_attrs
-from .model import Params
+from .._kernels.monodromy import strobe_map
+from .._kernels.steady import orbit_outputs
+from .._names import INPUTS, MODEL_FIELDS, ORBIT_DEFAULTS, RESPONSE_START, SPECIAL_POINTS, \
+    STEADY_OUTPUTS, attrs, units_summary
+from ..batch.cases import axis_coord, check_axes, fixed_params
+from ..io.netcdf import global_attrs
+from ..model import Params
+from ..motion.checks import before_kernels, finite_float, model_record, whole_number
+from .arclength import ENDS, PARAMETERS, Branch, branch_switch, trace
 from .orbits import Image, family_range, is_stable, multipliers, solve_orbit, warm_start
 
 #: Points of a branch at most, by default.

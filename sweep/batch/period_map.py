@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from ._names import PER_CYCLE
+from .._names import PER_CYCLE
 
 #: Name of the regular amplitude axis and of the map variable in a sweep file (they must
 #: not clash with the per-cycle variable ``amplitude``).

@@ -1,7 +1,7 @@
 """Curves of special points as Datasets: ``sweep.bifurcation_curve`` and the file kind
 ``curve`` (``docs/forced-response.md``, "Curves of special points").
 
-The numerical method is in ``sweep.curves``; this module checks the inputs, starts the
+The numerical method is in ``sweep.forced.curves``; this module checks the inputs, starts the
 curve at a special point of a branch Dataset, follows it both ways from there within
 [start, stop] and lays the points out on a dimension ``point``.
 """
@@ -14,14 +14,13 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ._names import PARAMETERS, attrs, units_summary
+from .._names import CURVE_KINDS, CURVE_POINTS, PARAMETERS, attrs, units_summary
+from ..io.netcdf import global_attrs
+from ..model import Params
+from ..motion.checks import finite_float, model_record, whole_number
 from .arclength import scale_length
 from .branches import ORBIT_METRICS, orbit_metrics, point_of_one_branch
-from .common import finite_float, model_record, whole_number
-from .curves import CURVE_ENDS, CURVE_POINTS, KINDS, CurvePoint, System, centred, \
-    may_take, trace_curve
-from .io import global_attrs
-from .model import Params
+from .curves import CURVE_ENDS, CurvePoint, System, centred, may_take, trace_curve
 from .orbits import Image, multipliers
 
 #: Points of a curve at most, by default.
@@ -40,12 +39,12 @@ def _start(branch: xr.Dataset, point) -> tuple[int, list[str]]:
 
 def _kind(names: list[str], kind: str | None, point: int) -> str:
     if kind is None:
-        kind = next((k for k in KINDS if k in names), None)
+        kind = next((k for k in CURVE_KINDS if k in names), None)
         if kind is None:
             raise ValueError(f"point {point} is {' '.join(names) or 'an ordinary point'}: "
-                             f"a curve starts at one of {', '.join(KINDS)}")
-    elif kind not in KINDS:
-        raise ValueError(f"kind must be one of {', '.join(KINDS)}, got {kind!r}")
+                             f"a curve starts at one of {', '.join(CURVE_KINDS)}")
+    elif kind not in CURVE_KINDS:
+        raise ValueError(f"kind must be one of {', '.join(CURVE_KINDS)}, got {kind!r}")
     elif kind not in names:
         raise ValueError(f"point {point} is not a {kind} (it is "
                          f"{' '.join(names) or 'an ordinary point'})")
@@ -57,10 +56,10 @@ def _kind(names: list[str], kind: str | None, point: int) -> str:
 
 
 def special_points(branch: xr.Dataset, kind: str) -> list[int]:
-    """The indices of a branch's points of ``kind`` (one of ``KINDS``); ValueError when
+    """The indices of a branch's points of ``kind`` (one of ``CURVE_KINDS``); ValueError when
     there are none."""
-    if kind not in KINDS:
-        raise ValueError(f"kind must be one of {', '.join(KINDS)}, got {kind!r}")
+    if kind not in CURVE_KINDS:
+        raise ValueError(f"kind must be one of {', '.join(CURVE_KINDS)}, got {kind!r}")
     found = [i for i, s in enumerate(branch.special.values.ravel()) if kind in str(s).split()]
     if not found:
         raise ValueError(f"the branch has no {kind} point")
@@ -88,7 +87,7 @@ def bifurcation_curve(branch: xr.Dataset, point: int, parameter: str, start: flo
         The curve is followed from the point both ways until the second parameter
         leaves [start, stop] (in its units); the branch's value must lie inside.
     kind : str, optional
-        Which special point of the point to follow (``sweep.curves.KINDS``); by default
+        Which special point of the point to follow (``sweep._names.CURVE_KINDS``); by default
         the first of them there.
     step : float, optional
         Largest change of ``parameter`` from one point to the next (|stop - start| /
@@ -106,7 +105,7 @@ def bifurcation_curve(branch: xr.Dataset, point: int, parameter: str, start: flo
         there (``orbit_x0`` [m], ``orbit_v0`` [m/s], ``amplitude``, ``x_max``,
         ``x_min``, ``penetration_1``, ``penetration_2`` [m], ``stick_fraction``),
         ``multiplier_real``, ``multiplier_imag``, ``special`` (the codimension-two points
-        met: ``sweep.curves.CURVE_POINTS``), ``points``, ``start_point`` (the index of
+        met: ``sweep._names.CURVE_POINTS``), ``points``, ``start_point`` (the index of
         the branch's point) and ``curve_end`` (why each end ended, "first last").
         Attribute ``curve`` is the kind of curve.
     """
@@ -234,7 +233,7 @@ def curves_file(curves: Sequence[xr.Dataset]) -> xr.Dataset:
         padded.append(c.drop_attrs(deep=False))
     ds = xr.concat(padded, dim="curve", data_vars="all")
     ds["curve_kind"] = ("curve", np.array([c.attrs["curve"] for c in curves], dtype=object),
-                        {"long_name": "the kind of each curve: " + ", ".join(KINDS)})
+                        {"long_name": "the kind of each curve: " + ", ".join(CURVE_KINDS)})
     ds.coords["curve"] = ("curve", np.arange(len(curves), dtype=np.int32),
                           {"units": "1", "long_name": "curve index"})
     ds.attrs.update({k: v for k, v in curves[0].attrs.items() if k != "curve"})

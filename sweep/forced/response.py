@@ -16,16 +16,16 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from ._kernels.record import V0, X0
-from ._kernels.steady import PERIOD_RATIO, continue_chains
-from ._kernels.steady import steady_state as _steady_state
-from ._names import CASE_COLUMNS, INPUTS, RESPONSE_DEFAULTS, RESPONSE_START, RUN_SUMMARY, STEADY_OUTPUTS, attrs, units_summary
-from .blocks import threads as _threads
-from .cases import axis_coord, case_table, check_axes, check_forcing, fixed_params
-from .common import before_kernels, finite_float, model_record, whole_number
-from .io import global_attrs
-from .model import Params
-from .simulation import simulate
+from .._kernels.record import V0, X0
+from .._kernels.steady import PERIOD_RATIO, continue_chains
+from .._kernels.steady import steady_state as _steady_state
+from .._names import CASE_COLUMNS, INPUTS, RESPONSE_DEFAULTS, RESPONSE_START, RUN_SUMMARY, STEADY_OUTPUTS, attrs, units_summary
+from ..batch.blocks import threads as _threads
+from ..batch.cases import axis_coord, case_table, check_axes, check_forcing, fixed_params
+from ..io.netcdf import global_attrs
+from ..model import Params
+from ..motion.checks import before_kernels, finite_float, model_record, whole_number
+from ..motion.simulation import simulate
 
 DIRECTIONS = ("up", "down")
 #: Axes that can be continued (the first axis of a response), in kernel order.
@@ -130,7 +130,7 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
         before_kernels(continue_chains)
         results = _continuation(cases, steps, settings, poincare, threads, progress)
     else:
-        from .distributed import map_blocks
+        from ..batch.distributed import map_blocks
 
         per_chain = 2 * values.size  # steady states of one chain, up and down
 

@@ -11,9 +11,9 @@ from collections.abc import Callable, Sequence
 import numba
 import numpy as np
 
-from ._kernels.grid import run_cases
-from ._names import PER_CYCLE, RUN_SUMMARY
-from .common import whole_number
+from .._kernels.batch import run_cases
+from .._names import PER_CYCLE, RUN_SUMMARY
+from ..motion.checks import whole_number
 
 #: Locally, blocks adapt to about ``CHUNK_SECONDS`` of work each (the unit of progress
 #: reports and of interruption).

@@ -1,5 +1,5 @@
 """What every picture shares: a new Axes, the slice of a Dataset a picture shows, its
-colours and its title (used by ``sweep.plot`` and ``sweep.branchplot``)."""
+colours and its title (used by ``sweep.plot`` and ``sweep.plot.branches``)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import textwrap
 import numpy as np
 import xarray as xr
 
-from ._names import unit as _unit
+from .._names import label as _label
+from .._names import unit as _unit
 
 
 def new_axes(ax=None, **subplot_kw):
@@ -91,3 +92,31 @@ def title(ax, heading: str, ds, notes=(), fontsize: float = 9):
     """A wrapped title: the heading, the fixed parameters and the slices chosen."""
     text = heading + "\n" + "; ".join([fixed_title(ds), *notes]).strip("; ")
     ax.set_title(wrap(text, ax, fontsize), fontsize=fontsize)
+
+
+def value_range(values):
+    finite = np.asarray(values, float)
+    finite = finite[np.isfinite(finite)]
+    if finite.size == 0:
+        return 0.0, 1.0
+    lo, hi = float(finite.min()), float(finite.max())
+    return (lo, hi) if hi > lo else (lo - 0.5, hi + 0.5)
+
+
+#: Most lines that get a legend entry each; more get a colour bar.
+MAX_LEGEND = 8
+
+
+def line_colours(ax, name, values):
+    """Colours for the lines of ``values`` of ``name``, and whether they get legend
+    entries: up to ``MAX_LEGEND`` do, more get a colour bar of their values."""
+    import matplotlib
+
+    if name is None or len(values) <= MAX_LEGEND:
+        return colours(len(values)), True
+    values = np.asarray(values, float)
+    norm = matplotlib.colors.Normalize(*value_range(values))
+    cmap = matplotlib.colormaps["viridis"]
+    ax.figure.colorbar(matplotlib.cm.ScalarMappable(norm=norm, cmap=cmap), ax=ax,
+                       label=_label(name))
+    return [cmap(norm(v)) for v in values], False

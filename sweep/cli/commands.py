@@ -13,13 +13,13 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from ._names import (
+from .._names import (
     COMPRESSION_NAMES, DEFAULT_COMPRESSION, DEFAULT_MAX_CYCLES, DISTRIBUTION, METHOD_NAMES,
     PARAMETER_DEFAULTS, PARAMETERS, RESPONSE_DEFAULTS, RESPONSE_START, RUN_DEFAULTS, TIME,
 )
-from ._version import __version__
-from .cliutil import OneLineParser as _Parser
-from .cliutil import join_negative_values
+from .._version import __version__
+from ..io.terminal import OneLineParser as _Parser
+from ..io.terminal import join_negative_values
 
 _RESPONSE_X0 = RESPONSE_START["x0"]
 
@@ -244,15 +244,15 @@ def _build_parser() -> argparse.ArgumentParser:
 
 def _simulate(args: argparse.Namespace) -> None:
     _notice_compiling("simulate")
-    from .io import write_netcdf
-    from .model import Params
-    from .response import steady_state
-    from .simulation import simulate
+    from ..io.netcdf import write_netcdf
+    from ..model import Params
+    from ..forced.response import steady_state
+    from ..motion.simulation import simulate
 
     params = Params(**{name: getattr(args, name) for name in PARAMETERS})
     force = None
     if args.force is not None:
-        from .tables import read_force
+        from ..io.csv_files import read_force
 
         force = read_force(args.force)
     if args.steady_state:
@@ -281,7 +281,7 @@ def _simulate(args: argparse.Namespace) -> None:
 
 def _definition_kwargs(args: argparse.Namespace, kind: str, overrides: dict) -> dict:
     """The API's keyword arguments: the TOML file's, then the command line's overrides."""
-    from . import config
+    from ..io import config
 
     kwargs = config.load(args.config, kind).run_kwargs()
     params = dict(kwargs.pop("params"))
@@ -316,7 +316,7 @@ def _progress_bar(args: argparse.Namespace, kind: str, unit: str):
 
 def _map(args: argparse.Namespace) -> None:
     _notice_compiling("map")
-    from .grid import run
+    from ..batch.runner import run
 
     kwargs = _definition_kwargs(args, "map", {
         "x0": args.x0, "v0": args.v0, "t_end": args.t_end, "dt": args.dt,
@@ -332,8 +332,8 @@ def _response(args: argparse.Namespace) -> None:
     _notice_compiling("response")
     import numpy as np
 
-    from .io import write_netcdf
-    from .response import frequency_response
+    from ..io.netcdf import write_netcdf
+    from ..forced.response import frequency_response
 
     kwargs = _definition_kwargs(args, "response", {
         "x0": args.x0, "v0": args.v0, "transient": args.transient,
@@ -371,9 +371,9 @@ def _omega_axis(args: argparse.Namespace, kwargs: dict) -> None:
 
 def _continue(args: argparse.Namespace) -> None:
     _notice_compiling("continue")
-    from . import config
-    from .branches import continuation
-    from .io import write_netcdf
+    from ..io import config
+    from ..forced.branches import continuation
+    from ..io.netcdf import write_netcdf
 
     definition = config.load(args.config, "continue")
     if definition.curve:
@@ -412,7 +412,7 @@ def _continue(args: argparse.Namespace) -> None:
 def _branch_file(source: str):
     """The branch file ``source`` (``from_file`` of a continuation or curve file),
     loaded; a one-line error when it is another kind of file."""
-    from .io import read_netcdf
+    from ..io.netcdf import read_netcdf
 
     with read_netcdf(source) as branch:
         branch.load()
@@ -425,8 +425,8 @@ def _branch_file(source: str):
 def _curves(args: argparse.Namespace, definition) -> None:
     """``sweep continue`` of a [curve] file: each chosen special point of the branch
     file followed in the second parameter, into one file of kind ``curve``."""
-    from .bifurcation import bifurcation_curve, curves_file, special_points
-    from .io import write_netcdf
+    from ..forced.bifurcation import bifurcation_curve, curves_file, special_points
+    from ..io.netcdf import write_netcdf
 
     given = [f"--{name}" for name in PARAMETERS if getattr(args, name, None) is not None]
     given += ["--order"] if args.order is not None else []
@@ -463,8 +463,8 @@ def _plot(args: argparse.Namespace) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from . import plot
-    from .io import read_netcdf
+    from .. import plot
+    from ..io.netcdf import read_netcdf
 
     with read_netcdf(args.file) as ds:
         ds.load()
@@ -550,13 +550,13 @@ _INTERRUPTED = False
 def _notice_compiling(command: str) -> None:
     """Have the API say on stderr when it compiles the kernels: only when they are not
     cached yet, and only once it has checked the inputs."""
-    from . import common
+    from ..motion import checks
 
     def notice() -> None:
         print(f"sweep {command}: compiling the numba kernels (the first run after an "
               "install; cached for later runs)", file=sys.stderr, flush=True)
 
-    common.compile_notice = notice
+    checks.compile_notice = notice
 
 
 def _unless_interrupted() -> None:
@@ -582,8 +582,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return 2
-    for sig in (signal.SIGINT, signal.SIGTERM):  # both end a run, leaving no file
-        signal.signal(sig, _interrupt)
+    # both signals end a run, leaving no file; the caller's handlers come back after it
+    handlers = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
     global _INTERRUPTED
     _INTERRUPTED = False
     # warnings of the API (a capped thread count, the event bound) as one-line notes
@@ -599,10 +599,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
     finally:
         warnings.formatwarning = formatwarning
-        if "sweep.common" in sys.modules:  # the notice belongs to this command only
-            sys.modules["sweep.common"].compile_notice = None
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
+        if "sweep.motion.checks" in sys.modules:  # the notice belongs to this command only
+            sys.modules["sweep.motion.checks"].compile_notice = None
     return 0
 
 
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

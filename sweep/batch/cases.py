@@ -12,9 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from ._names import CASE_COLUMNS, INPUTS, MODEL_FIELDS, attrs
-from .common import finite_float
-from .model import Params
+from .._names import CASE_COLUMNS, INPUTS, MODEL_FIELDS, attrs
+from ..model import Params
+from ..motion.checks import finite_float
 
 MODES = ("grid", "zip")
 

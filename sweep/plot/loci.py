@@ -8,14 +8,14 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from ._names import label as _label
-from .curves import CURVE_POINTS, KINDS
-from .figures import new_axes, title
+from .._names import CURVE_KINDS, CURVE_POINTS
+from .._names import label as _label
+from .axes import new_axes, title
 
 #: Line style of each kind of curve.
 STYLES = {"fold": ("C3", "-"), "period_doubling": ("C0", "--"), "family_end": ("C2", ":"),
           "grazing_1": ("C1", "-."), "grazing_2": ("C4", "-.")}
-assert tuple(STYLES) == KINDS
+assert tuple(STYLES) == CURVE_KINDS
 #: Marker of each codimension-two point.
 MARKERS = {"cusp": "*", "turn": "d", "fold": "o", "period_doubling": "s",
            "grazing_1": "^", "grazing_2": "v", "stick_onset": "x"}

@@ -9,11 +9,10 @@ from collections.abc import Mapping
 import numpy as np
 import xarray as xr
 
-from ._names import MODEL_FIELDS
-from ._names import label as _label
-from ._names import unit as _unit
-from .arclength import SPECIAL_POINTS
-from .figures import colours, new_axes, slice_of, title
+from .._names import MODEL_FIELDS, SPECIAL_POINTS
+from .._names import label as _label
+from .._names import unit as _unit
+from .axes import colours, new_axes, slice_of, title
 
 #: Marker of each special point.
 MARKERS = {"fold": "o", "period_doubling": "s", "branch_point": "D", "grazing_1": "^",

@@ -24,9 +24,9 @@ from pathlib import Path
 import netCDF4
 import numpy as np
 
-from ._names import COMPRESSION_NAMES, DEFAULT_COMPRESSION, PER_CYCLE, RUN_SUMMARY, STATUSES, attrs
-from .io import history_attr, publish, temporary_path
-from .maps import MapBuilder, write_map
+from .._names import COMPRESSION_NAMES, DEFAULT_COMPRESSION, PER_CYCLE, RUN_SUMMARY, STATUSES, attrs
+from ..io.netcdf import history_attr, publish, temporary_path
+from .period_map import MapBuilder, write_map
 
 #: netCDF types of the per-case summaries.  The status is a character array (xarray
 #: reads it back as strings): variable-length strings would pile up in HDF5's heap, one

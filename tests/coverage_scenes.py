@@ -1,0 +1,93 @@
+"""The scenes of the identification coverage experiment: oscillators, their records
+from the independent scipy solution (``baselines.scipy_driven``) and one noisy fit each.
+Used by ``tests/test_identify_coverage.py`` and ``scripts/bench_identify_coverage.py``."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+import identify
+from baselines import scipy_driven
+
+DT = 1e-3
+NAMES = ("k1", "k2", "c", "ffmax", "x_gap", "x_upper", "l", "m")
+
+
+@dataclass(frozen=True)
+class Scene:
+    """An oscillator (m, k1, k2, l, c, ffmax), the gap's lower edge in the data's
+    frame, the start (x0 above the lower edge, at rest), the record's length and its
+    force (none, harmonic (f0, omega) given exactly, or a multisine measured with
+    noise)."""
+
+    label: str
+    p: tuple[float, float, float, float, float, float]
+    gap: float
+    x0: float
+    t_end: float
+    force: str = "none"
+    fit_m: bool = False
+
+
+SCENES = {
+    "a": Scene("free, both springs", (0.8, 7.0, 15.0, 0.5, 0.15, 0.12), 0.3, 2.0, 25.0),
+    "b": Scene("forced, harmonic 6 cos 3t", (1.0, 9.0, 4.0, 1.0, 0.1, 0.2), -0.3, 0.3,
+               20.0, "harmonic"),
+    "b2": Scene("forced, multisine (force noisy)", (1.0, 9.0, 4.0, 1.0, 0.1, 0.2), -0.3,
+                0.3, 20.0, "multisine"),
+    "c": Scene("one swing in spring 1", (1.5, 12.0, 3.0, 3.0, 0.08, 0.25), -0.25, 3.3,
+               15.0),
+    "d": Scene("offset: gap 2 m from x = 0", (0.8, 7.0, 15.0, 0.5, 0.15, 0.12), 2.0, 2.0,
+               25.0),
+    "e": Scene("forced, multisine, m fitted", (1.0, 9.0, 4.0, 1.0, 0.1, 0.2), -0.3, 0.3,
+               20.0, "multisine", fit_m=True),
+}
+
+
+def multisine(t):
+    """Three tones across the rig's resonances [N]."""
+    return 3.0 * np.cos(2.1 * t) + 2.5 * np.cos(3.3 * t + 1.0) + 2.0 * np.cos(4.7 * t + 2.0)
+
+
+def harmonic(t):
+    return 6.0 * np.cos(3.0 * t)
+
+
+def record(scene: Scene) -> dict:
+    """The noise-free record (t, x, v, a, f) of a scene, x in the data's frame."""
+    m, k1, k2, l, c, ffmax = scene.p
+    force = {"none": lambda t: 0.0 * t, "harmonic": harmonic, "multisine": multisine}[
+        scene.force]
+    t = np.arange(int(round(scene.t_end / DT)) + 1) * DT
+    *_, states = scipy_driven(m, k1, k2, l, c, ffmax, force, scene.x0, 0.0, scene.t_end,
+                              max_step=1.0 / 64.0, t_eval=t)
+    x, v, a = states
+    f = None if scene.force == "none" else force(t)
+    return {"t": t, "x": x + scene.gap, "v": v, "a": a, "f": f}
+
+
+def truth(scene: Scene) -> dict:
+    m, k1, k2, l, c, ffmax = scene.p
+    return {"k1": k1, "k2": k2, "c": c, "ffmax": ffmax, "x_gap": scene.gap,
+            "x_upper": scene.gap + l, "l": l, "m": m}
+
+
+def _rms(s):
+    return float(np.sqrt(np.mean(s * s)))
+
+
+def noisy_fit(scene: Scene, rec: dict, seed: int, v_given: bool, **kwargs):
+    """One fit to the record with the draw ``seed`` of noise."""
+    rng = np.random.default_rng(seed)
+
+    def noisy(s):
+        return s + 0.01 * _rms(s) * rng.standard_normal(s.size)
+
+    x, a, v = noisy(rec["x"]), noisy(rec["a"]), noisy(rec["v"])
+    f = rec["f"]
+    if f is not None and scene.force == "multisine":
+        f = noisy(f)
+    return identify.fit(rec["t"], x, a, v if v_given else None, m=scene.p[0], f=f,
+                        fit_m=scene.fit_m, **kwargs)
