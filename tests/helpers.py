@@ -2,7 +2,9 @@
 
 import contextlib
 import io
+import runpy
 import sys
+from pathlib import Path
 from types import SimpleNamespace
 
 from sweep._kernels.record import Model
@@ -88,3 +90,16 @@ def run_command(command, *args, cwd=None):
         sys.argv = argv
         numba.set_num_threads(threads)
     return SimpleNamespace(returncode=code, stdout=out.getvalue(), stderr=err.getvalue())
+
+
+#: The scripts folder (the tests run its scripts; they import nothing from it).
+SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+
+
+def run_script(monkeypatch, name, *argv, as_main=True):
+    """``scripts/<name>`` run as ``python scripts/<name> ARGV...`` runs it (its folder
+    first on the import path, ``sys.argv`` set), in this process; with ``as_main`` False
+    only loaded.  Returns the script's namespace."""
+    monkeypatch.syspath_prepend(str(SCRIPTS))
+    monkeypatch.setattr(sys, "argv", [name, *map(str, argv)])
+    return runpy.run_path(str(SCRIPTS / name), run_name="__main__" if as_main else "<run_path>")

@@ -2,7 +2,6 @@
 help, outputs that say what they assumed."""
 
 import json
-import os
 import signal
 import subprocess
 import sys
@@ -343,13 +342,11 @@ def test_identify_on_a_sweep_file_says_what_it_needs(tmp_path):
 
 
 @pytest.mark.slow
-def test_the_gallery_shows_every_plot_kind(tmp_path):
-    import runpy
+def test_the_gallery_shows_every_plot_kind(tmp_path, monkeypatch):
+    from helpers import run_script
+    from sweep.cli.commands import BRANCH_PLOTS, RESPONSE_PLOTS, SIMULATION_PLOTS, SWEEP_PLOTS
 
-    from sweep.cli import BRANCH_PLOTS, RESPONSE_PLOTS, SIMULATION_PLOTS, SWEEP_PLOTS
-
-    spec = runpy.run_path(os.path.join(os.path.dirname(__file__), "..", "scripts",
-                                       "gallery.py"))
+    spec = run_script(monkeypatch, "gallery.py", as_main=False)
     page = spec["main"](tmp_path)
     text = page.read_text()
     commands = [line.strip() for line in text.splitlines() if line.startswith("    sweep")]

@@ -1,8 +1,5 @@
 """Every picture and plot command writes a readable, non-blank image (Agg backend)."""
 
-import runpy
-import sys
-from pathlib import Path
 
 import matplotlib
 
@@ -16,9 +13,8 @@ import xarray as xr  # noqa: E402
 from sweep import Params, plot, run, simulate  # noqa: E402
 from sweep.io import open_file, write_netcdf  # noqa: E402
 from sweep.batch.period_map import with_period_map  # noqa: E402
-from helpers import run_command  # noqa: E402
+from helpers import SCRIPTS, run_command, run_script  # noqa: E402
 
-SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
 
 
 def assert_image(path, min_height=200):
@@ -135,16 +131,14 @@ def test_sweep_plot_refuses_what_is_not_ours(tmp_path, sweep_file):
 
 @pytest.mark.slow
 def test_paper_figures_script(tmp_path, monkeypatch):
-    monkeypatch.setattr(sys, "argv", ["paper_figures.py", str(tmp_path)])
-    runpy.run_path(str(SCRIPTS / "paper_figures.py"), run_name="__main__")
+    run_script(monkeypatch, "paper_figures.py", tmp_path)
     for n in range(2, 8):
         assert_image(tmp_path / f"fig{n}.png")
 
 
 @pytest.mark.slow
 def test_walkthrough_runs_to_the_end(tmp_path, monkeypatch):
-    monkeypatch.setattr(sys, "argv", ["walkthrough.py", str(tmp_path)])
-    runpy.run_path(str(SCRIPTS / "walkthrough.py"), run_name="__main__")
+    run_script(monkeypatch, "walkthrough.py", tmp_path)
     for name in ("case_c_history.png", "case_c_trajectories.png", "map.png", "fit.png"):
         assert_image(tmp_path / name)
     assert (tmp_path / "map.nc").is_file()

@@ -1,22 +1,16 @@
 """The scripts in scripts/ run and write what they say."""
 
-import runpy
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
+from helpers import run_script
 from sweep.io import open_file
 
 pytestmark = pytest.mark.slow  # every script runs whole
 
-SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
-
 
 def test_paper_cases_script_writes_three_files(tmp_path, monkeypatch):
-    monkeypatch.setattr(sys, "argv", ["paper_cases.py", str(tmp_path)])
-    runpy.run_path(str(SCRIPTS / "paper_cases.py"), run_name="__main__")
+    run_script(monkeypatch, "paper_cases.py", tmp_path)
     names = sorted(p.name for p in tmp_path.iterdir())
     assert names == ["case_A.nc", "case_B.nc", "case_C.nc"]
     with open_file(tmp_path / "case_C.nc") as ds:
@@ -27,8 +21,7 @@ def test_paper_cases_script_writes_three_files(tmp_path, monkeypatch):
 def test_paper_maps_script_writes_maps_and_pictures(tmp_path, monkeypatch):
     import matplotlib.image as mpimg
 
-    monkeypatch.setattr(sys, "argv", ["paper_maps.py", str(tmp_path)])
-    runpy.run_path(str(SCRIPTS / "paper_maps.py"), run_name="__main__")
+    run_script(monkeypatch, "paper_maps.py", tmp_path)
     for name in ("clearance", "damping", "friction"):
         with open_file(tmp_path / f"map_{name}.nc") as ds:
             assert ds.attrs["kind"] == "sweep" and "map_period" in ds
@@ -36,10 +29,10 @@ def test_paper_maps_script_writes_maps_and_pictures(tmp_path, monkeypatch):
         assert img.shape[0] > 200 and img[..., :3].std() > 0.05  # not blank
 
 
-def test_work_precision_quick_version_writes_its_report(tmp_path):
+def test_work_precision_quick_version_writes_its_report(tmp_path, monkeypatch):
     import matplotlib.image as mpimg
 
-    spec = runpy.run_path(str(SCRIPTS / "work_precision.py"))
+    spec = run_script(monkeypatch, "work_precision.py", as_main=False)
     spec["main"](["--quick", "--out", str(tmp_path), "--cap", "2", "--repeats", "1"])
     report = (tmp_path / "work-precision.md").read_text()
     assert "## C (ffmax = 0.9)" in report and "| exact | dt=0.01 |" in report
@@ -50,10 +43,11 @@ def test_work_precision_quick_version_writes_its_report(tmp_path):
     assert img[..., :3].std() > 0.05
 
 
-def test_forced_figures_script_draws_resonance_curves_and_a_bifurcation_diagram(tmp_path):
+def test_forced_figures_script_draws_resonance_curves_and_a_bifurcation_diagram(tmp_path,
+                                                                               monkeypatch):
     import matplotlib.image as mpimg
 
-    spec = runpy.run_path(str(SCRIPTS / "forced_figures.py"))
+    spec = run_script(monkeypatch, "forced_figures.py", as_main=False)
     spec["main"](str(tmp_path))
     with open_file(tmp_path / "response_one_stop.nc") as ds:
         ratio = ds.period_ratio.values

@@ -59,12 +59,12 @@ def run_cases(cases, grid, method, max_cycles, work, summary):
             out = _run_case(method, free_model_of(row), row, grid, max_cycles, samples, none)
         else:
             out = _run_case(method, model_of(row), row, grid, max_cycles, samples, none)
-        log, n_ev, st, r_t, r_x, hit = out
-        summary[N_CYCLES, i], filled[i] = cycle_outputs(log, n_ev, row[L], work[:, i])
-        summary[REST_TIME, i] = r_t
-        summary[REST_POSITION, i] = r_x
-        summary[STATUS, i] = st
-        summary[EVENT_LIMIT_HIT, i] = 1.0 if hit else 0.0
+        summary[N_CYCLES, i], filled[i] = cycle_outputs(out.log, out.n_events, row[L],
+                                                        work[:, i])
+        summary[REST_TIME, i] = out.rest_time
+        summary[REST_POSITION, i] = out.rest_position
+        summary[STATUS, i] = out.status
+        summary[EVENT_LIMIT_HIT, i] = 1.0 if out.event_limit_hit else 0.0
     used = 0
     for i in range(n):
         used = max(used, filled[i])

@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 
 from .monodromy import strobe_map
-from .record import Model
+from .record import Model, StrobeImage
 
 OMEGA = 0
 F0 = 1
@@ -38,11 +38,11 @@ def image_at(model, which, u, scale, order):
 @njit(cache=True)
 def error_of(u, scale, image, omega):
     """max(|dx|, |dv| / omega) over the amplitude (absolute for a point orbit)."""
-    x, v, _, _, x_max, x_min, _, _, _ = image
-    amplitude = 0.5 * (x_max - x_min)
+    amplitude = 0.5 * (image.x_max - image.x_min)
     if not amplitude > 0.0:
         amplitude = 1.0
-    return max(abs(x - u[0] * scale[0]), abs(v - u[1] * scale[1]) / omega) / amplitude
+    return max(abs(image.x - u[0] * scale[0]), abs(image.v - u[1] * scale[1]) / omega) \
+        / amplitude
 
 
 @njit(cache=True, nogil=True)
@@ -54,8 +54,8 @@ def h_p(model, which, u, scale, order):
     up = strobe_map(with_parameter(model, which, p + dp), x0, v0, order)
     down = strobe_map(with_parameter(model, which, p - dp), x0, v0, order)
     out = np.empty(2)
-    out[0] = (up[0] - down[0]) / (2.0 * dp) * scale[2] / scale[0]
-    out[1] = (up[1] - down[1]) / (2.0 * dp) * scale[2] / scale[1]
+    out[0] = (up.x - down.x) / (2.0 * dp) * scale[2] / scale[0]
+    out[1] = (up.v - down.v) / (2.0 * dp) * scale[2] / scale[1]
     return out
 
 
@@ -76,18 +76,18 @@ def centred(model, which, u, scale, order, image):
     """The member of a family centred in the gap: (u, its image, omega).  A member clear
     of the springs maps shifted members to shifted images, so its image is shifted
     rather than computed again."""
-    shift = family_middle(model.l, model.k1, model.k2, image[4], image[5]) \
-        - 0.5 * (image[4] + image[5])
+    x_max, x_min = image.x_max, image.x_min
+    shift = family_middle(model.l, model.k1, model.k2, x_max, x_min) - 0.5 * (x_max + x_min)
     w = u.copy()
     w[0] += shift / scale[0]
-    clear = ((image[5] > 0.0 or model.k2 == 0.0) and (image[4] < model.l or model.k1 == 0.0)
-             and (image[5] + shift > 0.0 or model.k2 == 0.0)
-             and (image[4] + shift < model.l or model.k1 == 0.0))
+    clear = ((x_min > 0.0 or model.k2 == 0.0) and (x_max < model.l or model.k1 == 0.0)
+             and (x_min + shift > 0.0 or model.k2 == 0.0)
+             and (x_max + shift < model.l or model.k1 == 0.0))
     if clear:
-        x, v, jac, det, x_max, x_min, reversals, sticks, margin = image
         omega = with_parameter(model, which, u[2] * scale[2]).omega
-        return w, (x + shift, v, jac, det, x_max + shift, x_min + shift, reversals, sticks,
-                   margin), omega
+        return w, StrobeImage(image.x + shift, image.v, image.jac, image.det, x_max + shift,
+                              x_min + shift, image.reversals, image.sticks,
+                              image.margin), omega
     new, omega = image_at(model, which, w, scale, order)
     return w, new, omega
 
@@ -127,8 +127,8 @@ def _residuals(model, which, u, scale, order, predicted, tangent, family):
     if family:
         u, image, omega = centred(model, which, u, scale, order, image)
     f = np.empty(3)
-    f[0] = (image[0] - u[0] * scale[0]) / scale[0]
-    f[1] = (image[1] - u[1] * scale[1]) / scale[1]
+    f[0] = (image.x - u[0] * scale[0]) / scale[0]
+    f[1] = (image.v - u[1] * scale[1]) / scale[1]
     f[2] = tangent[0] * (u[0] - predicted[0]) + tangent[1] * (u[1] - predicted[1]) \
         + tangent[2] * (u[2] - predicted[2])
     return u, image, omega, f
@@ -160,7 +160,7 @@ def correct(model, which, order, start, scale, settings, family):
             return True, u, it, image
         if it >= chord:
             h = h_p(model, which, u, scale, order)
-        jac = image[2]
+        jac = image.jac
         a = np.empty((3, 3))
         a[0, 0] = jac[0, 0] - 1.0
         a[0, 1] = jac[0, 1] * scale[1] / scale[0]

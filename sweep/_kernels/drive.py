@@ -34,7 +34,7 @@ from .events import (
     START_TURN, STUCK, event_direction, is_turning_point, locate, propagate, release,
     settle, start,
 )
-from .record import sample_time
+from .record import RunResult, sample_time
 from .regions import UNFORCED, acceleration, closed_form, make_region, step_map, unforced
 
 #: The force ramp of a region without a sampled force.
@@ -244,7 +244,7 @@ def run(method, model, x0, v0, grid, samples, limits, force):
     events only.  ``limits`` is (max_events, max_maxima): the run stops when the event
     log is full (``event_limit_hit``; an ``end`` event at the stop, samples after it
     NaN) or when more than max_maxima maxima are passed (status cycle_limit).
-    Returns (log, n_events, status, rest_time, rest_position, event_limit_hit).
+    Returns a ``record.RunResult``.
     """
     # compiled once per stepper (callers pass a constant: ``run_exact``, ``run_rk4``):
     # the other stepper's branches fold away in every function it reaches
@@ -356,7 +356,7 @@ def run(method, model, x0, v0, grid, samples, limits, force):
             _fill_nan(k, samples)
         log = _push(log, n_ev, t_stop, END, x_end, v_end, s)
         n_ev += 1
-    return log, n_ev, status, rest_t, rest_x, limit_hit
+    return RunResult(log, n_ev, status, rest_t, rest_x, limit_hit)
 
 
 @njit(cache=True)

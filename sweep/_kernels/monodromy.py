@@ -21,7 +21,7 @@ from .drive import LOG_DIR, LOG_KIND, LOG_T, LOG_V, LOG_X, run
 from .events import (
     EXACT, END, RELEASE, START, START_STICK, START_TURN, STICK, TURN, event_bound,
 )
-from .record import TimeGrid
+from .record import StrobeImage, TimeGrid
 from .regions import make_region, step_map
 from .sampled import no_force
 
@@ -47,7 +47,8 @@ def strobe_map(model, x0, v0, periods):
     """The state ``periods`` forcing periods after (x0 [m], v0 [m/s]) at phase 0, and the
     Jacobian of that map.
 
-    Returns (x, v, jac, det, x_max, x_min, reversals, sticks, margin): jac (2, 2) is
+    Returns a ``record.StrobeImage`` (x, v, jac, det, x_max, x_min, reversals, sticks,
+    margin): jac (2, 2) is
     d(x, v) / d(x0, v0), det its determinant from the factors (0 exactly with a stick),
     x_max and x_min the extremes of x [m] over the run, the counts of sliding reversals
     and stick entries, and the stick margin: the least |Fs + f0 cos(omega t)| - ffmax
@@ -57,8 +58,9 @@ def strobe_map(model, x0, v0, periods):
     t_end = periods * 2.0 * math.pi / model.omega
     empty = np.empty(0)
     bound = event_bound(model, t_end)
-    log, n_ev, _, _, _, limit_hit = run(EXACT, model, x0, v0, TimeGrid(t_end, t_end, 2, 2),
-                                        (empty, empty, empty), (bound, 2**62), no_force())
+    ran = run(EXACT, model, x0, v0, TimeGrid(t_end, t_end, 2, 2), (empty, empty, empty),
+              (bound, 2**62), no_force())
+    log, n_ev = ran.log, ran.n_events
     jac = np.eye(2)
     det = 1.0
     x_max, x_min = -math.inf, math.inf
@@ -115,7 +117,8 @@ def strobe_map(model, x0, v0, periods):
             s = log[LOG_DIR, i]
         elif kind != START and kind != START_TURN and kind != START_STICK and kind != END:
             s = log[LOG_DIR, i]  # an edge crossing: the same direction on
-    if limit_hit:
-        return math.nan, math.nan, jac, det, x_max, x_min, reversals, sticks, margin
-    return (log[LOG_X, n_ev - 1], log[LOG_V, n_ev - 1], jac, det, x_max, x_min,
-            reversals, sticks, margin)
+    if ran.event_limit_hit:
+        return StrobeImage(math.nan, math.nan, jac, det, x_max, x_min, reversals, sticks,
+                           margin)
+    return StrobeImage(log[LOG_X, n_ev - 1], log[LOG_V, n_ev - 1], jac, det, x_max, x_min,
+                       reversals, sticks, margin)

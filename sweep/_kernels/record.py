@@ -28,6 +28,27 @@ FreeModel.__doc__ = "The parameters of an oscillator that no force drives (f0 = 
 TimeGrid = namedtuple("TimeGrid", ("t_end", "dt", "n_regular", "n_out"))
 TimeGrid.__doc__ = "Output grid of a run: t_end [s], dt [s], n_regular, n_out."
 
+#: How a steady state is sought: periods run before the first comparison, periods run
+#: at most, the tolerance of the repeat (relative to the amplitude) and the highest
+#: order p of a period-p orbit looked for.
+SteadySettings = namedtuple("SteadySettings", ("transient", "max_periods", "tolerance",
+                                               "max_order"))
+SteadySettings.__doc__ = "How a steady state is sought (``steady.steady_state``)."
+
+#: One run of the driver: the event log (rows ``drive.LOG_*``), the number of events in
+#: it, the status code, where the mass came to rest (time [s], position [m]; NaN when
+#: it did not) and whether the event log filled.
+RunResult = namedtuple("RunResult", ("log", "n_events", "status", "rest_time",
+                                     "rest_position", "event_limit_hit"))
+RunResult.__doc__ = "What one run of the driver returns."
+
+#: The stroboscopic map at one state: P(x0, v0) = (x, v) [m, m/s], DP (``jac``, 2 x 2)
+#: and det DP from its factors (0 exactly with a stick), the extremes of x [m] on the
+#: way, the counts of sliding reversals and stick entries, and the stick margin [N].
+StrobeImage = namedtuple("StrobeImage", ("x", "v", "jac", "det", "x_max", "x_min",
+                                         "reversals", "sticks", "margin"))
+StrobeImage.__doc__ = "What the stroboscopic map returns."
+
 #: Columns of the initial state, the clearance and the forcing amplitude in a case row.
 X0 = CASE_COLUMNS.index("x0")
 V0 = CASE_COLUMNS.index("v0")

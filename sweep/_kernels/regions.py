@@ -41,8 +41,9 @@ RAMP = 3  # a force linear in time (one segment of a sampled force)
 
 Region = namedtuple(
     "Region",
-    ["regime", "s", "m", "c", "ffmax", "k", "xo", "xq", "g", "w2", "root", "lam1", "vt",
-     "a0", "forced", "f0m", "omega", "phase", "pc", "lam", "r0", "r1"],
+    ["regime", "s", "m", "c", "ffmax", "k", "xo", "xq", "g", "w2", "root", "lam1",
+     "terminal_velocity", "a0", "forced", "f0_per_m", "omega", "phase", "forced_amplitude",
+     "eigenvalue", "ramp_start", "ramp_slope"],
 )
 Region.__doc__ = """Constants of the motion in one region.
 
@@ -52,16 +53,17 @@ k, xo, xq : active stiffness [N/m], its origin [m] and the friction-shifted cent
     (k > 0 only; k = xo = xq = 0 in a free region).
 g, w2, root : c/2m [1/s], k/m [1/s^2], and b or mu [1/s] (the damped frequency or rate).
 lam1 : the slow decay rate g - mu = w2 / (g + mu) when over-damped [1/s].
-vt, a0 : terminal velocity -s ffmax / c [m/s] (c > 0) and acceleration -s ffmax / m
+terminal_velocity, a0 : -s ffmax / c [m/s] (c > 0) and the acceleration -s ffmax / m
     [m/s^2] (c = 0) in a free region.
 forced : UNFORCED, DUHAMEL or PARTICULAR.
-f0m, omega, phase : f0 / m [m/s^2], omega [rad/s] and the forcing's phase omega t0 at
+f0_per_m, omega, phase : f0 / m [m/s^2], omega [rad/s] and the forcing's phase omega t0 at
     entry [rad]: the region's time t runs from its entry, the force is f0 cos(phase +
     omega t).
-pc : complex amplitude: f0m e^{i phase} (DUHAMEL, and free with c = 0), of the
+forced_amplitude : complex: f0_per_m e^{i phase} (DUHAMEL, and free with c = 0), of the
     particular y (spring) or v (free, c > 0) otherwise.
-lam : the eigenvalue -g + i b (DUHAMEL).
-r0, r1 : a force linear in time over the mass (RAMP): (r0 + r1 t) [m/s^2], t from entry.
+eigenvalue : -g + i b (DUHAMEL).
+ramp_start, ramp_slope : a force linear in time over the mass (RAMP): (ramp_start +
+    ramp_slope t) [m/s^2], t from entry.
 """
 
 #: The region of a ``record.FreeModel``: the same fields, forced always UNFORCED.
@@ -212,32 +214,32 @@ def _forced_closed_form(r, x0, v0, t):
         if r.c > 0.0:
             tau_c = r.m / r.c
             e = math.expm1(-t / tau_c)
-            v0f = v0 - r.pc.real  # the free part: v minus the particular solution
-            x = x0 + r.vt * t - (v0f - r.vt) * tau_c * e + (r.pc * t * _phi(iwt, 1)).real
-            return x, v0f + (v0f - r.vt) * e + (r.pc * cmath.exp(iwt)).real
-        x = x0 + (v0 + 0.5 * r.a0 * t) * t + (r.pc * t * t * _phi(iwt, 2)).real
-        return x, v0 + r.a0 * t + (r.pc * t * _phi(iwt, 1)).real
+            v0f = v0 - r.forced_amplitude.real  # the free part: v minus the particular solution
+            x = x0 + r.terminal_velocity * t - (v0f - r.terminal_velocity) * tau_c * e + (r.forced_amplitude * t * _phi(iwt, 1)).real
+            return x, v0f + (v0f - r.terminal_velocity) * e + (r.forced_amplitude * cmath.exp(iwt)).real
+        x = x0 + (v0 + 0.5 * r.a0 * t) * t + (r.forced_amplitude * t * t * _phi(iwt, 2)).real
+        return x, v0 + r.a0 * t + (r.forced_amplitude * t * _phi(iwt, 1)).real
     y0 = x0 - r.xq
     cc, ss = _cs(r, t)
     if r.forced == PARTICULAR:
-        p = r.pc * cmath.exp(iwt)
-        y0 -= r.pc.real
-        v0 -= (1j * r.omega * r.pc).real
+        p = r.forced_amplitude * cmath.exp(iwt)
+        y0 -= r.forced_amplitude.real
+        v0 -= (1j * r.omega * r.forced_amplitude).real
         y = cc * y0 + ss * (v0 + r.g * y0) + p.real
         return r.xq + y, cc * v0 - ss * (r.w2 * y0 + r.g * v0) + (1j * r.omega * p).real
     iw = 1j * r.omega
-    lam_c = r.lam.conjugate()
-    e1 = _divided_exp(iw, r.lam, t)
+    lam_c = r.eigenvalue.conjugate()
+    e1 = _divided_exp(iw, r.eigenvalue, t)
     e2 = _divided_exp(iw, lam_c, t)
-    scale = r.pc / (2j * r.root)
+    scale = r.forced_amplitude / (2j * r.root)
     y = cc * y0 + ss * (v0 + r.g * y0) + (scale * (e1 - e2)).real
-    v = cc * v0 - ss * (r.w2 * y0 + r.g * v0) + (scale * (r.lam * e1 - lam_c * e2)).real
+    v = cc * v0 - ss * (r.w2 * y0 + r.g * v0) + (scale * (r.eigenvalue * e1 - lam_c * e2)).real
     return r.xq + y, v
 
 
 @njit(cache=True)
 def _ramp_closed_form(r, x0, v0, t):
-    """closed_form under the force m (r0 + r1 t).
+    """closed_form under the force m (r0 + r1 t), r0 = ramp_start, r1 = ramp_slope.
 
     Free region: v' = -2 g v + b0 + b1 t with b0 = a0 + r0, b1 = r1, solved by the phi
     functions (exact for c = 0 too).  With a spring: the particular solution A + B t
@@ -245,12 +247,12 @@ def _ramp_closed_form(r, x0, v0, t):
     """
     if r.regime == FREE:
         z = -2.0 * r.g * t
-        b0, b1 = r.a0 + r.r0, r.r1
+        b0, b1 = r.a0 + r.ramp_start, r.ramp_slope
         p1, p2 = _phi(z, 1), _phi(z, 2)
         x = x0 + t * (v0 * p1 + t * (b0 * p2 + t * b1 * _phi(z, 3)))
         return x, v0 * math.exp(z) + t * (b0 * p1 + t * b1 * p2)
-    slope = r.r1 / r.w2
-    offset = (r.r0 - 2.0 * r.g * slope) / r.w2
+    slope = r.ramp_slope / r.w2
+    offset = (r.ramp_start - 2.0 * r.g * slope) / r.w2
     y0 = x0 - r.xq - offset
     w0 = v0 - slope
     cc, ss = _cs(r, t)
@@ -271,7 +273,7 @@ def closed_form(r, x0, v0, t):
         if r.c > 0.0:
             tau_c = r.m / r.c
             e = math.expm1(-t / tau_c)
-            return x0 + r.vt * t - (v0 - r.vt) * tau_c * e, v0 + (v0 - r.vt) * e
+            return x0 + r.terminal_velocity * t - (v0 - r.terminal_velocity) * tau_c * e, v0 + (v0 - r.terminal_velocity) * e
         return x0 + (v0 + 0.5 * r.a0 * t) * t, v0 + r.a0 * t
     y0 = x0 - r.xq
     cc, ss = _cs(r, t)
@@ -295,7 +297,7 @@ def step_map(r, h):
             e = math.expm1(-h / tau_c)
             # x' - x = vt h - (v - vt) tau_c e,  v' - v = (v - vt) e
             return (0.0, 0.0, -tau_c * e, 0.0, e,
-                    r.vt * h + r.vt * tau_c * e, -r.vt * e)
+                    r.terminal_velocity * h + r.terminal_velocity * tau_c * e, -r.terminal_velocity * e)
         return 0.0, 0.0, h, 0.0, 0.0, 0.5 * r.a0 * h * h, r.a0 * h
     _, ss = _cs(r, h)
     c_m1 = _c_minus_1(r, h)
@@ -304,13 +306,13 @@ def step_map(r, h):
 
 @njit(cache=True)
 def forcing(r, t):
-    """The forcing over the mass, f0 cos(phase + omega t) / m or r0 + r1 t [m/s^2], t [s]
-    after entry."""
+    """The forcing over the mass, f0 cos(phase + omega t) / m or ramp_start + ramp_slope t
+    [m/s^2], t [s] after entry."""
     if unforced(r) or r.forced == UNFORCED:
         return 0.0
     if r.forced == RAMP:
-        return r.r0 + r.r1 * t
-    return r.f0m * math.cos(r.phase + r.omega * t)
+        return r.ramp_start + r.ramp_slope * t
+    return r.f0_per_m * math.cos(r.phase + r.omega * t)
 
 
 @njit(cache=True)

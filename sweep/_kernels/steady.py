@@ -35,8 +35,9 @@ def one_period(model, x, v, period, bound):
     """One forcing period from (x, v) at phase 0: (x_end, v_end, x_max, x_min,
     time stuck [s], velocity zeros (turns and sticks))."""
     empty = np.empty(0)
-    log, n_ev, _, _, _, _ = run(EXACT, model, x, v, TimeGrid(period, period, 2, 2),
-                                (empty, empty, empty), (bound, 2**62), no_force())
+    ran = run(EXACT, model, x, v, TimeGrid(period, period, 2, 2), (empty, empty, empty),
+              (bound, 2**62), no_force())
+    log, n_ev = ran.log, ran.n_events
     x_max, x_min = -math.inf, math.inf
     stuck_time, stick_from = 0.0, math.nan
     turns = 0
@@ -135,7 +136,7 @@ def _reduces(xs, vs, n, p, size, radius, omega):
 @njit(cache=True)
 def steady_state(model, x0, v0, settings, out, strobe):
     """Run ``model`` from (x0, v0) until a periodic steady state of order <= max_order is
-    found; ``settings`` is (transient, max_periods, tol, max_order).
+    found; ``settings`` is a ``record.SteadySettings``.
 
     After ``transient`` periods, the stroboscopic state after period n is compared with
     the one after period n - p, p = 1 .. max_order: it repeats when |dx| <= tol A and
@@ -147,7 +148,8 @@ def steady_state(model, x0, v0, settings, out, strobe):
     the transient, oldest first: the p points of the orbit repeated when one is found.
     Returns (x, v, found): the final state, from which a continuation goes on.
     """
-    transient, max_periods, tol, max_order = settings
+    transient, max_periods = settings.transient, settings.max_periods
+    tol, max_order = settings.tolerance, settings.max_order
     omega = model.omega
     l = model.l
     period = 2.0 * math.pi / omega

@@ -586,11 +586,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     handlers = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
     global _INTERRUPTED
     _INTERRUPTED = False
-    # warnings of the API (a capped thread count, the event bound) as one-line notes
-    formatwarning = warnings.formatwarning
-    warnings.formatwarning = lambda message, *_, **__: f"sweep {args.command}: note: {message}\n"
     try:
-        args.handler(args)
+        # warnings of the API (a capped thread count, the event bound) as one-line notes
+        # on stderr, each once per command
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            warnings.showwarning = lambda message, *_, **__: print(
+                f"sweep {args.command}: note: {message}", file=sys.stderr)
+            args.handler(args)
     except ValueError as err:
         print(f"sweep {args.command}: error: {err}", file=sys.stderr)
         return 2
@@ -598,7 +601,6 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"sweep {args.command}: interrupted", file=sys.stderr)
         return 130
     finally:
-        warnings.formatwarning = formatwarning
         for sig, handler in handlers.items():
             signal.signal(sig, handler)
         if "sweep.motion.checks" in sys.modules:  # the notice belongs to this command only

@@ -20,7 +20,7 @@ import xarray as xr
 
 from .._kernels.corrector import family_middle
 from .._kernels.monodromy import strobe_map
-from .._kernels.record import Model
+from .._kernels.record import Model, StrobeImage
 from .._kernels.steady import orbit_outputs
 from .._names import ORBIT_DEFAULTS, RESPONSE_DEFAULTS, RESPONSE_START, STEADY_OUTPUTS, attrs
 from ..model import Params
@@ -122,11 +122,11 @@ class Image:
         return cls.at(z, strobe_map(model, z[0], z[1], order))
 
     @classmethod
-    def at(cls, z: np.ndarray, mapped: tuple) -> "Image":
+    def at(cls, z: np.ndarray, mapped: StrobeImage) -> "Image":
         """The Image of ``strobe_map``'s result ``mapped`` at the state z."""
-        x, v, jac, det, x_max, x_min, reversals, sticks, margin = mapped
-        return cls(z, np.array([x, v]), jac, float(det), float(x_max), float(x_min),
-                   int(reversals), int(sticks), float(margin))
+        return cls(z, np.array([mapped.x, mapped.v]), mapped.jac, float(mapped.det),
+                   float(mapped.x_max), float(mapped.x_min), int(mapped.reversals),
+                   int(mapped.sticks), float(mapped.margin))
 
     def det_shifted(self, shift: float) -> float:
         """det(DP - shift I) = det DP - shift tr DP + shift^2: 0 where a multiplier is

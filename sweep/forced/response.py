@@ -16,7 +16,7 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from .._kernels.record import V0, X0
+from .._kernels.record import V0, X0, SteadySettings
 from .._kernels.steady import PERIOD_RATIO, continue_chains
 from .._kernels.steady import steady_state as _steady_state
 from .._names import CASE_COLUMNS, INPUTS, RESPONSE_DEFAULTS, RESPONSE_START, RUN_SUMMARY, STEADY_OUTPUTS, attrs, units_summary
@@ -103,8 +103,8 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
                                         else "none"))
     values = _continued_axis(lead, axes[lead])
     params = fixed_params(params, axes)
-    transient, tolerance, max_periods, max_order, poincare = _check_settings(
-        transient, tolerance, max_periods, max_order, poincare)
+    settings, poincare = _check_settings(transient, tolerance, max_periods, max_order,
+                                         poincare)
     fixed = params.as_dict() | {"x0": finite_float("x0", x0, "m"),
                                 "v0": finite_float("v0", v0, "m/s"), lead: values[-1]}
     others = {k: v for k, v in axes.items() if k != lead}
@@ -125,7 +125,6 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
                              "--f0, or as an axis)")
     steps = np.full((2, values.size), np.nan)  # (omega, f0) per step; NaN: the case's
     steps[CONTINUED.index(lead)] = values
-    settings = (transient, max_periods, tolerance, max_order)
     if scheduler is None:
         before_kernels(continue_chains)
         results = _continuation(cases, steps, settings, poincare, threads, progress)
@@ -143,19 +142,21 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
                            progress=chains_done)
         results = tuple(np.concatenate([part[j] for part in parts], axis=2)
                         for j in range(2))
-    settings = dict(transient=transient, tolerance=tolerance, max_periods=max_periods,
-                    max_order=max_order, continued=lead)
-    return _dataset(results, lead, values, checked, fixed, settings)
+    return _dataset(results, lead, values, checked, fixed,
+                    settings._asdict() | {"continued": lead})
 
 
-def _check_settings(transient, tolerance, max_periods, max_order, poincare):
+def _check_settings(transient, tolerance, max_periods, max_order,
+                    poincare) -> tuple[SteadySettings, int]:
+    """The checked settings of a steady-state search, and the number of Poincare
+    points kept."""
     tolerance = finite_float("tolerance", tolerance, "1")
     if tolerance < 0.0:
         raise ValueError(f"tolerance must be >= 0, got {tolerance}")
-    return (whole_number("transient", transient, 0), tolerance,
-            whole_number("max_periods", max_periods, 1),
-            whole_number("max_order", max_order, 1),
-            whole_number("poincare", poincare, 0))
+    settings = SteadySettings(whole_number("transient", transient, 0),
+                              whole_number("max_periods", max_periods, 1), tolerance,
+                              whole_number("max_order", max_order, 1))
+    return settings, whole_number("poincare", poincare, 0)
 
 
 def steady_state(params: Params, x0: float = 0.0, v0: float = 0.0, *, dt: float = 1e-3,
@@ -197,17 +198,15 @@ def steady_state(params: Params, x0: float = 0.0, v0: float = 0.0, *, dt: float 
         raise ValueError(f"a steady state needs forcing: f0 must be > 0 [N], got {params.f0}")
     x0 = finite_float("x0", x0, "m")
     v0 = finite_float("v0", v0, "m/s")
-    transient, tolerance, max_periods, max_order, poincare = _check_settings(
-        transient, tolerance, max_periods, max_order, poincare)
+    settings, poincare = _check_settings(transient, tolerance, max_periods, max_order,
+                                         poincare)
     out = np.full(len(STEADY_OUTPUTS), np.nan)
     strobe = np.full((2, poincare), np.nan)
-    x, v, found = _steady_state(model_record(params), x0, v0,
-                                (transient, max_periods, tolerance, max_order), out, strobe)
-    periods = int(out[PERIOD_RATIO]) if found else max_order
+    x, v, found = _steady_state(model_record(params), x0, v0, settings, out, strobe)
+    periods = int(out[PERIOD_RATIO]) if found else settings.max_order
     ds = steady_dataset(params, x, v, periods, out, strobe, dt)
     ds.attrs.update(steady_found=int(found), start_x0=x0, start_v0=v0,
-                    transient=transient, tolerance=tolerance, max_periods=max_periods,
-                    max_order=max_order)
+                    **settings._asdict())
     return ds
 
 

@@ -39,10 +39,9 @@ def run_kernel(params: Params, x0: float, v0: float, grid: TimeGrid, method_code
         model = FreeModel(*model)  # free vibration: the driver compiled without forcing
     # each segment of a sampled force may hold a stick, a release and two crossings
     limits = (event_bound(model, grid.t_end) + 4 * force.shape[1], max_maxima)
-    log, n_ev, status, rest_t, rest_x, limit_hit = DRIVERS[method_code](
-        model, float(x0), float(v0), grid, samples, limits, force)
-    return (samples if store else None, log[:, :n_ev].copy(), int(status), float(rest_t),
-            float(rest_x), bool(limit_hit))
+    ran = DRIVERS[method_code](model, float(x0), float(v0), grid, samples, limits, force)
+    return (samples if store else None, ran.log[:, :ran.n_events].copy(), int(ran.status),
+            float(ran.rest_time), float(ran.rest_position), bool(ran.event_limit_hit))
 
 
 def simulate(params: Params, x0: float, v0: float = RUN_DEFAULTS["v0"],
