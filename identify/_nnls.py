@@ -1,7 +1,7 @@
 """Jitted kernel of the separable least squares: normal equations from prefix sums and
 the exact non-negative solution of the small linear problem at fixed edges.
 
-The columns are the two springs (k1: (hi - x) above hi, k2: (lo - x) below lo) and q
+The columns are the two springs (k1: (x_upper - x) above x_upper, k2: (x_gap - x) below x_gap) and q
 global columns g_j (viscous, friction, constant force, mass: ``identify.design``).
 ``prefix`` rows are the running sums over samples sorted by (centred) x of
 1, x, x^2, y, x y, then g_j, x g_j for each j; ``cross`` is Z^T Z for Z = [g_1 .. g_q, y]
@@ -38,19 +38,19 @@ def _spring_block(G, b, r, col, edge, q):
 
 
 @njit(cache=True)
-def normal_equations(prefix, xs, cross, lo, hi):
-    """G (K x K) and b (K), K = 2 + q, at edges lo, hi (centred; +-inf: that spring
+def normal_equations(prefix, xs, cross, x_gap, x_upper):
+    """G (K x K) and b (K), K = 2 + q, at edges x_gap, x_upper (centred; +-inf: that spring
     absent, its column zero)."""
     n = xs.shape[0]
     q = cross.shape[0] - 1
     G = np.zeros((2 + q, 2 + q))
     b = np.zeros(2 + q)
-    if hi < np.inf:
-        j = _search(xs, hi, True)
-        _spring_block(G, b, prefix[:, n] - prefix[:, j], 0, hi, q)
-    if lo > -np.inf:
-        j = _search(xs, lo, False)
-        _spring_block(G, b, prefix[:, j] - prefix[:, 0], 1, lo, q)
+    if x_upper < np.inf:
+        j = _search(xs, x_upper, True)
+        _spring_block(G, b, prefix[:, n] - prefix[:, j], 0, x_upper, q)
+    if x_gap > -np.inf:
+        j = _search(xs, x_gap, False)
+        _spring_block(G, b, prefix[:, j] - prefix[:, 0], 1, x_gap, q)
     for i in range(q):
         for j in range(q):
             G[2 + i, 2 + j] = cross[i, j]
@@ -90,11 +90,11 @@ def _solve_subset(G, b, cols, k):
 
 
 @njit(cache=True)
-def nnls_at(prefix, xs, cross, lo, hi, allowed, signed):
-    """Exact least squares at edges (lo, hi) over the allowed columns, non-negative
+def nnls_at(prefix, xs, cross, x_gap, x_upper, allowed, signed):
+    """Exact least squares at edges (x_gap, x_upper) over the allowed columns, non-negative
     except where ``signed``: every subset is solved and the best feasible one kept.
     Returns (theta, sse)."""
-    G, b = normal_equations(prefix, xs, cross, lo, hi)
+    G, b = normal_equations(prefix, xs, cross, x_gap, x_upper)
     n_cols = b.shape[0]
     yy = cross[-1, -1]
     best_sse = yy
@@ -137,8 +137,8 @@ def sse_grid(prefix, xs, cross, los, his, allowed, signed):
 
 @njit(cache=True)
 def _profile(prefix, xs, cross, p, allowed, signed):
-    lo, hi = min(p[0], p[1]), max(p[0], p[1])
-    return nnls_at(prefix, xs, cross, lo, hi, allowed, signed)[1]
+    x_gap, x_upper = min(p[0], p[1]), max(p[0], p[1])
+    return nnls_at(prefix, xs, cross, x_gap, x_upper, allowed, signed)[1]
 
 
 @njit(cache=True)

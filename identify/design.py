@@ -1,11 +1,11 @@
 """The linear structure of the force law, for the separable least squares.
 
-With the gap edges lo (``x_gap``, where spring 2 begins) and hi (``x_upper``, where
+With the gap edges x_gap (``x_gap``, where spring 2 begins) and x_upper (``x_upper``, where
 spring 1 begins) fixed, the equation of motion m a = Fs(x) + Fd(v) + Ff(v) + f_bias + f
 of ``sweep.model`` is linear in its coefficients:
 
     y = k1 phi1 + k2 phi2 + c g_c + ffmax g_f + f_bias g_b  [- m a, when m is fitted]
-    phi1 = (hi - x) [x > hi],  phi2 = (lo - x) [x < lo],
+    phi1 = (x_upper - x) [x > x_upper],  phi2 = (x_gap - x) [x < x_gap],
     g_c = -v,  g_f = -sgn(v),  g_b = 1,  g_m = -a,
 
 with y = m a - f for a known mass, or y = -f when m is fitted from a measured force f
@@ -36,13 +36,13 @@ def global_columns(v, a=None):
     return np.column_stack(cols)
 
 
-def regressors(x, g, lo, hi):
-    """All columns at edges (lo, hi) [m]: phi1, phi2 and the global columns g."""
+def regressors(x, g, x_gap, x_upper):
+    """All columns at edges (x_gap, x_upper) [m]: phi1, phi2 and the global columns g."""
     x = np.asarray(x, float)
     phi = np.zeros((x.size, 2))
-    above, below = x > hi, x < lo
-    phi[above, 0] = hi - x[above]
-    phi[below, 1] = lo - x[below]
+    above, below = x > x_upper, x < x_gap
+    phi[above, 0] = x_upper - x[above]
+    phi[below, 1] = x_gap - x[below]
     return np.hstack([phi, g])
 
 
@@ -82,17 +82,17 @@ class Design:
         self.yy = float(self.cross[-1, -1])
         self.signed = np.array([name in SIGNED for name in COLUMNS[:self.n_columns]])
 
-    def counts(self, lo, hi):
-        """Samples below lo and above hi [m]."""
-        below = np.searchsorted(self.x_sorted, lo - self.shift, side="left")
-        above = self.n - np.searchsorted(self.x_sorted, hi - self.shift, side="right")
+    def counts(self, x_gap, x_upper):
+        """Samples below x_gap and above x_upper [m]."""
+        below = np.searchsorted(self.x_sorted, x_gap - self.shift, side="left")
+        above = self.n - np.searchsorted(self.x_sorted, x_upper - self.shift, side="right")
         return int(below), int(above)
 
-    def solve(self, lo, hi, allowed):
-        """(theta, sse) of the exact least squares at edges lo, hi [m] over the allowed
+    def solve(self, x_gap, x_upper, allowed):
+        """(theta, sse) of the exact least squares at edges x_gap, x_upper [m] over the allowed
         columns."""
-        return nnls_at(self.prefix, self.x_sorted, self.cross, lo - self.shift,
-                       hi - self.shift, np.asarray(allowed, np.bool_), self.signed)
+        return nnls_at(self.prefix, self.x_sorted, self.cross, x_gap - self.shift,
+                       x_upper - self.shift, np.asarray(allowed, np.bool_), self.signed)
 
     def sse(self, los, his, allowed):
         """SSE at every pair of edges (arrays, [m])."""
@@ -103,9 +103,9 @@ class Design:
                         np.asarray(allowed, np.bool_), self.signed).reshape(los.shape)
 
     def minimize_edges(self, start, step, allowed, xatol, maxiter=2000):
-        """Edges (lo, hi) [m] minimising the profile SSE, by a jitted Nelder-Mead."""
+        """Edges (x_gap, x_upper) [m] minimising the profile SSE, by a jitted Nelder-Mead."""
         problem = (self.prefix, self.x_sorted, self.cross, np.asarray(allowed, np.bool_),
                    self.signed)
-        lo, hi = nelder_mead_edges(problem, np.array(start, float) - self.shift,
+        x_gap, x_upper = nelder_mead_edges(problem, np.array(start, float) - self.shift,
                                    float(step), float(xatol), int(maxiter))
-        return lo + self.shift, hi + self.shift
+        return x_gap + self.shift, x_upper + self.shift

@@ -55,7 +55,6 @@ _Z95 = float(stats.norm.ppf(0.975))
 #: within this factor of the fit with it.
 SAME_FIT = 1.01
 #: The names ``_wald`` knows the edges by (they may have either sign).
-_EDGE_NAMES = {"x_gap": "lo", "x_upper": "hi"}
 _MIN_SAMPLES = 16
 #: Noise of x, relative to its rms, below which a record counts as noise-free (the
 #: fourth difference of a smooth motion sampled at 1e-3 s is about 1e-10 of it).
@@ -294,7 +293,7 @@ def _output_error(result: FitResult, problem: Problem, signals) -> oe.OutputErro
     result.equation_error = dict(result.params)
     sd = oe.edge_covariance(fitted)
     for name in sd:
-        result.params[name] = _wald(fitted.values[name], sd[name], _EDGE_NAMES.get(name, name))
+        result.params[name] = _wald(fitted.values[name], sd[name], name)
         result.params[name].wald_stderr = sd[name]
     if problem.fit_m:
         result.m = fitted.values["m"]
@@ -456,7 +455,7 @@ def point_fit(problem: Problem) -> tuple[FitResult, Variant]:
                            problem.stacked("v"), problem.fit_m)
     names, p, J, r = joint_refine(problem, best)
     values = dict(zip(names, p))
-    best.lo, best.hi = values.get("lo", best.lo), values.get("hi", best.hi)
+    best.x_gap, best.x_upper = values.get("x_gap", best.x_gap), values.get("x_upper", best.x_upper)
     best.theta = np.array([values.get(c, 0.0) for c in COLUMNS])
     sse = float(r @ r)
     cov = np.linalg.pinv(J.T @ J) * (sse / max(n_used - len(p), 1))
@@ -478,34 +477,34 @@ def joint_refine(problem: Problem, best: Variant):
     """Refine every fitted parameter jointly; returns (names, values, Jacobian, residuals)."""
     s1, s2 = best.springs
     names = [c for c, ok in zip(COLUMNS, best.allowed) if ok]
-    names += (["lo"] if s2 else []) + (["hi"] if s1 else [])
+    names += (["x_gap"] if s2 else []) + (["x_upper"] if s1 else [])
     x, g, y = problem.stacked("x"), problem.columns(), problem.lhs()
     n_cols = g.shape[1] + 2
 
     def unpack(p):
         d = dict(zip(names, p))
-        return d, d.get("lo", -np.inf), d.get("hi", np.inf)
+        return d, d.get("x_gap", -np.inf), d.get("x_upper", np.inf)
 
     def resid(p):
-        d, lo, hi = unpack(p)
-        return regressors(x, g, lo, hi) @ np.array([d.get(c, 0.0) for c in
+        d, x_gap, x_upper = unpack(p)
+        return regressors(x, g, x_gap, x_upper) @ np.array([d.get(c, 0.0) for c in
                                                     COLUMNS[:n_cols]]) - y
 
     def jac(p):
-        d, lo, hi = unpack(p)
-        phi = regressors(x, g, lo, hi)
+        d, x_gap, x_upper = unpack(p)
+        phi = regressors(x, g, x_gap, x_upper)
         cols = [phi[:, COLUMNS.index(c)] for c in names if c in COLUMNS]
-        if "lo" in names:
-            cols.append(d["k2"] * (x < lo))
-        if "hi" in names:
-            cols.append(d["k1"] * (x > hi))
+        if "x_gap" in names:
+            cols.append(d["k2"] * (x < x_gap))
+        if "x_upper" in names:
+            cols.append(d["k1"] * (x > x_upper))
         return np.column_stack(cols)
 
     coef = dict(zip(COLUMNS, best.theta))
     lower = np.array([(-np.inf if c in SIGNED else 0.0) if c in COLUMNS else -np.inf
                       for c in names])
     p0 = np.maximum(np.array([coef[c] for c in names if c in COLUMNS] +
-                             ([best.lo] if s2 else []) + ([best.hi] if s1 else [])), lower)
+                             ([best.x_gap] if s2 else []) + ([best.x_upper] if s1 else [])), lower)
     res = optimize.least_squares(resid, p0, jac=jac, bounds=(lower, np.inf), method="trf",
                                  x_scale="jac", xtol=1e-15, ftol=1e-15, gtol=1e-15)
     r0 = resid(p0)
@@ -520,7 +519,7 @@ def _std(cov, names, name):
 
 def _wald(value, sd, name):
     lo, hi = value - _Z95 * sd, value + _Z95 * sd
-    if name not in SIGNED and name not in ("lo", "hi"):
+    if name not in SIGNED and name not in ("x_gap", "x_upper"):
         lo = max(lo, 0.0)  # the parameter is >= 0
     return Estimate(value, sd, (lo, hi))
 
@@ -562,25 +561,25 @@ def _fill_estimates(result, values, names, cov, best, problem):
         if name in values:
             result.params[name] = _wald(values[name], _std(cov, names, name), name)
     if s1:
-        result.params["x_upper"] = _wald(values["hi"], _std(cov, names, "hi"), "hi")
+        result.params["x_upper"] = _wald(values["x_upper"], _std(cov, names, "x_upper"), "x_upper")
     else:
         why = _unreached(1, "x_upper", top, "above", float(x_all.max()))
         result.params["k1"] = Estimate.undetermined(why, lower=0.0)
         result.params["x_upper"] = Estimate.undetermined(why, lower=top)
     if s2:
-        result.params["x_gap"] = _wald(values["lo"], _std(cov, names, "lo"), "lo")
+        result.params["x_gap"] = _wald(values["x_gap"], _std(cov, names, "x_gap"), "x_gap")
     else:
         why = _unreached(2, "x_gap", bottom, "below", float(x_all.min()))
         result.params["k2"] = Estimate.undetermined(why, lower=0.0)
         result.params["x_gap"] = Estimate.undetermined(why, upper=bottom)
     if s1 and s2:
         g = np.zeros(len(names))
-        g[names.index("lo")], g[names.index("hi")] = -1.0, 1.0
-        result.params["l"] = _wald(values["hi"] - values["lo"],
+        g[names.index("x_gap")], g[names.index("x_upper")] = -1.0, 1.0
+        result.params["l"] = _wald(values["x_upper"] - values["x_gap"],
                                    math.sqrt(max(g @ cov @ g, 0.0)), "l")
     else:
-        upper = values["hi"] if s1 else top
-        lower = values["lo"] if s2 else bottom
+        upper = values["x_upper"] if s1 else top
+        lower = values["x_gap"] if s2 else bottom
         result.params["l"] = Estimate.undetermined(
             "l = x_upper - x_gap needs both edges, and "
             + ("x_upper" if not s1 else "x_gap") + " is undetermined",
@@ -620,11 +619,12 @@ def _count_samples(result, problem, best):
                             "excluded_near_turns_and_ends", "used_spring_1", "used_gap",
                             "used_spring_2"), 0)
     for r in problem.records:
-        drive = net_force(r.x - _finite(best.lo, best.hi), 0.0, *_springs(best), 0.0, 0.0,
+        drive = net_force(r.x - _finite(best.x_gap, best.x_upper), 0.0, *_springs(best), 0.0, 0.0,
                           r.f + coef["f_bias"])
         stuck = r.slow & stick_mask(drive, coef["ffmax"])
-        regions = {"spring_1": r.x > best.hi, "gap": (r.x >= best.lo) & (r.x <= best.hi),
-                   "spring_2": r.x < best.lo}
+        regions = {"spring_1": r.x > best.x_upper,
+                   "gap": (r.x >= best.x_gap) & (r.x <= best.x_upper),
+                   "spring_2": r.x < best.x_gap}
         counts = {"total": len(r.x), "used": r.used.sum(), "excluded_stick": stuck.sum(),
                   "excluded_slow_sliding": (r.slow & ~stuck).sum(),
                   "excluded_near_turns_and_ends": (~r.used & ~r.slow).sum()}
@@ -636,23 +636,23 @@ def _count_samples(result, problem, best):
     result.samples = totals
 
 
-def _finite(lo, hi):
-    """The edge the force law's x = 0 is put at: lo, else hi, else 0."""
-    return lo if math.isfinite(lo) else (hi if math.isfinite(hi) else 0.0)
+def _finite(x_gap, x_upper):
+    """The edge the force law's x = 0 is put at: x_gap, else x_upper, else 0."""
+    return x_gap if math.isfinite(x_gap) else (x_upper if math.isfinite(x_upper) else 0.0)
 
 
 def _springs(variant):
     """(k1, k2, l) of ``sweep.model``'s force law for the variant's fit."""
-    lo_eff = _finite(variant.lo, variant.hi)
-    hi_eff = variant.hi if math.isfinite(variant.hi) else lo_eff
+    gap_edge = _finite(variant.x_gap, variant.x_upper)
+    upper_edge = variant.x_upper if math.isfinite(variant.x_upper) else gap_edge
     coef = variant.coefficients()
-    return (coef["k1"] if math.isfinite(variant.hi) else 0.0,
-            coef["k2"] if math.isfinite(variant.lo) else 0.0, hi_eff - lo_eff)
+    return (coef["k1"] if math.isfinite(variant.x_upper) else 0.0,
+            coef["k2"] if math.isfinite(variant.x_gap) else 0.0, upper_edge - gap_edge)
 
 
-def predict_acceleration(x, v, m, coef, lo, hi, f=0.0):
+def predict_acceleration(x, v, m, coef, x_gap, x_upper, f=0.0):
     """a [m/s^2] of the model along (x, v) under the external force f [N], from
-    ``sweep.model``'s force law with the gap [lo, hi] moved to [0, l] (an infinite edge:
+    ``sweep.model``'s force law with the gap [x_gap, x_upper] moved to [0, l] (an infinite edge:
     that spring is absent), coefficients ``coef`` by name (k1, k2, c, ffmax, f_bias).
 
     Where v = 0 the stick rule decides: the mass sticks (a = 0) while
@@ -661,9 +661,9 @@ def predict_acceleration(x, v, m, coef, lo, hi, f=0.0):
     """
     x = np.asarray(x, float)
     v = np.asarray(v, float)
-    variant = Variant((math.isfinite(hi), math.isfinite(lo)), lo=lo, hi=hi,
+    variant = Variant((math.isfinite(x_upper), math.isfinite(x_gap)), x_gap=x_gap, x_upper=x_upper,
                       theta=np.array([coef.get(c, 0.0) for c in COLUMNS]))
-    shift, springs = _finite(lo, hi), _springs(variant)
+    shift, springs = _finite(x_gap, x_upper), _springs(variant)
     external = f + coef.get("f_bias", 0.0)
     ffmax = coef.get("ffmax", 0.0)
     drive = net_force(x - shift, 0.0, *springs, 0.0, 0.0, external)
@@ -679,7 +679,7 @@ def _check_mass_against_data(result, problem, best):
     least squares at the fitted edges, with m as one more column)."""
     check = Problem(problem.records, problem.m, True)
     allowed = list(best.allowed) + [True]
-    phi = regressors(check.stacked("x"), check.columns(), best.lo, best.hi)[:, allowed]
+    phi = regressors(check.stacked("x"), check.columns(), best.x_gap, best.x_upper)[:, allowed]
     y = check.lhs()
     theta, *_ = np.linalg.lstsq(phi, y, rcond=None)
     r = phi @ theta - y
@@ -704,7 +704,7 @@ def _bootstrap(result: FitResult, best: Variant, problem: Problem, n_boot: int,
     paths = []
     for r in problem.records:
         v_model = np.where(r.slow, 0.0, r.v)
-        a_model = predict_acceleration(r.x_smooth, v_model, m, coef, best.lo, best.hi, r.f)
+        a_model = predict_acceleration(r.x_smooth, v_model, m, coef, best.x_gap, best.x_upper, r.f)
         noise_a = float(np.std(r.a[r.used] - a_model[r.used])) if r.used.any() else 0.0
         paths.append((r, a_model, noise_a))
     names = [n for n, e in result.params.items() if e.identifiable and e.fixed is None]
@@ -724,11 +724,11 @@ def _bootstrap(result: FitResult, best: Variant, problem: Problem, n_boot: int,
             boot = Problem(records, problem.m, problem.fit_m)
             fitted = fit_variant(boot.design(), Variant(best.springs, best.terms,
                                                         best.fit_m),
-                                 candidates, start=(best.lo, best.hi), xatol=1e-7)
+                                 candidates, start=(best.x_gap, best.x_upper), xatol=1e-7)
         except (ValueError, np.linalg.LinAlgError):
             continue
-        values = fitted.coefficients() | {"x_gap": fitted.lo, "x_upper": fitted.hi,
-                                          "l": fitted.hi - fitted.lo}
+        values = fitted.coefficients() | {"x_gap": fitted.x_gap, "x_upper": fitted.x_upper,
+                                          "l": fitted.x_upper - fitted.x_gap}
         for name in names:
             draws[name].append(values[name])
     _bootstrap_intervals(result, draws)

@@ -42,8 +42,8 @@ def fit_diagnostics(result, t=None, x=None, a=None, f=None, fig=None, *,
     axes = fig.subplots(1 + len(data), 1,
                         gridspec_kw={"height_ratios": [2.6] + [1.0] * len(data)})
     p = {n: (e.value if e.identifiable else 0.0) for n, e in result.params.items()}
-    lo = p["x_gap"] if result.params["x_gap"].identifiable else -np.inf
-    hi = p["x_upper"] if result.params["x_upper"].identifiable else np.inf
+    x_gap = p["x_gap"] if result.params["x_gap"].identifiable else -np.inf
+    x_upper = p["x_upper"] if result.params["x_upper"].identifiable else np.inf
     m = result.m
     several = len(data) > 1
     x_all = np.concatenate([d[2] for d in data])
@@ -56,7 +56,7 @@ def fit_diagnostics(result, t=None, x=None, a=None, f=None, fig=None, *,
                      zorder=3,
                      label=(name if several else
                             "m a - f - f_bias - Fd - Ff (data, samples used)"))
-        predicted = np.where(used, predict_acceleration(x_i, v, m, p, lo, hi, f_i), np.nan)
+        predicted = np.where(used, predict_acceleration(x_i, v, m, p, x_gap, x_upper, f_i), np.nan)
         ax = axes[1 + i]
         ax.plot(t_i, a_i - predicted, color=colour if several else "C2", lw=0.5)
         ax.set_ylabel("residual a\n[m/s2]")
@@ -66,10 +66,10 @@ def fit_diagnostics(result, t=None, x=None, a=None, f=None, fig=None, *,
     axes[-1].set_xlabel("t [s]")
     grid = np.linspace(np.min(x_all), np.max(x_all), 600)
     springs = {"k1": p["k1"], "k2": p["k2"]}
-    spring = m * predict_acceleration(grid, np.full_like(grid, 1e-300), m, springs, lo, hi)
+    spring = m * predict_acceleration(grid, np.full_like(grid, 1e-300), m, springs, x_gap, x_upper)
     ax1 = axes[0]
     ax1.plot(grid, spring, color="C3", lw=1.2, label="fitted Fs(x)", zorder=2)
-    for edge, name in ((lo, "x_gap"), (hi, "x_upper")):
+    for edge, name in ((x_gap, "x_gap"), (x_upper, "x_upper")):
         if np.isfinite(edge):
             ax1.axvline(edge, color="0.25", lw=0.8, ls=":")
             ax1.annotate(f" {name}", (edge, 0.02), xycoords=("data", "axes fraction"),

@@ -37,11 +37,11 @@ TERMS = ("c", "ffmax", "f_bias")
 class Variant:
     """One model structure and its least-squares fit."""
 
-    springs: tuple[bool, bool]  # spring 1 (x > hi), spring 2 (x < lo)
+    springs: tuple[bool, bool]  # spring 1 (x > x_upper), spring 2 (x < x_gap)
     terms: tuple[bool, bool, bool] = (True, True, False)  # c, ffmax, f_bias
     fit_m: bool = False
-    lo: float = -math.inf
-    hi: float = math.inf
+    x_gap: float = -math.inf
+    x_upper: float = math.inf
     theta: np.ndarray = field(default_factory=lambda: np.zeros(len(COLUMNS)))
     sse: float = math.inf
     n: int = 0
@@ -85,7 +85,7 @@ def fit_variant(design: Design, variant: Variant, candidates: np.ndarray,
             i, j = np.triu_indices(len(candidates))
             k = int(np.argmin(design.sse(candidates[i], candidates[j], allowed)))
             start = (candidates[i[k]], candidates[j[k]])
-        lo, hi = design.minimize_edges(start, spacing, allowed, xatol * scale)
+        x_gap, x_upper = design.minimize_edges(start, spacing, allowed, xatol * scale)
     elif s1 or s2:
         def profile1(e):
             return design.solve(-np.inf, e, allowed)[1] if s1 else \
@@ -101,11 +101,11 @@ def fit_variant(design: Design, variant: Variant, candidates: np.ndarray,
                                        method="bounded",
                                        options={"xatol": xatol * scale})
         e = res.x if res.fun <= profile1(e0) else e0
-        lo, hi = (-np.inf, e) if s1 else (e, np.inf)
+        x_gap, x_upper = (-np.inf, e) if s1 else (e, np.inf)
     else:
-        lo, hi = -np.inf, np.inf
-    theta, sse = design.solve(lo, hi, allowed)
-    variant.lo, variant.hi, variant.theta, variant.sse = lo, hi, theta, float(sse)
+        x_gap, x_upper = -np.inf, np.inf
+    theta, sse = design.solve(x_gap, x_upper, allowed)
+    variant.x_gap, variant.x_upper, variant.theta, variant.sse = x_gap, x_upper, theta, float(sse)
     variant.n = design.n
     return variant
 
@@ -120,9 +120,9 @@ def spring_force_rss(design: Design, variant: Variant, spring: int) -> tuple[flo
     the variant's fit, and how many samples that is."""
     xs = design.x_sorted + design.shift
     if spring == 0:
-        depth = xs[xs > variant.hi] - variant.hi
+        depth = xs[xs > variant.x_upper] - variant.x_upper
     else:
-        depth = variant.lo - xs[xs < variant.lo]
+        depth = variant.x_gap - xs[xs < variant.x_gap]
     return float(variant.theta[spring] * math.sqrt(float(depth @ depth))), int(depth.size)
 
 
@@ -148,7 +148,7 @@ def admissible(design: Design, variant: Variant) -> bool:
 def bias_separable(x, v, variant: Variant) -> str | None:
     """None when the samples separate a constant force from the edges (sliding in the
     gap in both directions, MIN_REGION_SAMPLES each), else why not."""
-    in_gap = (x >= variant.lo) & (x <= variant.hi)
+    in_gap = (x >= variant.x_gap) & (x <= variant.x_upper)
     up, down = int(np.sum(in_gap & (v > 0))), int(np.sum(in_gap & (v < 0)))
     if min(up, down) >= MIN_REGION_SAMPLES:
         return None
@@ -171,7 +171,7 @@ def select(design: Design, candidates: np.ndarray, x, v, fit_m: bool = False):
 
     def refit(terms, start_from=best):
         return fit_variant(design, best.with_terms(terms), candidates,
-                           (start_from.lo, start_from.hi) if any(best.springs) else None)
+                           (start_from.x_gap, start_from.x_upper) if any(best.springs) else None)
 
     def pair(without_terms, with_terms):
         """Both fits, each also started from the other's edges, so that the comparison

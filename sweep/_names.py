@@ -129,6 +129,71 @@ CURVE_KINDS: tuple[str, ...] = ("fold", "period_doubling", "family_end", "grazin
 CURVE_POINTS: tuple[str, ...] = ("cusp", "turn", "fold", "period_doubling", "grazing_1",
                                  "grazing_2", "stick_onset")
 
+#: Why a branch ended: code -> meaning.
+BRANCH_ENDS: dict[str, str] = {
+    "stop": "the parameter left [start, stop]",
+    "isola": "the branch returned to its first point (an isola)",
+    "retrace": "the branch came back along points it had passed (it was stopped there "
+               "rather than traced twice)",
+    "max_points": "max_points was reached",
+    "corrector": "the corrector failed at the smallest step",
+}
+#: Why a curve ended: code -> meaning.
+CURVE_ENDS: dict[str, str] = {
+    "stop": "the second parameter left [start, stop]",
+    "bound": "a parameter left the values it can take (> 0, or >= 0 for l, c, ffmax, k1, "
+             "k2)",
+    "isola": "the curve returned to its first point",
+    "max_points": "max_points was reached",
+    "corrector": "the corrector failed at the smallest step",
+}
+
+#: Variables of a kind of file beyond the tables above: kind -> name -> (units, long
+#: name); units "" for a text variable (it gets none).
+FILE_VARIABLES: dict[str, dict[str, tuple[str, str]]] = {
+    "simulation": {
+        "event_time": ("s", "time of event"),
+        "event_kind": ("1", "kind of event: " + ", ".join(EVENT_KINDS)),
+        "event_x": ("m", "displacement at event"),
+        "event_v": ("m/s", "velocity at event"),
+        "steady_poincare_x": ("m", "stroboscopic x of the steady state"),
+        "steady_poincare_v": ("m/s", "stroboscopic v of the steady state"),
+    },
+    "response": {
+        "poincare_x": ("m", "stroboscopic x at t = n 2 pi / omega (Poincare section), "
+                            "oldest first"),
+        "poincare_v": ("m/s", "stroboscopic v at t = n 2 pi / omega"),
+        "direction": ("1", "direction of the continuation along the continued axis "
+                           "(global attribute continued)"),
+    },
+    "branch": {
+        "newton_iterations": ("1", "corrector iterations at this point (-1: past the "
+                                   "branch's end)"),
+        "special": ("", "special points: " + ", ".join(SPECIAL_POINTS)
+                    + " (space-separated; empty: an ordinary point)"),
+        "points": ("1", "points on the branch"),
+        "branch_end": ("", "why the branch ended: " + "; ".join(
+            f"{k}: {v}" for k, v in BRANCH_ENDS.items())),
+        "point": ("1", "point index along the branch"),
+    },
+    "curve": {
+        "special": ("", "codimension-two points on the curve: " + ", ".join(CURVE_POINTS)
+                    + " (space-separated; empty: an ordinary point)"),
+        "points": ("1", "points on the curve"),
+        "start_point": ("1", "index of the point the curve was started from"),
+        "curve_end": ("", "why the curve ended at its first and its last point (start: "
+                          "the curve was followed one way): " + "; ".join(
+                              f"{k}: {v}" for k, v in CURVE_ENDS.items())),
+        "point": ("1", "point index along the curve"),
+        "curve_kind": ("", "the kind of each curve: " + ", ".join(CURVE_KINDS)),
+        "curve": ("1", "curve index"),
+    },
+    "sweep": {
+        "map_period": ("s", "period at a given amplitude, pooled over x0"),
+        "map_amplitude": ("m", "amplitude (x_max - following x_min) / 2"),
+    },
+}
+
 #: File kinds (global attribute ``kind``) this package writes.
 FILE_KINDS: tuple[str, ...] = ("simulation", "sweep", "response", "branch", "curve")
 
@@ -150,8 +215,12 @@ INDEX_DIMS: dict[str, str] = {
 }
 
 
-def attrs(name: str) -> dict[str, str]:
-    """CF attributes ``units`` and ``long_name`` of a named quantity."""
+def attrs(name: str, kind: str | None = None) -> dict[str, str]:
+    """CF attributes ``units`` and ``long_name`` of a named quantity (in a file of
+    ``kind``, where ``FILE_VARIABLES`` gives it a meaning of its own)."""
+    if name in FILE_VARIABLES.get(kind, {}):
+        unit, long_name = FILE_VARIABLES[kind][name]
+        return ({"units": unit} if unit else {}) | {"long_name": long_name}
     for table in (INPUTS, HISTORY, FORCE_HISTORY, PER_CYCLE, RUN_SUMMARY, STEADY_OUTPUTS,
                   ORBIT_OUTPUTS):
         if name in table:

@@ -344,13 +344,14 @@ def test_identify_on_a_sweep_file_says_what_it_needs(tmp_path):
 @pytest.mark.slow
 def test_the_gallery_shows_every_plot_kind(tmp_path, monkeypatch):
     from helpers import run_script
-    from sweep.cli.commands import BRANCH_PLOTS, RESPONSE_PLOTS, SIMULATION_PLOTS, SWEEP_PLOTS
+    from sweep.cli.parser import PLOT_KINDS
 
     spec = run_script(monkeypatch, "gallery.py", as_main=False)
     page = spec["main"](tmp_path)
     text = page.read_text()
     commands = [line.strip() for line in text.splitlines() if line.startswith("    sweep")]
-    for kind in SIMULATION_PLOTS + SWEEP_PLOTS + RESPONSE_PLOTS + BRANCH_PLOTS:
+    for kind in (k for file_kind in ("simulation", "sweep", "response", "branch")
+                 for k in PLOT_KINDS[file_kind]):
         assert any(f"--kind {kind}" in c for c in commands) or kind in (
             "history", "map", "resonance", "branch"), kind  # the defaults
     import matplotlib.image as mpimg

@@ -96,12 +96,12 @@ def test_det_dp_is_the_damping_times_the_reversal_factors(name):
     orbit = solve_orbit(model_record(params), (float(ds.orbit_x0), float(ds.orbit_v0)))
     period = 2 * math.pi / params.omega
     if float(ds.steady_stick_fraction) > 0:
-        assert orbit.det == 0.0
+        assert orbit.image.det == 0.0
         assert np.min(np.abs(orbit.multipliers)) == 0.0
         return
     expected = math.exp(-params.c * period / params.m) * reversal_factor(params, ds)
-    assert orbit.det == pytest.approx(expected, rel=1e-12)
-    assert np.linalg.det(orbit.jac) == pytest.approx(expected, rel=1e-10)
+    assert orbit.image.det == pytest.approx(expected, rel=1e-12)
+    assert np.linalg.det(orbit.image.jac) == pytest.approx(expected, rel=1e-10)
 
 
 @pytest.mark.parametrize("name", ["contacts", "stick_and_release", "one_stop"])
@@ -122,8 +122,8 @@ def test_the_exact_jacobian_equals_central_differences_of_the_map(name):
         e[j] = h[j]
         column = (stroboscopic(params, *(z + e)) - stroboscopic(params, *(z - e))) / (2 * h[j])
         # relative to the size of DP in the units of the state (x, v / omega)
-        size = np.max(np.abs(orbit.jac * scale[:, None] / scale[None, :]))
-        np.testing.assert_allclose(column * scale[j] / scale, orbit.jac[:, j] * scale[j] / scale,
+        size = np.max(np.abs(orbit.image.jac * scale[:, None] / scale[None, :]))
+        np.testing.assert_allclose(column * scale[j] / scale, orbit.image.jac[:, j] * scale[j] / scale,
                                    rtol=0, atol=1e-6 * size)
 
 

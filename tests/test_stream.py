@@ -201,6 +201,12 @@ def test_sigterm_ends_a_million_case_map_within_a_second(tmp_path):
     out = tmp_path / "big.nc"
     proc = subprocess.Popen([*command, str(big), "-o", str(out)], stderr=subprocess.PIPE,
                             text=True)
+    # the sweep has begun when its file is started (on a loaded machine the imports
+    # alone can take seconds); two seconds later the kernel is running
+    deadline = time.perf_counter() + 120.0
+    while not list(tmp_path.glob(".big.nc.*.part")) and time.perf_counter() < deadline:
+        assert proc.poll() is None, proc.stderr.read()
+        time.sleep(0.05)
     time.sleep(2.0)
     assert proc.poll() is None, proc.stderr.read()  # still running two seconds in
     proc.send_signal(signal.SIGTERM)

@@ -15,7 +15,7 @@ from .._names import RUN_SUMMARY
 from .drive import run
 from .events import EXACT, RK4, event_bound
 from .metrics import cycle_outputs
-from .record import F0, L, X0, V0, free_model_of, model_of
+from .record import F0, L, X0, V0, free_model_of, is_free, model_of
 from .sampled import no_force
 
 # Rows of the per-case summary: positions in ``sweep._names.RUN_SUMMARY``.
@@ -55,7 +55,7 @@ def run_cases(cases, grid, method, max_cycles, work, summary):
     filled = np.empty(n, np.int64)
     for i in prange(n):
         row = cases[i]
-        if row[F0] == 0.0:  # free vibration: the driver compiled without forcing
+        if is_free(row[F0], 0):  # the driver compiled without forcing
             out = _run_case(method, free_model_of(row), row, grid, max_cycles, samples, none)
         else:
             out = _run_case(method, model_of(row), row, grid, max_cycles, samples, none)

@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 
 from .monodromy import strobe_map
-from .record import Model, StrobeImage
+from .record import StrobeImage, with_forcing
 
 OMEGA = 0
 F0 = 1
@@ -24,8 +24,8 @@ DIFFERENCE = 1e-6
 def with_parameter(model, which, p):
     """``model`` with omega (``which`` = OMEGA) or f0 (F0) set to p."""
     if which == OMEGA:
-        return Model(model.m, model.k1, model.k2, model.l, model.c, model.ffmax, model.f0, p)
-    return Model(model.m, model.k1, model.k2, model.l, model.c, model.ffmax, p, model.omega)
+        return with_forcing(model, model.f0, p)
+    return with_forcing(model, p, model.omega)
 
 
 @njit(cache=True)
@@ -36,13 +36,27 @@ def image_at(model, which, u, scale, order):
 
 
 @njit(cache=True)
-def error_of(u, scale, image, omega):
-    """max(|dx|, |dv| / omega) over the amplitude (absolute for a point orbit)."""
-    amplitude = 0.5 * (image.x_max - image.x_min)
+def shooting_error(dx, dv, x_max, x_min, omega):
+    """How far P(z) is from z: max(|dx|, |dv| / omega) over the amplitude (x_max - x_min)
+    / 2 (absolute for a point orbit)."""
+    amplitude = 0.5 * (x_max - x_min)
     if not amplitude > 0.0:
         amplitude = 1.0
-    return max(abs(image.x - u[0] * scale[0]), abs(image.v - u[1] * scale[1]) / omega) \
-        / amplitude
+    return max(abs(dx), abs(dv) / omega) / amplitude
+
+
+@njit(cache=True)
+def clear_of_springs(l, k1, k2, x_max, x_min):
+    """Whether motion between x_min and x_max [m] meets no spring (a spring of stiffness
+    0 is no spring)."""
+    return (x_min > 0.0 or k2 == 0.0) and (x_max < l or k1 == 0.0)
+
+
+@njit(cache=True)
+def error_of(u, scale, image, omega):
+    """``shooting_error`` of the image of the scaled point u."""
+    return shooting_error(image.x - u[0] * scale[0], image.v - u[1] * scale[1], image.x_max,
+                          image.x_min, omega)
 
 
 @njit(cache=True, nogil=True)
@@ -72,18 +86,23 @@ def family_middle(l, k1, k2, x_max, x_min):
 
 
 @njit(cache=True)
+def centring_shift(l, k1, k2, x_max, x_min):
+    """The shift in x [m] that puts a family member's middle where ``family_middle``
+    says."""
+    return family_middle(l, k1, k2, x_max, x_min) - 0.5 * (x_max + x_min)
+
+
+@njit(cache=True)
 def centred(model, which, u, scale, order, image):
     """The member of a family centred in the gap: (u, its image, omega).  A member clear
     of the springs maps shifted members to shifted images, so its image is shifted
     rather than computed again."""
     x_max, x_min = image.x_max, image.x_min
-    shift = family_middle(model.l, model.k1, model.k2, x_max, x_min) - 0.5 * (x_max + x_min)
+    shift = centring_shift(model.l, model.k1, model.k2, x_max, x_min)
     w = u.copy()
     w[0] += shift / scale[0]
-    clear = ((x_min > 0.0 or model.k2 == 0.0) and (x_max < model.l or model.k1 == 0.0)
-             and (x_min + shift > 0.0 or model.k2 == 0.0)
-             and (x_max + shift < model.l or model.k1 == 0.0))
-    if clear:
+    if clear_of_springs(model.l, model.k1, model.k2, x_max, x_min) and clear_of_springs(
+            model.l, model.k1, model.k2, x_max + shift, x_min + shift):
         omega = with_parameter(model, which, u[2] * scale[2]).omega
         return w, StrobeImage(image.x + shift, image.v, image.jac, image.det, x_max + shift,
                               x_min + shift, image.reversals, image.sticks,

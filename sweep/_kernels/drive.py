@@ -34,7 +34,7 @@ from .events import (
     START_TURN, STUCK, event_direction, is_turning_point, locate, propagate, release,
     settle, start,
 )
-from .record import RunResult, sample_time
+from .record import RunResult, is_free, sample_time
 from .regions import UNFORCED, acceleration, closed_form, make_region, step_map, unforced
 
 #: The force ramp of a region without a sampled force.
@@ -253,7 +253,7 @@ def run(method, model, x0, v0, grid, samples, limits, force):
     xs, vs, acc = samples
     store = xs.shape[0] > 0
     has_samples = not unforced(model) and force.shape[1] > 0
-    forced = not unforced(model) and (model.f0 > 0.0 or has_samples)
+    forced = not unforced(model) and not is_free(model.f0, force.shape[1])
     seg = sampled.segment_of(force, 0.0, 0) if has_samples else 0
     t_limit = grid.t_end if forced else math.inf
     if has_samples:

@@ -10,9 +10,10 @@ rule at a velocity zero, the region ahead after a crossing, the start of a run.
 
 import math
 
+import numpy as np
 from numba import njit
 
-from .._names import EVENT_KINDS, STATUSES
+from .._names import EVENT_KINDS, STATUSES, TURNING_POINTS
 from ..model import SPRING1, SPRING2, slide_direction, spring_force, sticks
 from .regions import (
     FREE, UNFORCED, acceleration, closed_form, limit_position, time_scale, unforced,
@@ -39,6 +40,10 @@ RELEASE = EVENT_KINDS.index("release")  # a stick ends: |Fs + f0 cos(omega t)| >
 NO_EVENT = len(EVENT_KINDS)  # the horizon came first
 CREEP = NO_EVENT + 1  # no event ever: the motion tends to a finite limit
 ESCAPE = NO_EVENT + 2  # no event ever: |x| grows without bound
+#: Whether each code above is a turning point of the cycle metrics (the outcomes past
+#: the event kinds are none).
+_TURNING = np.array([name in TURNING_POINTS for name in EVENT_KINDS]
+                    + [False] * (ESCAPE + 1 - len(EVENT_KINDS)))
 
 # Status of a run: positions in ``sweep._names.STATUSES``.
 ESCAPED = STATUSES.index("escaped")
@@ -403,4 +408,4 @@ def event_direction(kind, s_before, s_after):
 def is_turning_point(kind):
     """Whether an event kind is a turning point of the cycle metrics
     (``sweep._names.TURNING_POINTS``)."""
-    return kind == START_TURN or kind == TURN or kind == STICK
+    return _TURNING[kind]

@@ -65,6 +65,19 @@ def model_of(row):
 
 
 @njit(cache=True)
+def with_forcing(model, f0, omega):
+    """``model`` (a ``Model``) with the forcing f0 [N], omega [rad/s]."""
+    return Model(model.m, model.k1, model.k2, model.l, model.c, model.ffmax, f0, omega)
+
+
+@njit(cache=True)
+def is_free(f0, n_force_samples):
+    """Whether a run is free vibration: no harmonic forcing (f0 = 0 [N]) and no sampled
+    force.  Such a run takes a ``FreeModel``."""
+    return not (f0 > 0.0 or n_force_samples > 0)
+
+
+@njit(cache=True)
 def free_model_of(row):
     """The ``FreeModel`` of a case row whose f0 is 0."""
     return FreeModel(*model_of(row))

@@ -214,11 +214,13 @@ def _forced_closed_form(r, x0, v0, t):
         if r.c > 0.0:
             tau_c = r.m / r.c
             e = math.expm1(-t / tau_c)
-            v0f = v0 - r.forced_amplitude.real  # the free part: v minus the particular solution
-            x = x0 + r.terminal_velocity * t - (v0f - r.terminal_velocity) * tau_c * e + (r.forced_amplitude * t * _phi(iwt, 1)).real
-            return x, v0f + (v0f - r.terminal_velocity) * e + (r.forced_amplitude * cmath.exp(iwt)).real
-        x = x0 + (v0 + 0.5 * r.a0 * t) * t + (r.forced_amplitude * t * t * _phi(iwt, 2)).real
-        return x, v0 + r.a0 * t + (r.forced_amplitude * t * _phi(iwt, 1)).real
+            vt, pc = r.terminal_velocity, r.forced_amplitude
+            v0f = v0 - pc.real  # the free part: v minus the particular solution
+            x = x0 + vt * t - (v0f - vt) * tau_c * e + (pc * t * _phi(iwt, 1)).real
+            return x, v0f + (v0f - vt) * e + (pc * cmath.exp(iwt)).real
+        pc = r.forced_amplitude
+        x = x0 + (v0 + 0.5 * r.a0 * t) * t + (pc * t * t * _phi(iwt, 2)).real
+        return x, v0 + r.a0 * t + (pc * t * _phi(iwt, 1)).real
     y0 = x0 - r.xq
     cc, ss = _cs(r, t)
     if r.forced == PARTICULAR:
@@ -273,7 +275,8 @@ def closed_form(r, x0, v0, t):
         if r.c > 0.0:
             tau_c = r.m / r.c
             e = math.expm1(-t / tau_c)
-            return x0 + r.terminal_velocity * t - (v0 - r.terminal_velocity) * tau_c * e, v0 + (v0 - r.terminal_velocity) * e
+            vt = r.terminal_velocity
+            return x0 + vt * t - (v0 - vt) * tau_c * e, v0 + (v0 - vt) * e
         return x0 + (v0 + 0.5 * r.a0 * t) * t, v0 + r.a0 * t
     y0 = x0 - r.xq
     cc, ss = _cs(r, t)
@@ -296,8 +299,8 @@ def step_map(r, h):
             tau_c = r.m / r.c
             e = math.expm1(-h / tau_c)
             # x' - x = vt h - (v - vt) tau_c e,  v' - v = (v - vt) e
-            return (0.0, 0.0, -tau_c * e, 0.0, e,
-                    r.terminal_velocity * h + r.terminal_velocity * tau_c * e, -r.terminal_velocity * e)
+            vt = r.terminal_velocity
+            return 0.0, 0.0, -tau_c * e, 0.0, e, vt * h + vt * tau_c * e, -vt * e
         return 0.0, 0.0, h, 0.0, 0.0, 0.5 * r.a0 * h * h, r.a0 * h
     _, ss = _cs(r, h)
     c_m1 = _c_minus_1(r, h)

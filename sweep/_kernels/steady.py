@@ -15,7 +15,7 @@ from numba import njit, prange
 from .._names import STEADY_OUTPUTS
 from .drive import LOG_KIND, LOG_T, LOG_V, LOG_X, run
 from .events import EXACT, RELEASE, START_STICK, STICK, TURN, event_bound
-from .record import Model, TimeGrid, model_of
+from .record import TimeGrid, model_of, with_forcing
 from .sampled import no_force
 
 #: Outputs of one steady state: positions in ``sweep._names.STEADY_OUTPUTS``.
@@ -202,11 +202,10 @@ def steady_state(model, x0, v0, settings, out, strobe):
 
 
 @njit(cache=True)
-def _with_forcing(model, f0, omega):
+def _step_model(model, f0, omega):
     """The model with the forcing of one continuation step (NaN: the model's own)."""
-    return Model(model.m, model.k1, model.k2, model.l, model.c, model.ffmax,
-                 model.f0 if math.isnan(f0) else f0,
-                 model.omega if math.isnan(omega) else omega)
+    return with_forcing(model, model.f0 if math.isnan(f0) else f0,
+                        model.omega if math.isnan(omega) else omega)
 
 
 @njit(cache=True, parallel=True)
@@ -222,7 +221,7 @@ def continue_chains(cases, steps, state, settings, out, strobe):
         model = model_of(cases[i])
         x, v = state[0, i], state[1, i]
         for j in range(steps.shape[1]):
-            x, v, _ = steady_state(_with_forcing(model, steps[1, j], steps[0, j]), x, v,
+            x, v, _ = steady_state(_step_model(model, steps[1, j], steps[0, j]), x, v,
                                    settings, out[j, i], strobe[j, i])
         state[0, i] = x
         state[1, i] = v

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from .._names import PER_CYCLE
+from .._names import PER_CYCLE, attrs
 
 #: Name of the regular amplitude axis and of the map variable in a sweep file (they must
 #: not clash with the per-cycle variable ``amplitude``).
@@ -148,8 +148,8 @@ def _map_array(result, axis, others, other_shape, coords, interpolation) -> xr.D
 
 
 #: CF attributes of the map and its amplitude axis.
-MAP_ATTRS = {"units": "s", "long_name": "period at a given amplitude, pooled over x0"}
-MAP_AXIS_ATTRS = {"units": "m", "long_name": "amplitude (x_max - following x_min) / 2"}
+MAP_ATTRS = attrs(MAP_VAR, "sweep")
+MAP_AXIS_ATTRS = attrs(MAP_DIM, "sweep")
 
 
 def _one_curve(amp: np.ndarray, per: np.ndarray, axis: np.ndarray, interpolation: str):

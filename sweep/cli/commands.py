@@ -1,4 +1,5 @@
-"""The ``sweep`` command: argument parsing only, over the package's API.
+"""The ``sweep`` command: what each sub-command runs, over the package's API, and
+``main``.  The parser is ``parser.py``, ``sweep plot`` is ``plot_command.py``.
 
 The API (numpy, numba, xarray) is imported by each sub-command when it runs, after the
 signal handlers are set: ``sweep --help`` loads none of it, and a Ctrl-C while it loads
@@ -13,233 +14,10 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from .._names import (
-    COMPRESSION_NAMES, DEFAULT_COMPRESSION, DEFAULT_MAX_CYCLES, DISTRIBUTION, METHOD_NAMES,
-    PARAMETER_DEFAULTS, PARAMETERS, RESPONSE_DEFAULTS, RESPONSE_START, RUN_DEFAULTS, TIME,
-)
-from .._version import __version__
-from ..io.terminal import OneLineParser as _Parser
+from .._names import PARAMETERS, TIME
 from ..io.terminal import join_negative_values
-
-_RESPONSE_X0 = RESPONSE_START["x0"]
-
-
-def _add_model_flags(parser: argparse.ArgumentParser, *, with_defaults: bool = True,
-                     skip: tuple[str, ...] = ()) -> None:
-    for name, (unit, long_name) in PARAMETERS.items():
-        if name in skip:
-            continue
-        default = PARAMETER_DEFAULTS[name]
-        parser.add_argument(
-            f"--{name}", type=float, default=default if with_defaults else None,
-            metavar="VALUE",
-            help=f"{long_name} [{unit}] (default %(default)s)" if with_defaults
-            else f"{long_name} [{unit}]: overrides [params] {name}")
-
-
-def _add_overrides(parser: argparse.ArgumentParser, flags) -> None:
-    """Flags that override a key of the TOML file: (flag, type, metavar, the key)."""
-    for flag, kind, metavar, key in flags:
-        parser.add_argument(flag, type=kind, metavar=metavar, help=f"overrides {key}")
-
-
-def _add_run_flags(parser: argparse.ArgumentParser) -> None:
-    """Where a sweep runs (threads, or Dask), its progress bar and its output file."""
-    parser.add_argument("--threads", type=int, metavar="N",
-                        help="threads of the parallel kernel (default: all cores)")
-    where = parser.add_mutually_exclusive_group()
-    where.add_argument("--scheduler", metavar="ADDRESS",
-                       help="run on the Dask scheduler at ADDRESS (tcp://host:port)")
-    where.add_argument("--local-cluster", action="store_true",
-                       help="run on a Dask LocalCluster on loopback (2 workers)")
-    parser.add_argument("--quiet", action="store_true", help="no progress bar")
-    parser.add_argument("-o", "--output", required=True, metavar="FILE.nc",
-                        help="netCDF file to write")
-
-
-def _build_parser() -> argparse.ArgumentParser:
-    parser = _Parser(
-        prog="sweep",
-        description="Simulate an oscillator with clearance, viscous damping and dry "
-                    "friction (stick-slip).")
-    parser.add_argument("--version", action="version",
-                        version=f"%(prog)s {__version__} ({DISTRIBUTION})")
-    commands = parser.add_subparsers(dest="command", metavar="COMMAND",
-                                     parser_class=_Parser)
-    sim = commands.add_parser(
-        "simulate", help="one run to a netCDF file",
-        description="Simulate one run (free vibration, or forced with --f0 and --omega) "
-                    "and write x, v, a, the located events and the cycle metrics to "
-                    "netCDF.  Every flag defaults to the paper's first case.")
-    _add_model_flags(sim)
-    sim.add_argument("--x0", type=float, default=RUN_DEFAULTS["x0"], metavar="VALUE",
-                     help="initial displacement [m] (default %(default)s)")
-    sim.add_argument("--v0", type=float, default=RUN_DEFAULTS["v0"], metavar="VALUE",
-                     help="initial velocity [m/s] (default %(default)s)")
-    sim.add_argument("--t-end", type=float, default=RUN_DEFAULTS["t_end"], metavar="S",
-                     help="end time [s] (default %(default)s)")
-    sim.add_argument("--dt", type=float, default=RUN_DEFAULTS["dt"], metavar="S",
-                     help="output step [s] (default %(default)s)")
-    sim.add_argument("--method", default=RUN_DEFAULTS["method"], choices=METHOD_NAMES,
-                     help="stepper (default %(default)s)")
-    sim.add_argument("--events-only", action="store_true",
-                     help="store only the located events and the cycle metrics, not the "
-                          "time history (for runs too long to store)")
-    sim.add_argument("--force", metavar="FILE.csv",
-                     help="drive the mass by a force given as samples: a CSV file with a "
-                          "header row and columns t [s] and f [N], t increasing and "
-                          "covering [0, t_end]; linear between samples (exact stepper)")
-    steady = sim.add_argument_group(
-        "steady state", "with --steady-state (and --f0, --omega): run to the periodic "
-        "steady state first, then write one response period of it (t_end is not used)")
-    steady.add_argument("--steady-state", action="store_true",
-                        help="discard the transient and write the steady orbit")
-    steady.add_argument("--transient", type=int, default=RESPONSE_DEFAULTS["transient"],
-                        metavar="N", help="forcing periods discarded (default %(default)s)")
-    steady.add_argument("--tolerance", type=float, default=RESPONSE_DEFAULTS["tolerance"],
-                        metavar="TOL", help="steady-state tolerance (default %(default)s)")
-    steady.add_argument("--max-periods", type=int,
-                        default=RESPONSE_DEFAULTS["max_periods"], metavar="N",
-                        help="forcing periods run at most (default %(default)s)")
-    steady.add_argument("--max-order", type=int, default=RESPONSE_DEFAULTS["max_order"],
-                        metavar="N", help="longest response period sought, in forcing "
-                                          "periods (default %(default)s)")
-    sim.add_argument("-o", "--output", required=True, metavar="FILE.nc",
-                     help="netCDF file to write")
-    sim.set_defaults(handler=_simulate)
-
-    smap = commands.add_parser(
-        "map", help="a parameter sweep and its amplitude-period map to netCDF",
-        description="Run a sweep defined in a TOML file (or the built-in default: the "
-                    "paper's parameters with c = 0.3, x0 and l swept) and write the "
-                    "per-cycle results and the amplitude-period map to netCDF.")
-    smap.add_argument("config", nargs="?", metavar="CONFIG.toml",
-                      help="sweep definition ([params], [sweep] or [cases], [run])")
-    _add_model_flags(smap, with_defaults=False)
-    _add_overrides(smap, [
-        ("--x0", float, "VALUE", "[params] x0 [m]"),
-        ("--v0", float, "VALUE", "[params] v0 [m/s]"),
-        ("--t-end", float, "S", "[run] t_end [s]"),
-        ("--dt", float, "S", "[run] dt [s]"),
-        ("--max-cycles", int, "N", f"[run] max_cycles (default {DEFAULT_MAX_CYCLES})"),
-    ])
-    smap.add_argument("--method", choices=METHOD_NAMES, help="overrides [run] method")
-    smap.add_argument("--compression", choices=COMPRESSION_NAMES,
-                      help=f"compression of the per-cycle variables (overrides [run] "
-                           f"compression; default {DEFAULT_COMPRESSION}: zlib for readers "
-                           "without the zstd filter)")
-    _add_run_flags(smap)
-    smap.set_defaults(handler=_map)
-
-    sresp = commands.add_parser(
-        "response", help="a forced frequency response (resonance curves) to netCDF",
-        description="Sweep the forcing frequency omega (or the amplitude f0) up and then "
-                    "down by continuation (each step from the previous steady state) for "
-                    "every combination of the other axes, and write the steady-state "
-                    "amplitude, penetrations, period ratio, stick fraction and Poincare "
-                    "samples to netCDF.  The TOML file is shaped like that of `sweep map`, "
-                    "with f0 in [params] and omega the first axis of [sweep] (or f0 "
-                    "first, omega in [params]); with no file, a built-in example (three "
-                    "clearances).")
-    sresp.add_argument("config", nargs="?", metavar="CONFIG.toml",
-                       help="response definition ([params], [sweep] with omega or f0 "
-                            "first, [run])")
-    _add_model_flags(sresp, with_defaults=False, skip=("omega",))  # omega is the axis
-    _add_overrides(sresp, [
-        ("--x0", float, "VALUE", f"[params] x0 [m] (start of each chain, default "
-                                 f"{_RESPONSE_X0})"),
-        ("--v0", float, "VALUE", "[params] v0 [m/s]"),
-        ("--transient", int, "N", "[run] transient: forcing periods discarded per step"),
-        ("--tolerance", float, "TOL", "[run] tolerance of the steady-state test"),
-        ("--max-periods", int, "N", "[run] max_periods per step"),
-        ("--max-order", int, "N", "[run] max_order: longest response period sought"),
-        ("--poincare", int, "N", "[run] poincare: stroboscopic samples kept per step"),
-    ])
-    for end, kind, help_text in (("start", float, "first omega [rad/s]"),
-                                 ("stop", float, "last omega [rad/s]"),
-                                 ("num", int, "number of frequencies")):
-        sresp.add_argument(f"--omega-{end}", type=kind, metavar="N" if kind is int else
-                           "RAD_S", help=f"{help_text} of the omega axis (overrides [sweep] "
-                                         "omega; the others keep its values)")
-    _add_run_flags(sresp)
-    sresp.set_defaults(handler=_response)
-
-    scont = commands.add_parser(
-        "continue", help="a branch of forced periodic orbits through folds to netCDF",
-        description="Follow a branch of forced periodic orbits in omega (or f0) by "
-                    "pseudo-arclength continuation, through folds, with each orbit's "
-                    "Floquet multipliers and stability, and locate the special points "
-                    "(fold, period doubling, branch point, grazing, stick onset, end of a "
-                    "family of orbits in the gap).  The TOML file has [params] (f0 > 0, "
-                    "not the continued parameter), [continuation] (parameter, start, "
-                    "stop, step, max_points, order; from_file with from_point to switch "
-                    "branches at a period doubling or branch point of a branch file), "
-                    "[run] (tolerance) and optionally [sweep] of other parameters (one "
-                    "branch each); with no file, a built-in example (a resonance curve "
-                    "with a hysteresis band).  A file with [curve] instead (from_file, a "
-                    "branch file; point, or kind for every special point of a kind; "
-                    "parameter, start, stop, step, max_points) follows special points "
-                    "of the branch in a second parameter: folds, period doublings, "
-                    "grazings, ends of families, into a file of kind curve.")
-    scont.add_argument("config", nargs="?", metavar="CONFIG.toml",
-                       help="continuation definition ([params], [continuation], [run], "
-                            "[sweep])")
-    _add_model_flags(scont, with_defaults=False)
-    _add_overrides(scont, [
-        ("--start", float, "VALUE", "[continuation] start"),
-        ("--stop", float, "VALUE", "[continuation] stop"),
-        ("--step", float, "VALUE", "[continuation] step (largest change of the parameter)"),
-        ("--max-points", int, "N", "[continuation] max_points"),
-        ("--order", int, "N", "[continuation] order (period in forcing periods)"),
-        ("--tolerance", float, "TOL", "[run] tolerance"),
-    ])
-    scont.add_argument("--threads", type=int, metavar="N",
-                       help="branches run at once (default: all cores)")
-    scont.add_argument("--quiet", action="store_true", help="no progress bar")
-    scont.add_argument("-o", "--output", required=True, metavar="FILE.nc",
-                       help="netCDF file to write")
-    scont.set_defaults(handler=_continue)
-
-    splot = commands.add_parser(
-        "plot", help="pictures of a run or a sweep file",
-        description="Draw a file written by `sweep simulate` (time history, trajectories, "
-                    "3-D trajectory, spectrum, animation), by `sweep map` (period "
-                    "against amplitude, or a colour map), by `sweep response` "
-                    "(resonance curves, bifurcation diagram) or by `sweep continue` (the "
-                    "branch with its stability and special points, or its Floquet "
-                    "multipliers).  The file's kind is read from its global attributes.")
-    splot.add_argument("file", metavar="FILE.nc", help="a file written by sweep")
-    splot.add_argument("-o", "--output", required=True, metavar="FIG.png",
-                       help="image to write (.png, .pdf, .svg; .gif or .mp4 for an animation)")
-    splot.add_argument("--kind",
-                       choices=SIMULATION_PLOTS + SWEEP_PLOTS + RESPONSE_PLOTS + BRANCH_PLOTS
-                       + CURVE_PLOTS,
-                       help="what to draw (default: history for a run, map for a sweep, "
-                            "resonance for a response, branch for a branch, curves for "
-                            "curves)")
-    splot.add_argument("--over", metavar="RESPONSE.nc",
-                       help="with a branch file: draw the brute-force up and down sweep of "
-                            "a `sweep response` file beneath the branch; with a curve file: "
-                            "a response swept in both parameters beneath the curves "
-                            "(amplitude as colour, the jumps outlined)")
-    splot.add_argument("--along", metavar="PARAM",
-                       help="for a sweep or a response: the swept parameter that labels "
-                            "the lines (or colours the points)")
-    splot.add_argument("--against", metavar="PARAM",
-                       help="the swept parameter on the x axis: with --kind bifurcation "
-                            "(default: the continued one, omega or f0), or with --kind map "
-                            "(each cycle's period against that input)")
-    splot.add_argument("--sel", action="append", default=[], metavar="NAME=VALUE",
-                       help="for a sweep or a response: draw the slice at this value (the "
-                            "nearest) of a swept parameter the picture does not show; "
-                            "repeatable (the others are taken at their first value, and the "
-                            "title says so)")
-    splot.add_argument("--surface", action="store_true",
-                       help="with --kind 3d or trajectories: draw the force surface too")
-    splot.add_argument("--frames", type=int, default=120, metavar="N",
-                       help="with --kind animation: number of frames (default %(default)s)")
-    splot.set_defaults(handler=_plot)
-    return parser
+from .parser import build_parser
+from .plot_command import plot_file
 
 
 def _simulate(args: argparse.Namespace) -> None:
@@ -450,100 +228,6 @@ def _curves(args: argparse.Namespace, definition) -> None:
           f"{found} codimension-two points", file=sys.stderr)
 
 
-SIMULATION_PLOTS = ("history", "trajectories", "3d", "spectrum", "animation")
-SWEEP_PLOTS = ("map", "map-image")
-RESPONSE_PLOTS = ("resonance", "bifurcation")
-BRANCH_PLOTS = ("branch", "multipliers")
-CURVE_PLOTS = ("curves",)
-
-
-def _plot(args: argparse.Namespace) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from .. import plot
-    from ..io.netcdf import read_netcdf
-
-    with read_netcdf(args.file) as ds:
-        ds.load()
-    file_kind = ds.attrs["kind"]
-    allowed = {"simulation": SIMULATION_PLOTS, "sweep": SWEEP_PLOTS,
-               "response": RESPONSE_PLOTS, "branch": BRANCH_PLOTS,
-               "curve": CURVE_PLOTS}.get(file_kind, ())
-    kind = args.kind or (allowed[0] if allowed else None)
-    if kind not in allowed:
-        raise ValueError(f"--kind {kind} does not apply to a file of kind {file_kind!r}; "
-                         f"allowed: {', '.join(allowed) or 'none yet'}")
-    over = None
-    if args.over is not None:
-        if file_kind not in ("branch", "curve"):
-            raise ValueError("--over applies to a branch or curve file (sweep continue)")
-        with read_netcdf(args.over) as over:
-            over.load()
-    if kind == "map-image" and "case" in ds.dims:
-        raise ValueError("--kind map-image needs a grid with an axis to pool along; a list "
-                         "of cases has none: --kind map draws its per-cycle pairs")
-    sel = _selection(args.sel)
-    if sel and file_kind == "simulation":
-        raise ValueError("--sel applies to sweep and response files (a run has no axes)")
-    if kind == "animation":
-        if args.frames < 2:
-            raise ValueError(f"--frames must be >= 2, got {args.frames}")
-        plot.animate(ds, args.output, frames=args.frames)
-    else:
-        fig = _figure(PLOTTERS[kind](plot, ds, args, sel, over))
-        fig.tight_layout()
-        fig.savefig(args.output, dpi=120)
-        plt.close(fig)
-    print(f"wrote {args.output}", file=sys.stderr)
-
-
-#: What each ``--kind`` draws: (plot module, Dataset, arguments, selection, over) ->
-#: a Figure or Axes.
-PLOTTERS = {
-    "history": lambda plot, ds, args, sel, over: plot.time_history(ds),
-    "trajectories": lambda plot, ds, args, sel, over: plot.trajectories(
-        ds, surface=args.surface),
-    "3d": lambda plot, ds, args, sel, over: plot.trajectory_3d(ds, surface=args.surface),
-    "spectrum": lambda plot, ds, args, sel, over: plot.spectrum(ds),
-    "map": lambda plot, ds, args, sel, over: plot.period_amplitude(
-        ds, along=args.along, against=args.against, sel=sel),
-    "map-image": lambda plot, ds, args, sel, over: plot.period_image(
-        ds, along=args.along, sel=sel),
-    "resonance": lambda plot, ds, args, sel, over: plot.resonance_curves(
-        ds, along=args.along, sel=sel),
-    "bifurcation": lambda plot, ds, args, sel, over: plot.bifurcation(
-        ds, against=args.against, along=args.along, sel=sel),
-    "branch": lambda plot, ds, args, sel, over: plot.branch(
-        ds, over=over, along=args.along, sel=sel),
-    "multipliers": lambda plot, ds, args, sel, over: plot.multipliers(ds, sel=sel),
-    "curves": lambda plot, ds, args, sel, over: plot.curves(ds, over=over),
-}
-assert set(PLOTTERS) | {"animation"} == set(SIMULATION_PLOTS + SWEEP_PLOTS + RESPONSE_PLOTS
-                                             + BRANCH_PLOTS + CURVE_PLOTS)
-
-
-def _figure(drawn):
-    """The Figure of what a plotter returned (a Figure, or Axes)."""
-    return getattr(drawn, "figure", drawn)
-
-
-def _selection(items) -> dict[str, float]:
-    """``--sel NAME=VALUE`` flags as {name: value}."""
-    sel = {}
-    for item in items:
-        name, sep, value = item.partition("=")
-        try:
-            sel[name.strip()] = float(value)
-        except ValueError:
-            sep = ""
-        if not sep or not name.strip():
-            raise ValueError(f"--sel takes NAME=VALUE with a number, got {item!r}")
-    return sel
-
-
 _INTERRUPTED = False
 
 
@@ -577,7 +261,8 @@ def _interrupt(signum, frame):
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sweep`` console command; returns the exit status."""
-    parser = _build_parser()
+    parser = build_parser({"simulate": _simulate, "map": _map, "response": _response,
+                           "continue": _continue, "plot": plot_file})
     args = parser.parse_args(join_negative_values(sys.argv[1:] if argv is None else argv))
     if args.command is None:
         parser.print_help(sys.stderr)
@@ -590,7 +275,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         # warnings of the API (a capped thread count, the event bound) as one-line notes
         # on stderr, each once per command
         with warnings.catch_warnings():
-            warnings.simplefilter("default")
+            warnings.simplefilter("default", RuntimeWarning)
             warnings.showwarning = lambda message, *_, **__: print(
                 f"sweep {args.command}: note: {message}", file=sys.stderr)
             args.handler(args)

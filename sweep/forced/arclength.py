@@ -42,14 +42,6 @@ from .orbits import Image, NoConvergence, centring_shift, in_gap, solve_orbit
 
 #: The parameters a branch can be continued in.
 PARAMETERS = ("omega", "f0")
-#: Why a branch ended.
-ENDS = {"stop": "the parameter left [start, stop]",
-        "isola": "the branch returned to its first point (an isola)",
-        "retrace": "the branch came back along points it had passed (it was stopped "
-                   "there rather than traced twice)",
-        "max_points": "max_points was reached",
-        "corrector": "the corrector failed at the smallest step"}
-
 #: Corrector iterations at most per point; past them the step is halved.
 _CORRECTOR_ITERATIONS = 12
 #: Corrector iterations with the dH/dp of the point it started from.

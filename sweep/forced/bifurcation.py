@@ -14,14 +14,14 @@ from typing import Any
 import numpy as np
 import xarray as xr
 
-from .._names import CURVE_KINDS, CURVE_POINTS, PARAMETERS, attrs, units_summary
+from .._names import CURVE_KINDS, PARAMETERS, attrs, units_summary
 from ..io.netcdf import global_attrs
 from ..model import Params
 from ..motion.checks import finite_float, model_record, whole_number
 from .arclength import scale_length
 from .branches import ORBIT_METRICS, orbit_metrics, point_of_one_branch
-from .curves import CURVE_ENDS, CurvePoint, System, centred, may_take, trace_curve
-from .orbits import Image, multipliers
+from .curves import CurvePoint, System, centred, may_take, trace_curve
+from .orbits import Image, floquet_multipliers
 
 #: Points of a curve at most, by default.
 MAX_POINTS = 2000
@@ -189,24 +189,18 @@ def _dataset(system: System, points: list[CurvePoint], start_point: int,
                                orbit_metrics(system.model_at(point.u), z, system.order)):
             floats[name][i] = value
         floats["orbit_x0"][i], floats["orbit_v0"][i] = z
-        mu[i] = multipliers(point.image.jac, point.image.det)
+        mu[i] = floquet_multipliers(point.image.jac, point.image.det)
         special[i] = " ".join(point.special)
     data: dict[str, Any] = {name: ("point", values, attrs(name))
                             for name, values in floats.items()}
     data["multiplier_real"] = (("point", "multiplier"), mu.real, attrs("multiplier_real"))
     data["multiplier_imag"] = (("point", "multiplier"), mu.imag, attrs("multiplier_imag"))
-    data["special"] = ("point", special, {
-        "long_name": "codimension-two points on the curve: " + ", ".join(CURVE_POINTS)
-                     + " (space-separated; empty: an ordinary point)"})
-    data["points"] = ((), np.int32(n), {"units": "1", "long_name": "points on the curve"})
-    data["start_point"] = ((), np.int32(start_point), {
-        "units": "1", "long_name": "index of the point the curve was started from"})
-    data["curve_end"] = ((), np.array(" ".join(ends), dtype=object), {
-        "long_name": "why the curve ended at its first and its last point (start: the "
-                     "curve was followed one way): " + "; ".join(
-                         f"{k}: {v}" for k, v in CURVE_ENDS.items())})
-    coords = {"point": ("point", np.arange(n, dtype=np.int32),
-                        {"units": "1", "long_name": "point index along the curve"}),
+    data["special"] = ("point", special, attrs("special", "curve"))
+    data["points"] = ((), np.int32(n), attrs("points", "curve"))
+    data["start_point"] = ((), np.int32(start_point), attrs("start_point", "curve"))
+    data["curve_end"] = ((), np.array(" ".join(ends), dtype=object),
+                         attrs("curve_end", "curve"))
+    coords = {"point": ("point", np.arange(n, dtype=np.int32), attrs("point", "curve")),
               "multiplier": ("multiplier", np.arange(2, dtype=np.int32),
                              attrs("multiplier"))}
     ds = xr.Dataset(data, coords=coords)
@@ -233,8 +227,8 @@ def curves_file(curves: Sequence[xr.Dataset]) -> xr.Dataset:
         padded.append(c.drop_attrs(deep=False))
     ds = xr.concat(padded, dim="curve", data_vars="all")
     ds["curve_kind"] = ("curve", np.array([c.attrs["curve"] for c in curves], dtype=object),
-                        {"long_name": "the kind of each curve: " + ", ".join(CURVE_KINDS)})
+                        attrs("curve_kind", "curve"))
     ds.coords["curve"] = ("curve", np.arange(len(curves), dtype=np.int32),
-                          {"units": "1", "long_name": "curve index"})
+                          attrs("curve", "curve"))
     ds.attrs.update({k: v for k, v in curves[0].attrs.items() if k != "curve"})
     return ds

@@ -20,14 +20,14 @@ import xarray as xr
 
 from .._kernels.monodromy import strobe_map
 from .._kernels.steady import orbit_outputs
-from .._names import INPUTS, MODEL_FIELDS, ORBIT_DEFAULTS, RESPONSE_START, SPECIAL_POINTS, \
-    STEADY_OUTPUTS, attrs, units_summary
+from .._names import INPUTS, MODEL_FIELDS, ORBIT_DEFAULTS, RESPONSE_START, STEADY_OUTPUTS, \
+    attrs, units_summary
 from ..batch.cases import axis_coord, check_axes, fixed_params
 from ..io.netcdf import global_attrs
 from ..model import Params
 from ..motion.checks import before_kernels, finite_float, model_record, whole_number
-from .arclength import ENDS, PARAMETERS, Branch, branch_switch, trace
-from .orbits import Image, family_range, is_stable, multipliers, solve_orbit, warm_start
+from .arclength import PARAMETERS, Branch, branch_switch, trace
+from .orbits import family_range, floquet_multipliers, is_stable, solve_orbit, warm_start
 
 #: Points of a branch at most, by default.
 MAX_POINTS = 5000
@@ -158,7 +158,7 @@ def continuation(params: Params | Mapping[str, float], start: float, stop: float
         ``family`` (int8, -1 past a branch's end), ``family_shift_min``,
         ``family_shift_max`` [m], ``special`` (space-separated names from
         ``SPECIAL_POINTS``, or ""), and per branch ``points`` and ``branch_end`` (why it
-        ended: ``ENDS``).
+        ended: ``sweep._names.BRANCH_ENDS``).
     """
     parameter = _check_parameter(parameter)
     start = finite_float("start", start, INPUTS[parameter][0])
@@ -246,9 +246,8 @@ def _branch(params: Params, settings, guess, switch, on_point=None) -> Branch:
         guess = warm_start(model, RESPONSE_START["x0"], RESPONSE_START["v0"],
                            ORBIT_DEFAULTS["warm_up"] * order)
     orbit = solve_orbit(model, guess, order, tolerance)
-    first = Image.of(model, (orbit.x0, orbit.v0), order)
-    return trace(model, parameter, start, bounds, first, order, tolerance, step, max_points,
-                 on_point=on_point)
+    return trace(model, parameter, start, bounds, orbit.image, order, tolerance, step,
+                 max_points, on_point=on_point)
 
 
 def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dataset:
@@ -273,7 +272,7 @@ def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dat
                 floats[name][b, i] = value
             floats["orbit_x0"][b, i], floats["orbit_v0"][b, i] = z
             image = point.image
-            mu[b, i] = multipliers(image.jac, image.det)
+            mu[b, i] = floquet_multipliers(image.jac, image.det)
             flags["stable"][b, i] = is_stable(mu[b, i], point.family)
             flags["family"][b, i] = point.family
             if point.family:
@@ -299,22 +298,16 @@ def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dat
         data[name] = (dims, arrange(values), attrs(name) | {
             "flag_values": np.array([-1, 0, 1], dtype=np.int8),
             "flag_meanings": "past_the_branch_end no yes"})
-    data["newton_iterations"] = (dims, arrange(iterations), {
-        "units": "1", "long_name": "corrector iterations at this point (-1: past the "
-                                   "branch's end)"})
-    data["special"] = (dims, arrange(special), {
-        "long_name": "special points: " + ", ".join(SPECIAL_POINTS) + " (space-separated; "
-                     "empty: an ordinary point)"})
+    data["newton_iterations"] = (dims, arrange(iterations), attrs("newton_iterations", "branch"))
+    data["special"] = (dims, arrange(special), attrs("special", "branch"))
     data["points"] = (list(checked), np.array([len(b.points) for b in branches],
                                               dtype=np.int32).reshape(shape),
-                      {"units": "1", "long_name": "points on the branch"})
+                      attrs("points", "branch"))
     data["branch_end"] = (list(checked), np.array([b.end for b in branches],
                                                   dtype=object).reshape(shape),
-                          {"long_name": "why the branch ended: " + "; ".join(
-                              f"{k}: {v}" for k, v in ENDS.items())})
+                          attrs("branch_end", "branch"))
     coords: dict[str, Any] = {name: axis_coord(name, v) for name, v in checked.items()}
-    coords["point"] = ("point", np.arange(n_points, dtype=np.int32),
-                       {"units": "1", "long_name": "point index along the branch"})
+    coords["point"] = ("point", np.arange(n_points, dtype=np.int32), attrs("point", "branch"))
     coords["multiplier"] = ("multiplier", np.arange(2, dtype=np.int32), attrs("multiplier"))
     ds = xr.Dataset(data, coords=coords)
     for name in (*flags, "newton_iterations"):

@@ -37,13 +37,6 @@ import numpy as np
 from .._names import CURVE_POINTS
 from .orbits import Image, centring_shift
 
-#: Why a curve ended.
-CURVE_ENDS = {"stop": "the second parameter left [start, stop]",
-              "bound": "a parameter left the values it can take (> 0, or >= 0 for l, c, "
-                       "ffmax, k1, k2)",
-              "isola": "the curve returned to its first point",
-              "max_points": "max_points was reached",
-              "corrector": "the corrector failed at the smallest step"}
 #: Parameters that may be 0 (the others must stay > 0).
 _MAY_BE_ZERO = ("k1", "k2", "l", "c", "ffmax")
 

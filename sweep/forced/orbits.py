@@ -18,7 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 import xarray as xr
 
-from .._kernels.corrector import family_middle
+from .._kernels.corrector import centring_shift as _centring_shift
+from .._kernels.corrector import clear_of_springs, shooting_error
 from .._kernels.monodromy import strobe_map
 from .._kernels.record import Model, StrobeImage
 from .._kernels.steady import orbit_outputs
@@ -39,22 +40,16 @@ class NoConvergence(RuntimeError):
 class Orbit:
     """A periodic orbit of the stroboscopic map and what is known of it.
 
-    x0, v0 : state [m], [m/s] at phase 0.  jac : DP (2, 2); det : det DP from its factors.
-    x_max, x_min : extremes of x [m].  multipliers : complex (2,), largest modulus first.
-    family : never touches a spring; shift_min, shift_max : the shifts [m] that keep a
-    family member an orbit (NaN otherwise).  iterations, residual : Newton's count and
-    final |P(z) - z| over the amplitude.
+    image : the map at the orbit (its state z at phase 0 [m, m/s], DP, det DP from its
+    factors, the extremes of x, the reversals and sticks).  order : the forcing periods
+    of the orbit.  multipliers : complex (2,), largest modulus first.  family : never
+    touches a spring; shift_min, shift_max : the shifts [m] that keep a family member an
+    orbit (NaN otherwise).  iterations, residual : Newton's count and final |P(z) - z|
+    over the amplitude.
     """
 
-    x0: float
-    v0: float
+    image: Image
     order: int
-    jac: np.ndarray
-    det: float
-    x_max: float
-    x_min: float
-    reversals: int
-    sticks: int
     multipliers: np.ndarray
     family: bool
     shift_min: float
@@ -63,8 +58,16 @@ class Orbit:
     residual: float
 
     @property
+    def x0(self) -> float:
+        return float(self.image.z[0])
+
+    @property
+    def v0(self) -> float:
+        return float(self.image.z[1])
+
+    @property
     def amplitude(self) -> float:
-        return 0.5 * (self.x_max - self.x_min)
+        return 0.5 * (self.image.x_max - self.image.x_min)
 
     @property
     def stable(self) -> bool:
@@ -79,7 +82,7 @@ def is_stable(mu: np.ndarray, family: bool) -> bool:
     return bool(np.all(moduli[1:] < 1.0) if family else np.all(moduli < 1.0))
 
 
-def multipliers(jac: np.ndarray, det: float) -> np.ndarray:
+def floquet_multipliers(jac: np.ndarray, det: float) -> np.ndarray:
     """Eigenvalues of the 2 x 2 monodromy matrix, largest modulus first (complex pairs:
     positive imaginary part first).  ``det`` is det DP as a product of its factors, so
     a stick gives the multiplier 0 exactly, and a triangular DP (a family) its diagonal."""
@@ -140,23 +143,19 @@ class Image:
     def error(self, omega: float) -> float:
         """max(|dx|, |dv| / omega) over the amplitude (absolute when the orbit is a
         point)."""
-        scale = 0.5 * (self.x_max - self.x_min)
-        if not scale > 0.0:
-            scale = 1.0
         dx, dv = self.residual
-        return max(abs(dx), abs(dv) / omega) / scale
+        return float(shooting_error(dx, dv, self.x_max, self.x_min, omega))
 
 
 def in_gap(model: Model, x_max: float, x_min: float) -> bool:
     """Whether motion between x_min and x_max [m] meets no spring."""
-    return ((x_min > 0.0 or model.k2 == 0.0) and (x_max < model.l or model.k1 == 0.0))
+    return bool(clear_of_springs(model.l, model.k1, model.k2, x_max, x_min))
 
 
 def centring_shift(model: Model, image: Image) -> float:
     """The shift in x [m] that centres the orbit of ``image`` in the gap (with one
     spring: puts it l / 2 clear of that spring, ``_kernels.corrector.family_middle``)."""
-    middle = family_middle(model.l, model.k1, model.k2, image.x_max, image.x_min)
-    return middle - 0.5 * (image.x_max + image.x_min)
+    return float(_centring_shift(model.l, model.k1, model.k2, image.x_max, image.x_min))
 
 
 def family_range(model: Model, image: Image) -> tuple[float, float]:
@@ -175,10 +174,8 @@ def orbit_of(model: Model, image: Image, order: int, iterations: int) -> Orbit:
     if family:
         image = Image.of(model, image.z + [centring_shift(model, image), 0.0], order)
         shift_min, shift_max = family_range(model, image)
-    return Orbit(float(image.z[0]), float(image.z[1]), order, image.jac, image.det,
-                 image.x_max, image.x_min, image.reversals, image.sticks,
-                 multipliers(image.jac, image.det), family, shift_min, shift_max,
-                 iterations, image.error(model.omega))
+    return Orbit(image, order, floquet_multipliers(image.jac, image.det), family, shift_min,
+                 shift_max, iterations, image.error(model.omega))
 
 
 def newton_step(image: Image) -> np.ndarray:

@@ -224,12 +224,10 @@ def steady_dataset(params: Params, x: float, v: float, periods: int, out: np.nda
         del ds.attrs[name]
     ds["orbit_x0"] = ((), x, attrs("orbit_x0"))
     ds["orbit_v0"] = ((), v, attrs("orbit_v0"))
-    for j, (name, (unit, long_name)) in enumerate(STEADY_OUTPUTS.items()):
-        ds[f"steady_{name}"] = ((), out[j], {"units": unit, "long_name": long_name})
-    ds["steady_poincare_x"] = ("strobe", strobe[0], {
-        "units": "m", "long_name": "stroboscopic x of the steady state"})
-    ds["steady_poincare_v"] = ("strobe", strobe[1], {
-        "units": "m/s", "long_name": "stroboscopic v of the steady state"})
+    for j, name in enumerate(STEADY_OUTPUTS):
+        ds[f"steady_{name}"] = ((), out[j], attrs(name))
+    ds["steady_poincare_x"] = ("strobe", strobe[0], attrs("steady_poincare_x", "simulation"))
+    ds["steady_poincare_v"] = ("strobe", strobe[1], attrs("steady_poincare_v", "simulation"))
     ds = ds.assign_coords(strobe=("strobe", np.arange(strobe.shape[1], dtype=np.int32),
                                   attrs("strobe")))
     ds.attrs["time_origin"] = "t = 0 at the stroboscopic state reached (phase 0)"
@@ -288,17 +286,14 @@ def _dataset(results, lead, values, others, fixed, settings) -> xr.Dataset:
 
     steady = arrange(out)
     points = arrange(strobe)
-    data = {name: (dims, steady[..., j], {"units": u, "long_name": n})
-            for j, (name, (u, n)) in enumerate(STEADY_OUTPUTS.items())}
-    data["poincare_x"] = ((*dims, "strobe"), points[..., 0, :], {
-        "units": "m", "long_name": "stroboscopic x at t = n 2 pi / omega (Poincare "
-                                   "section), oldest first"})
-    data["poincare_v"] = ((*dims, "strobe"), points[..., 1, :], {
-        "units": "m/s", "long_name": "stroboscopic v at t = n 2 pi / omega"})
+    data = {name: (dims, steady[..., j], attrs(name))
+            for j, name in enumerate(STEADY_OUTPUTS)}
+    data["poincare_x"] = ((*dims, "strobe"), points[..., 0, :], attrs("poincare_x", "response"))
+    data["poincare_v"] = ((*dims, "strobe"), points[..., 1, :], attrs("poincare_v", "response"))
     coords: dict[str, Any] = {lead: axis_coord(lead, values)}
     coords |= {name: axis_coord(name, v) for name, v in others.items()}
-    coords["direction"] = ("direction", np.array(DIRECTIONS, dtype=object), {
-        "units": "1", "long_name": f"direction of the continuation in {lead}"})
+    coords["direction"] = ("direction", np.array(DIRECTIONS, dtype=object),
+                           attrs("direction", "response"))
     coords["strobe"] = ("strobe", np.arange(points.shape[-1], dtype=np.int32),
                         attrs("strobe"))
     ds = xr.Dataset(data, coords=coords)

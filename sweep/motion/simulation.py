@@ -8,7 +8,7 @@ import numpy as np
 import xarray as xr
 
 from .._kernels.drive import DRIVERS, LOG_KIND, LOG_T, LOG_V, LOG_X
-from .._kernels.record import FreeModel, TimeGrid
+from .._kernels.record import FreeModel, TimeGrid, is_free
 from .._kernels.sampled import no_force
 from .._names import EVENT_KINDS, HISTORY, PARAMETERS, RUN_DEFAULTS, TIME, TIME_ATTRS, attrs, units_summary
 from ..io.netcdf import global_attrs
@@ -35,8 +35,8 @@ def run_kernel(params: Params, x0: float, v0: float, grid: TimeGrid, method_code
     before_kernels(DRIVERS[method_code])
     samples = (np.empty(size), np.empty(size), np.empty(size))
     model = model_record(params)
-    if params.f0 == 0.0 and force.shape[1] == 0:
-        model = FreeModel(*model)  # free vibration: the driver compiled without forcing
+    if is_free(params.f0, force.shape[1]):
+        model = FreeModel(*model)  # the driver compiled without forcing
     # each segment of a sampled force may hold a stick, a release and two crossings
     limits = (event_bound(model, grid.t_end) + 4 * force.shape[1], max_maxima)
     ran = DRIVERS[method_code](model, float(x0), float(v0), grid, samples, limits, force)
@@ -189,13 +189,10 @@ def _event_dataset(log) -> xr.Dataset:
     kinds = np.array([EVENT_KINDS[int(k)] for k in log[LOG_KIND]], dtype=object)
     return xr.Dataset(
         {
-            "event_time": ("event", log[LOG_T], {"units": "s", "long_name": "time of event"}),
-            "event_kind": ("event", kinds, {
-                "units": "1", "long_name": "kind of event: " + ", ".join(EVENT_KINDS)}),
-            "event_x": ("event", log[LOG_X], {"units": "m",
-                                              "long_name": "displacement at event"}),
-            "event_v": ("event", log[LOG_V], {"units": "m/s",
-                                              "long_name": "velocity at event"}),
+            "event_time": ("event", log[LOG_T], attrs("event_time", "simulation")),
+            "event_kind": ("event", kinds, attrs("event_kind", "simulation")),
+            "event_x": ("event", log[LOG_X], attrs("event_x", "simulation")),
+            "event_v": ("event", log[LOG_V], attrs("event_v", "simulation")),
         },
         coords={"event": ("event", np.arange(log.shape[1], dtype=np.int32),
                           attrs("event"))},
