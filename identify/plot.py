@@ -11,7 +11,7 @@ import numpy as np
 from sweep.plot.axes import wrap
 
 from .data import Signals
-from .fit import predict_acceleration
+from .equation_error import predict_acceleration
 from .result import PARAMETERS
 
 _TITLE_SIZE = 8

@@ -8,7 +8,11 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from scipy import stats
+
 from sweep.model import UNITS
+
+from .design import SIGNED
 
 #: Identified quantities, in the order a fit reports them: name -> units.
 PARAMETERS: dict[str, str] = {
@@ -62,6 +66,17 @@ class Estimate:
 def _num(x):
     """JSON number or null (NaN and inf are not JSON)."""
     return float(x) if x is not None and math.isfinite(x) else None
+
+
+#: The two-sided 95 % quantile of the normal distribution.
+Z95 = float(stats.norm.ppf(0.975))
+
+
+def wald(value, sd, name):
+    lo, hi = value - Z95 * sd, value + Z95 * sd
+    if name not in SIGNED and name not in ("x_gap", "x_upper"):
+        lo = max(lo, 0.0)  # the parameter is >= 0
+    return Estimate(value, sd, (lo, hi))
 
 
 @dataclass

@@ -17,7 +17,7 @@ import pytest
 
 import identify
 from baselines import scipy_driven
-from identify.fit import edge_allowance
+from identify.equation_error import edge_allowance
 from identify.select import REACH_SNR
 from sweep import Params, simulate
 from helpers import run_command

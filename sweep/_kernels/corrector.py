@@ -7,6 +7,7 @@ A point is u = (x / L, v / (L omega_0), p / step) with ``scale`` = (L, L omega_0
 """
 
 import math
+from collections import namedtuple
 
 import numpy as np
 from numba import njit
@@ -60,7 +61,7 @@ def error_of(u, scale, image, omega):
 
 
 @njit(cache=True, nogil=True)
-def h_p(model, which, u, scale, order):
+def dh_dp(model, which, u, scale, order):
     """dH/dp by a central difference, scaled as u (rows x / L, v / (L omega_0))."""
     p = u[2] * scale[2]
     dp = DIFFERENCE * max(abs(p), scale[2])
@@ -160,16 +161,24 @@ def _norm(f, family):
     return math.sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2])
 
 
+#: How the corrector iterates: its tolerance, Newton iterations at most, the first
+#: ``chord`` of them with the dH/dp it is given, and halvings of a step at most while
+#: the residual does not fall.
+CorrectorSettings = namedtuple("CorrectorSettings", ("tolerance", "iterations", "chord",
+                                                     "halvings"))
+
+
 @njit(cache=True, nogil=True)
 def correct(model, which, order, start, scale, settings, family):
     """Newton on H(u) = 0, tangent . (u - predicted) = 0 from ``predicted`` (a family on
     (v, p) with x centred), ``start`` = (predicted, tangent, (dH/dp, 0)) as rows of a
-    3 x 3 array and ``settings`` = (tolerance, iterations, chord, halvings): the first
-    ``chord`` steps with the given dH/dp, later ones with a fresh one; each step halved
-    up to ``halvings`` times while the residual does not fall.  Returns (converged, u,
+    3 x 3 array and ``settings`` a ``CorrectorSettings``: the first ``chord`` steps with
+    the given dH/dp, later ones with a new one; each step halved up to ``halvings``
+    times while the residual does not fall.  Returns (converged, u,
     iterations used, the map's image at u)."""
     predicted, tangent, h = start[0], start[1], start[2, :2].copy()
-    tolerance, iterations, chord, halvings = settings
+    tolerance, iterations = settings.tolerance, settings.iterations
+    chord, halvings = settings.chord, settings.halvings
     u, image, omega, f = _residuals(model, which, predicted.copy(), scale, order,
                                     predicted, tangent, family)
     for it in range(iterations):
@@ -178,7 +187,7 @@ def correct(model, which, order, start, scale, settings, family):
         if error_of(u, scale, image, omega) <= tolerance and abs(f[2]) <= 1e-9:
             return True, u, it, image
         if it >= chord:
-            h = h_p(model, which, u, scale, order)
+            h = dh_dp(model, which, u, scale, order)
         jac = image.jac
         a = np.empty((3, 3))
         a[0, 0] = jac[0, 0] - 1.0

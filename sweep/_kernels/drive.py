@@ -275,7 +275,7 @@ def run(method, model, x0, v0, grid, samples, limits, force):
         if store:
             xs[0], vs[0], acc[0] = x0, v0, acceleration(r, x0, v0, 0.0)
         k = 1
-    fresh = False
+    rebuild_region = False
     while True:
         if stuck:
             t_rel, direction, outcome, seg = _stick_end(model, x, t, grid.t_end, force,
@@ -294,14 +294,14 @@ def run(method, model, x0, v0, grid, samples, limits, force):
                 break
             log = _push(log, n_ev, t_rel[0], RELEASE, x, 0.0, direction)
             n_ev += 1
-            t, s, stuck, fresh = t_rel, direction, False, True
+            t, s, stuck, rebuild_region = t_rel, direction, False, True
         if method == RK4 and k >= grid.n_out:
             x_end, v_end = x, v  # the last sample, at t_end
             break
-        if fresh or forced:  # the region changes only at events (and its phase in time)
+        if rebuild_region or forced:  # a region changes only at events (and its phase in time)
             ramp = sampled.ramp(force, seg, t[0] + t[1]) if has_samples else NO_RAMP
             region, r = _region(model, x, s, t, ramp)
-            fresh = False
+            rebuild_region = False
         tau, kind, x_e, v_e = locate(method, r, region, model.l, x, v,
                                      _horizon(method, model, t, k, grid, t_limit))
         if kind == NO_EVENT and method == RK4:  # a step of rk4 ends on sample k
@@ -340,7 +340,7 @@ def run(method, model, x0, v0, grid, samples, limits, force):
         n_ev += 1
         if is_turning_point(kind) and s > 0.0:
             n_max += 1
-        x, s, t, fresh = x_e, s_new, t_e, True
+        x, s, t, rebuild_region = x_e, s_new, t_e, True
         if n_max > max_maxima:
             status = CYCLE_LIMIT
             break

@@ -79,6 +79,18 @@ _ISOLA_DISTANCE = 0.5
 _ON_ARC = 1e-3
 #: How far ahead (in steps) the end of a family is looked for when a step leaves it.
 _END_REACH = 1.5
+#: Step control, as fractions of the largest step: the first step, and what a failed
+#: step is multiplied by before it is tried again.
+_FIRST_STEP = 0.5
+_RETRY = 0.5
+#: A step that converged in at most ``_FEW_ITERATIONS`` grows by ``_GROW`` (up to the
+#: largest step); one that took ``_MANY_ITERATIONS`` or more shrinks by ``_SHRINK``.
+_FEW_ITERATIONS, _GROW = 3, 1.5
+_MANY_ITERATIONS, _SHRINK = 7, 0.7
+#: Points a branch has before it can close on itself.
+_LEAST_POINTS_TO_CLOSE = 8
+#: Step of the central differences of a family's equations, in scaled units.
+_FAMILY_DIFFERENCE = 1e-7
 #: Search iterations at most when a special point is located (bisection alone takes a
 #: bracket of one step to the tolerance in about 40).
 _LOCATE_ITERATIONS = 80
@@ -93,10 +105,10 @@ class Point:
     image: Image
     family: bool
     tangent: np.ndarray | None = None
-    h_p: np.ndarray | None = None
+    dh_dp: np.ndarray | None = None
     special: list[str] = field(default_factory=list)
     iterations: int = 0
-    h_age: int = 0
+    dh_dp_age: int = 0
 
 
 class Tracer:
@@ -128,7 +140,7 @@ class Tracer:
             point.u = point.u * factor
             point.tangent = point.tangent * factor
             point.tangent /= np.linalg.norm(point.tangent)
-            point.h_p = point.h_p * factor[:2]
+            point.dh_dp = point.dh_dp * factor[:2]
         self.scale = scale
         return True
 
@@ -148,19 +160,19 @@ class Tracer:
     def error(self, u: np.ndarray, image: Image) -> float:
         return image.error(self.model_at(self.state(u)[1]).omega)
 
-    def h_p(self, u: np.ndarray) -> np.ndarray:
+    def dh_dp(self, u: np.ndarray) -> np.ndarray:
         """dH/dp by a central difference, scaled as u (rows x / L, v / (L omega0))."""
-        return corrector.h_p(self.model, self.which, u, self.scale, self.order)
+        return corrector.dh_dp(self.model, self.which, u, self.scale, self.order)
 
-    def jacobian(self, image: Image, h_p: np.ndarray) -> np.ndarray:
+    def jacobian(self, image: Image, dh_dp: np.ndarray) -> np.ndarray:
         """[DP - I | dH/dp] in scaled units (2 x 3)."""
         dz = (image.jac - np.eye(2)) * self.scale[None, :2] / self.scale[:2, None]
-        return np.column_stack([dz, h_p])
+        return np.column_stack([dz, dh_dp])
 
     def tangent(self, point: Point, previous: np.ndarray | None) -> np.ndarray:
         """The unit tangent at ``point`` oriented along ``previous`` (or towards
         increasing p)."""
-        jac = self.jacobian(point.image, point.h_p)
+        jac = self.jacobian(point.image, point.dh_dp)
         if point.family:  # x is fixed by the phase condition: the row of v alone
             t = np.array([0.0, -jac[1, 2], jac[1, 1]])
         else:
@@ -177,12 +189,12 @@ class Tracer:
         return t
 
     def finish(self, u: np.ndarray, image: Image, family: bool, previous: np.ndarray | None,
-               iterations: int = 0, h_p: np.ndarray | None = None, age: int = 0) -> Point:
+               iterations: int = 0, dh_dp: np.ndarray | None = None, age: int = 0) -> Point:
         """The Point at a converged u, with its tangent oriented along ``previous``:
-        from dH/dp ``h_p`` when given (``age`` points old), else a fresh one."""
+        from dH/dp ``dh_dp`` when given (``age`` points old), else a fresh one."""
         point = Point(u, image, family, iterations=iterations)
-        point.h_p = self.h_p(u) if h_p is None else h_p
-        point.h_age = 0 if h_p is None else age
+        point.dh_dp = self.dh_dp(u) if dh_dp is None else dh_dp
+        point.dh_dp_age = 0 if dh_dp is None else age
         point.tangent = self.tangent(point, previous)
         return point
 
@@ -194,19 +206,19 @@ class Tracer:
         u = u + np.array([shift / self.scale[0], 0.0, 0.0])
         return u, self.image(u)
 
-    def correct(self, predicted: np.ndarray, tangent: np.ndarray, h_p: np.ndarray,
+    def correct(self, predicted: np.ndarray, tangent: np.ndarray, dh_dp: np.ndarray,
                 family: bool) -> tuple[np.ndarray, Image, int] | None:
         """Newton on H(u) = 0, tangent . (u - predicted) = 0 from ``predicted``; a
         family on (v, p) with x centred.  None when it does not converge.
 
-        The first steps reuse ``h_p`` (a chord method: dH/dp costs two runs of the
+        The first steps reuse ``dh_dp`` (a chord method: dH/dp costs two runs of the
         map); later ones recompute it, which a branch point needs (there the bordered
         system is nearly singular and the chord's error in dH/dp is amplified).  A step
         is halved while it does not lower the residual (``_kernels.corrector``).
         """
-        start = np.array([predicted, tangent, [h_p[0], h_p[1], 0.0]])
-        settings = (float(self.tolerance), _CORRECTOR_ITERATIONS, _CHORD_ITERATIONS,
-                    _HALVINGS)
+        start = np.array([predicted, tangent, [dh_dp[0], dh_dp[1], 0.0]])
+        settings = corrector.CorrectorSettings(float(self.tolerance), _CORRECTOR_ITERATIONS,
+                                               _CHORD_ITERATIONS, _HALVINGS)
         converged, u, iterations, mapped = corrector.correct(
             self.model, self.which, self.order, start, self.scale, settings, family)
         if not converged:
@@ -223,15 +235,15 @@ class Tracer:
         tangent = point.tangent if tangent is None else tangent
         family = point.family if family is None else family
         predicted = point.u + step * tangent
-        found = self.correct(predicted, tangent, point.h_p, family)
+        found = self.correct(predicted, tangent, point.dh_dp, family)
         if found is None:
             return None
         u, image, iterations = found
         if np.linalg.norm(u - predicted) > _STRAY * step:
             return None  # converged on the plane, but far from the branch: another one
-        if not fresh and iterations <= _CHORD_ITERATIONS and point.h_age + 1 < _H_REUSE:
-            return self.finish(u, image, family, tangent, iterations, point.h_p,
-                               point.h_age + 1)
+        if not fresh and iterations <= _CHORD_ITERATIONS and point.dh_dp_age + 1 < _H_REUSE:
+            return self.finish(u, image, family, tangent, iterations, point.dh_dp,
+                               point.dh_dp_age + 1)
         return self.finish(u, image, family, tangent, iterations)
 
     def family_end(self, point: Point) -> Point | None:
@@ -252,10 +264,11 @@ class Tracer:
             if abs(values[1]) <= self.tolerance and self.error(u, image) <= self.tolerance:
                 return self.finish(u, image, True, point.tangent, iteration)
             jac = np.empty((2, 2))
-            for j, h in enumerate((1e-7, 1e-7)):
+            for j in range(2):
                 du = np.zeros(3)
-                du[1 + j] = h
-                jac[:, j] = (equations(u + du)[2] - equations(u - du)[2]) / (2 * h)
+                du[1 + j] = _FAMILY_DIFFERENCE
+                jac[:, j] = (equations(u + du)[2] - equations(u - du)[2]) \
+                    / (2 * _FAMILY_DIFFERENCE)
             try:
                 du = np.linalg.solve(jac, -values)
             except np.linalg.LinAlgError:
@@ -364,7 +377,7 @@ def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float
     elif start >= bounds[1]:
         point.tangent = -point.tangent
     points = [point]
-    ds = 0.5
+    ds = _FIRST_STEP
     end = "max_points"
     border = None  # the point just past a multiplier's crossing of 1 without a fold
     trail = np.array([point.u])  # every point's u, for the retrace check
@@ -372,7 +385,7 @@ def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float
         current = points[-1]
         found, new = _attempt(tracer, current, ds, smooth=ds > _KINK_STEP)
         if new is None:
-            ds *= 0.5
+            ds *= _RETRY
             if ds >= _SMALLEST_STEP:
                 continue
             if current is border:
@@ -410,10 +423,10 @@ def trace(model: Model, parameter: str, start: float, bounds: tuple[float, float
         if closed is not None:
             end = closed
             break
-        if new.iterations <= 3:
-            ds = min(1.5 * ds, 1.0)
-        elif new.iterations >= 7:
-            ds *= 0.7
+        if new.iterations <= _FEW_ITERATIONS:
+            ds = min(_GROW * ds, 1.0)
+        elif new.iterations >= _MANY_ITERATIONS:
+            ds *= _SHRINK
     if len(points) > max_points:  # special points located on the last step
         points, end = points[:max_points], "max_points"
     return Branch(points, end, tracer)
@@ -554,7 +567,7 @@ def _closed(points: list[Point], trail: np.ndarray, ds: float) -> str | None:
 
     The two arms of a sharp fold pass close to each other the other way, so nearness
     alone does not mean a retrace: the new point must lie on the earlier arc."""
-    if len(points) <= 8:
+    if len(points) <= _LEAST_POINTS_TO_CLOSE:
         return None
     new = points[-1]
     earlier = trail[:len(points) - 4]
@@ -701,7 +714,7 @@ def branch_switch(model: Model, parameter: str, state: np.ndarray, p: float,
     length = scale_length(model, image)
     tracer = Tracer(model, parameter, order, tolerance, step, length)
     u = np.array([state[0] / length, state[1] / tracer.scale[1], p / step])
-    jac = tracer.jacobian(image, tracer.h_p(u))
+    jac = tracer.jacobian(image, tracer.dh_dp(u))
     _, _, vt = np.linalg.svd(jac)
     own = np.asarray(along, dtype=float) / tracer.scale
     own /= np.linalg.norm(own)

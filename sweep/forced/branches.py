@@ -13,7 +13,7 @@ import os
 import threading
 from collections.abc import Mapping, Sequence
 from concurrent.futures import ThreadPoolExecutor
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import xarray as xr
@@ -205,7 +205,7 @@ def continuation(params: Params | Mapping[str, float], start: float, stop: float
     shape = tuple(len(a) for a in checked.values())
     combos = [dict(zip(checked, (float(checked[n][i]) for n, i in zip(checked, index))))
               for index in np.ndindex(*shape)] if checked else [{}]
-    settings = (parameter, start, stop, step, max_points, order, tolerance)
+    settings = BranchSettings(parameter, start, stop, step, max_points, order, tolerance)
     covered = [0] * len(combos)
     lock = threading.Lock()
 
@@ -230,7 +230,21 @@ def continuation(params: Params | Mapping[str, float], start: float, stop: float
     return _dataset(branches, checked, shape, params, settings)
 
 
-def _branch(params: Params, settings, guess, switch, on_point=None) -> Branch:
+class BranchSettings(NamedTuple):
+    """What every branch of a continuation shares: the continued parameter and its
+    interval, the largest step, the points at most, the order and the tolerance."""
+
+    parameter: str
+    start: float
+    stop: float
+    step: float
+    max_points: int
+    order: int
+    tolerance: float
+
+
+def _branch(params: Params, settings: BranchSettings, guess, switch,
+            on_point=None) -> Branch:
     parameter, start, stop, step, max_points, order, tolerance = settings
     model = model_record(params)
     bounds = (min(start, stop), max(start, stop))
@@ -250,8 +264,9 @@ def _branch(params: Params, settings, guess, switch, on_point=None) -> Branch:
                  max_points, on_point=on_point)
 
 
-def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dataset:
-    parameter, start, stop, step, max_points, _, tolerance = settings
+def _dataset(branches: list[Branch], checked, shape, params,
+             settings: BranchSettings) -> xr.Dataset:
+    parameter = settings.parameter
     n_points = max(len(b.points) for b in branches)
     n_branches = len(branches)
     floats = {name: np.full((n_branches, n_points), np.nan) for name in
@@ -314,9 +329,9 @@ def _dataset(branches: list[Branch], checked, shape, params, settings) -> xr.Dat
         ds[name].encoding["_FillValue"] = None
     ds.attrs.update(global_attrs("branch"))
     ds.attrs.update({k: v for k, v in params.items() if k not in checked and k != parameter})
-    ds.attrs.update(parameter=parameter, start=start, stop=stop, step=step,
-                    max_points=max_points, order=branches[0].tracer.order,
-                    tolerance=tolerance,
+    ds.attrs.update(parameter=parameter, start=settings.start, stop=settings.stop,
+                    step=settings.step, max_points=settings.max_points,
+                    order=branches[0].tracer.order, tolerance=settings.tolerance,
                     swept=" ".join(checked),
                     method="pseudo-arclength continuation of the stroboscopic map's fixed "
                            "points, exact monodromy matrix",
