@@ -140,18 +140,16 @@ def fill_estimates(result, values, names, cov, best, problem):
     for name in COLUMNS:
         if name in values:
             result.params[name] = wald(values[name], std_of(cov, names, name), name)
-    if s1:
-        result.params["x_upper"] = wald(values["x_upper"], std_of(cov, names, "x_upper"), "x_upper")
-    else:
-        why = unreached(1, "x_upper", top, "above", float(x_all.max()))
-        result.params["k1"] = Estimate.undetermined(why, lower=0.0)
-        result.params["x_upper"] = Estimate.undetermined(why, lower=top)
-    if s2:
-        result.params["x_gap"] = wald(values["x_gap"], std_of(cov, names, "x_gap"), "x_gap")
-    else:
-        why = unreached(2, "x_gap", bottom, "below", float(x_all.min()))
-        result.params["k2"] = Estimate.undetermined(why, lower=0.0)
-        result.params["x_gap"] = Estimate.undetermined(why, upper=bottom)
+    # each spring's edge: estimated where the data reach the spring, else bounded
+    for reached, spring, k, edge, bound, side, extreme, edge_bound in (
+            (s1, 1, "k1", "x_upper", top, "above", float(x_all.max()), {"lower": top}),
+            (s2, 2, "k2", "x_gap", bottom, "below", float(x_all.min()), {"upper": bottom})):
+        if reached:
+            result.params[edge] = wald(values[edge], std_of(cov, names, edge), edge)
+        else:
+            why = unreached(spring, edge, bound, side, extreme)
+            result.params[k] = Estimate.undetermined(why, lower=0.0)
+            result.params[edge] = Estimate.undetermined(why, **edge_bound)
     if s1 and s2:
         g = np.zeros(len(names))
         g[names.index("x_gap")], g[names.index("x_upper")] = -1.0, 1.0

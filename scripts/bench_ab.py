@@ -47,6 +47,10 @@ axes = {"omega": np.linspace(0.5, 4, 60), "l": np.linspace(0, 1, 4)}
 p = dict(c=0.2, ffmax=0.1, f0=1.0)
 sweep.frequency_response(axes, p, threads=1)
 print(rate(lambda: sweep.frequency_response(axes, p, threads=1), 3, 480))""",
+    "continuation of a resonance curve with a fold band, 1 branch": """
+p = dict(m=1.0, k1=4.0, k2=8.0, l=0.5, c=0.2, ffmax=0.1, f0=1.0)
+sweep.continuation(p, 1.5, 2.6, step=0.02)
+print(rate(lambda: sweep.continuation(p, 1.5, 2.6, step=0.02), 5))""",
     "identify 100 000 samples, point estimate": """
 import identify
 truth = sweep.Params(m=2.0, k1=9.0, k2=2.0, l=1.1, c=0.02, ffmax=0.05)

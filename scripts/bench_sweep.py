@@ -146,7 +146,7 @@ import numpy as np
 from numba import njit, prange
 from sweep import Params, run
 from sweep._names import CASE_COLUMNS, PER_CYCLE, RUN_SUMMARY
-from sweep._kernels.drive import LOG_DIR, LOG_KIND, LOG_T, LOG_X, run as drive
+from sweep._kernels.drive import LOG_DIR, LOG_KIND, LOG_T, LOG_X, integrate as drive
 from sweep._kernels.events import EXACT, event_bound, is_turning_point
 from sweep._kernels.batch import run_cases
 from sweep._kernels.record import V0, X0, free_model_of

@@ -14,7 +14,7 @@ BIN = Path(sys.executable).parent
 
 def console(name, *args, cwd):
     path = BIN / name
-    assert path.exists(), f"{path} is missing: install the project (README, 'Set-up')"
+    assert path.exists(), f"{path} is missing: install the project (the README's commands)"
     return subprocess.run([str(path), *map(str, args)], capture_output=True, text=True,
                           timeout=600, cwd=cwd)
 

@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit, prange
 
 from .._names import RUN_SUMMARY
-from .drive import run
+from .drive import integrate
 from .events import EXACT, RK4, event_bound
 from .metrics import cycle_outputs
 from .record import F0, L, X0, V0, free_model_of, is_free, model_of
@@ -30,8 +30,8 @@ def _run_case(method, model, row, grid, max_cycles, samples, none):
     empty ``samples`` and no sampled force."""
     limits = (event_bound(model, grid.t_end), max_cycles)
     if method == RK4:  # the stepper as a constant: one specialised driver each
-        return run(RK4, model, row[X0], row[V0], grid, samples, limits, none)
-    return run(EXACT, model, row[X0], row[V0], grid, samples, limits, none)
+        return integrate(RK4, model, row[X0], row[V0], grid, samples, limits, none)
+    return integrate(EXACT, model, row[X0], row[V0], grid, samples, limits, none)
 
 
 @njit(cache=True, parallel=True, nogil=True)

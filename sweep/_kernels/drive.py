@@ -1,6 +1,6 @@
 """The driver: one run from (x0, v0) to t_end, for either stepper.
 
-``run(method, model, x0, v0, grid, samples, limits, force)`` holds everything about a
+``integrate(method, model, x0, v0, grid, samples, limits, force)`` holds everything about a
 run once: the start, the stick phase and its release under the forcing (harmonic,
 f0 cos(omega t), or a sampled force, linear between its samples: ``sampled``),
 the transitions at events (``events.settle``), the event log, the event bound, the
@@ -233,7 +233,7 @@ def _stick_end(model, x, t, t_end, force, seg):
 
 
 @njit(cache=True)
-def run(method, model, x0, v0, grid, samples, limits, force):
+def integrate(method, model, x0, v0, grid, samples, limits, force):
     """One run of ``model`` (a ``record.Model``) from (x0 [m], v0 [m/s]) at t = 0 to
     grid.t_end [s] by the stepper ``method`` (``events.EXACT`` or ``events.RK4``),
     under the sampled force ``force`` ((2, n): times [s] covering [0, t_end] and force
@@ -246,7 +246,7 @@ def run(method, model, x0, v0, grid, samples, limits, force):
     NaN) or when more than max_maxima maxima are passed (status cycle_limit).
     Returns a ``record.RunResult``.
     """
-    # compiled once per stepper (callers pass a constant: ``run_exact``, ``run_rk4``):
+    # compiled once per stepper (callers pass a constant: ``integrate_exact``, ``integrate_rk4``):
     # the other stepper's branches fold away in every function it reaches
     literally(method)
     max_events, max_maxima = limits
@@ -360,16 +360,16 @@ def run(method, model, x0, v0, grid, samples, limits, force):
 
 
 @njit(cache=True)
-def run_exact(model, x0, v0, grid, samples, limits, force):
-    """``run`` by the exact stepper (the entry point from Python)."""
-    return run(EXACT, model, x0, v0, grid, samples, limits, force)
+def integrate_exact(model, x0, v0, grid, samples, limits, force):
+    """``integrate`` by the exact stepper (the entry point from Python)."""
+    return integrate(EXACT, model, x0, v0, grid, samples, limits, force)
 
 
 @njit(cache=True)
-def run_rk4(model, x0, v0, grid, samples, limits, force):
-    """``run`` by the rk4 stepper (the entry point from Python)."""
-    return run(RK4, model, x0, v0, grid, samples, limits, force)
+def integrate_rk4(model, x0, v0, grid, samples, limits, force):
+    """``integrate`` by the rk4 stepper (the entry point from Python)."""
+    return integrate(RK4, model, x0, v0, grid, samples, limits, force)
 
 
 #: The driver of each stepper code.
-DRIVERS = {EXACT: run_exact, RK4: run_rk4}
+DRIVERS = {EXACT: integrate_exact, RK4: integrate_rk4}

@@ -1,7 +1,7 @@
 """The stroboscopic map of the forced motion and its exact Jacobian (``docs/numerical-methods.md``,
 "Periodic orbits and their stability").
 
-``strobe_map`` runs the exact stepper (``drive.run``) from (x0, v0) at forcing phase 0 over
+``strobe_map`` runs the exact stepper (``drive.integrate``) from (x0, v0) at forcing phase 0 over
 a whole number of forcing periods and walks its event log: each region contributes the
 state-transition matrix of its linear motion over the time spent in it (I plus the D of
 ``regions.step_map``), each event its saltation matrix (identity at an edge crossing and
@@ -17,7 +17,7 @@ import numpy as np
 from numba import njit
 
 from ..model import active_spring, region_of, spring_force
-from .drive import LOG_DIR, LOG_KIND, LOG_T, LOG_V, LOG_X, run
+from .drive import LOG_DIR, LOG_KIND, LOG_T, LOG_V, LOG_X, integrate
 from .events import (
     EXACT, END, RELEASE, START, START_STICK, START_TURN, STICK, TURN, event_bound,
 )
@@ -58,7 +58,7 @@ def strobe_map(model, x0, v0, periods):
     t_end = periods * 2.0 * math.pi / model.omega
     empty = np.empty(0)
     bound = event_bound(model, t_end)
-    ran = run(EXACT, model, x0, v0, TimeGrid(t_end, t_end, 2, 2), (empty, empty, empty),
+    ran = integrate(EXACT, model, x0, v0, TimeGrid(t_end, t_end, 2, 2), (empty, empty, empty),
               (bound, 2**62), no_force())
     log, n_ev = ran.log, ran.n_events
     jac = np.eye(2)

@@ -1,10 +1,10 @@
 """Periodic steady states under harmonic forcing, period by period (stroboscopic map).
 
 The forcing f0 cos(omega t) is periodic with T = 2 pi / omega, so each period is a run of
-the exact stepper (``drive.run``) from the stroboscopic state (x, v) at phase 0: the phase never
-drifts however many periods are run.  A steady state of order p is found when the state
-at the end of a period repeats the one p periods earlier to a tolerance; its metrics are
-taken over those p periods.
+the exact stepper (``drive.integrate``) from the stroboscopic state (x, v) at phase 0:
+the phase never drifts however many periods are run.  A steady state of order p is found
+when the state at the end of a period repeats the one p periods earlier to a tolerance;
+its metrics are taken over those p periods.
 """
 
 import math
@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit, prange
 
 from .._names import STEADY_OUTPUTS
-from .drive import LOG_KIND, LOG_T, LOG_V, LOG_X, run
+from .drive import LOG_KIND, LOG_T, LOG_V, LOG_X, integrate
 from .events import EXACT, RELEASE, START_STICK, STICK, TURN, event_bound
 from .record import TimeGrid, model_of, with_forcing
 from .sampled import no_force
@@ -35,7 +35,7 @@ def one_period(model, x, v, period, bound):
     """One forcing period from (x, v) at phase 0: (x_end, v_end, x_max, x_min,
     time stuck [s], velocity zeros (turns and sticks))."""
     empty = np.empty(0)
-    ran = run(EXACT, model, x, v, TimeGrid(period, period, 2, 2), (empty, empty, empty),
+    ran = integrate(EXACT, model, x, v, TimeGrid(period, period, 2, 2), (empty, empty, empty),
               (bound, 2**62), no_force())
     log, n_ev = ran.log, ran.n_events
     x_max, x_min = -math.inf, math.inf

@@ -7,11 +7,13 @@ import contextlib
 import time
 import warnings
 from collections.abc import Callable, Sequence
+from typing import NamedTuple
 
 import numba
 import numpy as np
 
 from .._kernels.batch import run_cases
+from .._kernels.record import TimeGrid
 from .._names import PER_CYCLE, RUN_SUMMARY
 from ..motion.checks import whole_number
 
@@ -29,11 +31,20 @@ assert tuple(SUMMARY_DTYPES) == tuple(RUN_SUMMARY)
 Progress = Callable[[int, int], None]
 
 
-def compute_chunk(cases: np.ndarray, settings: tuple,
+class SweepSettings(NamedTuple):
+    """How every case of a sweep runs: the time grid, the stepper's code
+    (``sweep.METHODS``) and the complete cycles counted at most."""
+
+    grid: TimeGrid
+    method: int
+    max_cycles: int
+
+
+def compute_chunk(cases: np.ndarray, settings: SweepSettings,
                   work: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """Run a block of cases through the parallel kernel; returns its summaries.
 
-    ``settings`` is (time grid, method code, max_cycles).  The per-cycle outputs are
+    ``settings`` is a ``SweepSettings``.  The per-cycle outputs are
     filled in ``work`` (reused between blocks, so its pages are touched once) and
     returned trimmed to the cycles this block has: memory grows with cases times the
     cycles they have, never with the cycle limit or the steps.
@@ -110,7 +121,7 @@ def run_local(cases, settings, *, threads_: int | None = None, chunk: int | None
         # one buffer for every block: blocks never exceed it (adaptive ones stop at
         # _MAX_CHUNK); only the part a block uses is ever touched
         largest = size if chunk is not None else max(size, _MAX_CHUNK)
-        work = np.empty((len(PER_CYCLE), min(n, largest), settings[2]))
+        work = np.empty((len(PER_CYCLE), min(n, largest), settings.max_cycles))
         start = 0
         if progress is not None:
             progress(0, n)

@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from .blocks import compute_chunk, concatenate
+from .blocks import SweepSettings, compute_chunk, concatenate
 
 #: Seconds to keep trying to reach a scheduler given by address.
 CONNECT_TIMEOUT = 10.0
@@ -125,7 +125,7 @@ def map_blocks(function, cases, args: tuple, scheduler: Any, *, chunk: int,
             raise
 
 
-def run_dask(cases, settings: tuple, scheduler: Any, *, chunk: int, progress=None,
+def run_dask(cases, settings: SweepSettings, scheduler: Any, *, chunk: int, progress=None,
              sink=None) -> dict[str, np.ndarray] | None:
     """Run the blocks of ``cases`` as Dask tasks: gathered in order, or each given to
     ``sink`` as it returns (``map_blocks``)."""

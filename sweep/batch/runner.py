@@ -12,11 +12,13 @@ import xarray as xr
 
 from .._kernels.batch import run_cases
 from .._kernels.events import EXACT
-from .._names import DEFAULT_MAX_CYCLES, INPUTS, RUN_DEFAULTS, PER_CYCLE, RUN_SUMMARY, STATUSES, attrs, units_summary
+from .._names import DEFAULT_MAX_CYCLES, INPUTS, PER_CYCLE, RUN_DEFAULTS, RUN_SUMMARY, STATUSES, \
+    attrs, units_summary
 from ..io.netcdf import global_attrs
 from ..model import Params
-from ..motion.checks import METHODS, before_kernels, check_time_grid, finite_float, whole_number
-from .blocks import Progress, run_local
+from ..motion.checks import METHODS, before_kernels, check_time_grid, finite_float, \
+    whole_number
+from .blocks import Progress, SweepSettings, run_local
 from .cases import CaseTable, axis_coord, check_axes, check_forcing, fixed_params, worst_case
 
 #: Cases per block of a Dask task.
@@ -96,7 +98,7 @@ def run(axes: Mapping[str, Sequence[float]], params: Params | Mapping[str, float
     cases = CaseTable(fixed, checked, mode)
     check_forcing(cases)
     grid = check_time_grid(worst_case(cases), t_end, dt, method)
-    settings = (grid, METHODS[method][0], int(max_cycles))
+    settings = SweepSettings(grid, METHODS[method][0], int(max_cycles))
     layout = _layout(checked, fixed, mode, settings, method)
     writer = None
     if output is not None:

@@ -264,9 +264,10 @@ def _branch(params: Params, settings: BranchSettings, guess, switch,
                  max_points, on_point=on_point)
 
 
-def _dataset(branches: list[Branch], checked, shape, params,
-             settings: BranchSettings) -> xr.Dataset:
-    parameter = settings.parameter
+def _point_values(branches: list[Branch], parameter: str):
+    """Each point's values as (branch, point) arrays, NaN (-1, "") past a branch's end:
+    the floats, the multipliers, the flags stable and family, the special points and
+    the corrector's iterations."""
     n_points = max(len(b.points) for b in branches)
     n_branches = len(branches)
     floats = {name: np.full((n_branches, n_points), np.nan) for name in
@@ -295,6 +296,14 @@ def _dataset(branches: list[Branch], checked, shape, params,
                     family_range(model, image)
             special[b, i] = " ".join(point.special)
             iterations[b, i] = point.iterations
+    return floats, mu, flags, special, iterations
+
+
+def _dataset(branches: list[Branch], checked, shape, params,
+             settings: BranchSettings) -> xr.Dataset:
+    parameter = settings.parameter
+    floats, mu, flags, special, iterations = _point_values(branches, parameter)
+    n_points = mu.shape[1]
     dims = [*checked, "point"]
 
     def arrange(a):

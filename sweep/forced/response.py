@@ -19,7 +19,8 @@ import xarray as xr
 from .._kernels.record import V0, X0, SteadySettings
 from .._kernels.steady import PERIOD_RATIO, continue_chains
 from .._kernels.steady import steady_state as _steady_state
-from .._names import CASE_COLUMNS, INPUTS, RESPONSE_DEFAULTS, RESPONSE_START, RUN_SUMMARY, STEADY_OUTPUTS, attrs, units_summary
+from .._names import CASE_COLUMNS, INPUTS, RESPONSE_DEFAULTS, RESPONSE_START, RUN_SUMMARY, \
+    STEADY_OUTPUTS, attrs, units_summary
 from ..batch.blocks import threads as _threads
 from ..batch.cases import axis_coord, case_table, check_axes, check_forcing, fixed_params
 from ..io.netcdf import global_attrs

@@ -10,10 +10,12 @@ import xarray as xr
 from .._kernels.drive import DRIVERS, LOG_KIND, LOG_T, LOG_V, LOG_X
 from .._kernels.record import FreeModel, TimeGrid, is_free
 from .._kernels.sampled import no_force
-from .._names import EVENT_KINDS, HISTORY, PARAMETERS, RUN_DEFAULTS, TIME, TIME_ATTRS, attrs, units_summary
+from .._names import EVENT_KINDS, HISTORY, PARAMETERS, RUN_DEFAULTS, TIME, TIME_ATTRS, \
+    attrs, units_summary
 from ..io.netcdf import global_attrs
 from ..model import Params
-from .checks import METHODS, before_kernels, check_time_grid, event_bound, finite_float, model_record
+from .checks import METHODS, before_kernels, check_time_grid, event_bound, \
+    finite_float, model_record
 from .metrics import cycle_dataset
 
 #: Largest time history ``simulate`` stores by default [bytes] (x, v, a and time).
