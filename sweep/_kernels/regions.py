@@ -76,8 +76,9 @@ _FREE_RECORDS = (FreeModel, FreeRegion)
 def unforced(record):
     """Whether a model or region record is of a type no force drives (``FreeModel``,
     ``FreeRegion``): a constant at compile time, so that the forcing branches it guards
-    fold away in the free-vibration specialisation of every kernel."""
-    return isinstance(record, _FREE_RECORDS)
+    fold away in the free-vibration specialisation of every kernel.  Kernels only: its
+    one implementation is the overload below, chosen by the record's type."""
+    raise NotImplementedError("unforced is compiled into the kernels, not called")
 
 
 @overload(unforced)
@@ -87,9 +88,9 @@ def _unforced(record):
 
 
 def _region_record(model, fields):
-    """A ``Region`` (``FreeRegion`` for a ``FreeModel``) of the given fields."""
-    cls = FreeRegion if isinstance(model, FreeModel) else Region
-    return cls(*fields)
+    """A ``Region`` (``FreeRegion`` for a ``FreeModel``) of the given fields.  Kernels
+    only: its one implementation is the overload below."""
+    raise NotImplementedError("_region_record is compiled into the kernels, not called")
 
 
 @overload(_region_record)
