@@ -15,7 +15,8 @@ import numpy as np
 import pytest
 
 import sweep
-from sweep.forced.arclength import Point, _closed
+from sweep.forced.arclength import _closed
+from sweep.forced.tracer import Point
 
 #: Oscillators (m, k1, k2, l, c, ffmax) whose branches from 3.5 to 0.5 rad/s reach the
 #: end of the family in the gap; the symmetric one passed before the asymmetric ones did.

@@ -206,30 +206,68 @@ def _external(model, force, seg, t):
     return 0.0
 
 
-# How a stick phase ends (``_stick_end``).
+@njit(cache=True)
+def _segment_end(grid, force, seg, forced, has_samples):
+    """The time [s] where the forcing ahead changes its form: the next sample of a
+    sampled force (segment ``seg``), t_end under harmonic forcing, never (inf) without
+    forcing."""
+    if has_samples:
+        return min(grid.t_end, force[0, seg + 1])
+    return grid.t_end if forced else math.inf
+
+
+# How a stick phase ends (``_stick_phase``).
 _RELEASED = 0  # before t_end: the run goes on
 _FOR_GOOD = 1  # never: no forcing, or |Fs| + f0 <= ffmax
 _PAST_END = 2  # after t_end
 
 
 @njit(cache=True)
-def _stick_end(model, x, t, t_end, force, seg):
-    """When and how a stick at x begun at time t (compensated pair) ends: (release time
-    as a compensated pair, direction the mass slides off in, outcome, segment of a
-    sampled force then)."""
+def _stick_phase(model, x, t, k, seg, grid, samples, force):
+    """A stick at x begun at time t (a compensated pair), to its end: its samples from
+    index k written, then (outcome, release time as a compensated pair, direction the
+    mass slides off in, next sample index, segment of a sampled force at the release)."""
+    t_rel, direction, outcome = (math.inf, 0.0), 0.0, _FOR_GOOD
     if unforced(model):
-        return (math.inf, 0.0), 0.0, _FOR_GOOD, seg
-    if force.shape[1] > 0:
-        t_rel, direction, seg = sampled.release(model, x, force, seg, t[0] + t[1])
+        pass
+    elif force.shape[1] > 0:
+        t_when, direction, seg = sampled.release(model, x, force, seg, t[0] + t[1])
         # the samples cover the run: no release before their end is none before t_end
-        outcome = _PAST_END if t_rel > t_end else _RELEASED
-        return (t_rel, 0.0), direction, outcome, seg
-    if model.f0 > 0.0:
-        wait, direction = release(model, x, _phase(model, t))
+        t_rel, outcome = (t_when, 0.0), (_PAST_END if t_when > grid.t_end else _RELEASED)
+    elif model.f0 > 0.0:
+        wait, slide = release(model, x, _phase(model, t))
         if wait < math.inf:
-            t_rel = _two_sum(t[0], t[1], wait / model.omega)
-            return t_rel, direction, (_PAST_END if t_rel[0] > t_end else _RELEASED), seg
-    return (math.inf, 0.0), 0.0, _FOR_GOOD, seg
+            t_rel, direction = _two_sum(t[0], t[1], wait / model.omega), slide
+            outcome = _PAST_END if t_rel[0] > grid.t_end else _RELEASED
+    k = _fill_stuck(x, k, t_rel[0], grid, samples)
+    return outcome, t_rel, direction, k, seg
+
+
+@njit(cache=True)
+def _at_event(model, kind, state, f_ext, n_max):
+    """The transition at an event of ``kind`` reached at ``state`` (x [m], v [m/s],
+    sliding direction s) under the external force f_ext [N], with n_max maxima passed
+    before it: (kind to log, velocity after, direction after, whether the mass sticks,
+    maxima passed after).  No array is passed: this runs at every event."""
+    x, v, s = state
+    kind, v, s_new, stuck = settle(model, kind, x, v, s, f_ext)
+    if is_turning_point(kind) and s > 0.0:
+        n_max += 1
+    return kind, v, s_new, stuck, n_max
+
+
+@njit(cache=True)
+def _final_status(method, kind, r, region, l, x, v, x_limit):
+    """The status of a free run that ends moving, and the limit of a creep ([m]; NaN
+    otherwise): whether the region it ends in ever ends (``kind``: the last outcome of
+    the exact stepper's ``locate``; rk4 stopped at a sample and asks again)."""
+    if method == RK4:
+        _, kind, x_limit, _ = locate(EXACT, r, region, l, x, v, math.inf)
+    if kind == CREEP:
+        return CREEPING, x_limit
+    if kind == ESCAPE:
+        return ESCAPED, math.nan
+    return MOVING, math.nan
 
 
 @njit(cache=True)
@@ -245,6 +283,10 @@ def integrate(method, model, x0, v0, grid, samples, limits, force):
     log is full (``event_limit_hit``; an ``end`` event at the stop, samples after it
     NaN) or when more than max_maxima maxima are passed (status cycle_limit).
     Returns a ``record.RunResult``.
+
+    The loop holds the decisions; the stick phase (``_stick_phase``), the transition at
+    an event (``_at_event``), the exact stepper's samples (``_fill_segment``) and the
+    final status (``_final_status``) are parts of their own.
     """
     # compiled once per stepper (callers pass a constant: ``integrate_exact``, ``integrate_rk4``):
     # the other stepper's branches fold away in every function it reaches
@@ -255,9 +297,7 @@ def integrate(method, model, x0, v0, grid, samples, limits, force):
     has_samples = not unforced(model) and force.shape[1] > 0
     forced = not unforced(model) and not is_free(model.f0, force.shape[1])
     seg = sampled.segment_of(force, 0.0, 0) if has_samples else 0
-    t_limit = grid.t_end if forced else math.inf
-    if has_samples:
-        t_limit = min(grid.t_end, force[0, seg + 1])
+    t_limit = _segment_end(grid, force, seg, forced, has_samples)
     kind, s, stuck = start(model, x0, v0, _external(model, force, seg, (0.0, 0.0)))
     log = _push(new_log(64), 0, 0.0, kind, x0, v0, event_direction(kind, s, s))
     n_ev = 1
@@ -278,18 +318,15 @@ def integrate(method, model, x0, v0, grid, samples, limits, force):
     rebuild_region = False
     while True:
         if stuck:
-            t_rel, direction, outcome, seg = _stick_end(model, x, t, grid.t_end, force,
-                                                        seg)
-            if has_samples:
-                t_limit = min(grid.t_end, force[0, seg + 1])
-            at_limit = outcome == _RELEASED and n_ev >= max_events
-            k = _fill_stuck(x, k, t_rel[0], grid, samples)
+            outcome, t_rel, direction, k, seg = _stick_phase(model, x, t, k, seg, grid,
+                                                             samples, force)
+            t_limit = _segment_end(grid, force, seg, forced, has_samples)
             if outcome == _FOR_GOOD:
                 status, rest_t, rest_x = STUCK, t[0] + t[1], x
                 break
-            if outcome == _PAST_END or at_limit:
-                limit_hit = at_limit
-                t_stop = t_rel[0] if at_limit else grid.t_end
+            limit_hit = outcome == _RELEASED and n_ev >= max_events
+            if outcome == _PAST_END or limit_hit:
+                t_stop = t_rel[0] if limit_hit else grid.t_end
                 x_end, v_end, s = x, 0.0, 0.0
                 break
             log = _push(log, n_ev, t_rel[0], RELEASE, x, 0.0, direction)
@@ -307,7 +344,7 @@ def integrate(method, model, x0, v0, grid, samples, limits, force):
         if kind == NO_EVENT and method == RK4:  # a step of rk4 ends on sample k
             x, v = x_e, (v_e if abs(v_e) >= _TINY else 0.0)
             t = (sample_time(k, grid), 0.0)
-            if store:
+            if store:  # inline: a call that takes the arrays would cost at every step
                 xs[k], vs[k], acc[k] = x, v, acceleration(r, x, v, tau)
             k += 1
             continue
@@ -317,7 +354,7 @@ def integrate(method, model, x0, v0, grid, samples, limits, force):
             k = _fill_segment(r, x, v, t, t_limit, k, grid, samples)
             x, v, t = x_e, v_e, (t_limit, 0.0)
             seg += 1
-            t_limit = min(grid.t_end, force[0, seg + 1])
+            t_limit = _segment_end(grid, force, seg, forced, has_samples)
             continue
         if kind == NO_EVENT or tau == math.inf or t_e[0] > grid.t_end:
             if method == EXACT:
@@ -331,27 +368,20 @@ def integrate(method, model, x0, v0, grid, samples, limits, force):
             limit_hit = True
             t_stop, x_end, v_end = t_e[0], x_e, v_e
             break
-        seg = sampled.segment_of(force, t_e[0], seg) if has_samples else seg
         if has_samples:
-            t_limit = min(grid.t_end, force[0, seg + 1])
+            seg = sampled.segment_of(force, t_e[0], seg)
+            t_limit = _segment_end(grid, force, seg, forced, has_samples)
         f_ext = _external(model, force, seg, t_e) if forced else 0.0
-        kind, v, s_new, stuck = settle(model, kind, x_e, v_e, s, f_ext)
+        kind, v, s_new, stuck, n_max = _at_event(model, kind, (x_e, v_e, s), f_ext, n_max)
         log = _push(log, n_ev, t_e[0], kind, x_e, v, s)
         n_ev += 1
-        if is_turning_point(kind) and s > 0.0:
-            n_max += 1
         x, s, t, rebuild_region = x_e, s_new, t_e, True
         if n_max > max_maxima:
             status = CYCLE_LIMIT
             break
     if status == MOVING:
         if not forced and not limit_hit:
-            if method == RK4:  # it stopped at a sample: does the last region ever end?
-                _, kind, x_limit, _ = locate(EXACT, r, region, model.l, x, v, math.inf)
-            if kind == CREEP:
-                status, rest_x = CREEPING, x_limit
-            elif kind == ESCAPE:
-                status = ESCAPED
+            status, rest_x = _final_status(method, kind, r, region, model.l, x, v, x_limit)
         if limit_hit and store:
             _fill_nan(k, samples)
         log = _push(log, n_ev, t_stop, END, x_end, v_end, s)

@@ -22,11 +22,11 @@ import math
 from collections import namedtuple
 
 import numpy as np
-from numba import njit, types
+from numba import njit
 from numba.extending import overload
 
 from ..model import region_force
-from .record import FreeModel
+from .record import FreeModel, is_record_of
 
 FREE = 0  # no spring: exponential or parabola
 UNDER = 1
@@ -83,7 +83,7 @@ def unforced(record):
 
 @overload(unforced)
 def _unforced(record):
-    free = isinstance(record, types.BaseNamedTuple) and record.instance_class in _FREE_RECORDS
+    free = is_record_of(record, _FREE_RECORDS)
     return lambda record: free
 
 
@@ -95,8 +95,7 @@ def _region_record(model, fields):
 
 @overload(_region_record)
 def _region_record_typed(model, fields):
-    free = isinstance(model, types.BaseNamedTuple) and model.instance_class is FreeModel
-    cls = FreeRegion if free else Region
+    cls = FreeRegion if is_record_of(model, (FreeModel,)) else Region
     return lambda model, fields: cls(*fields)
 
 

@@ -18,7 +18,7 @@ from .._names import CURVE_KINDS, PARAMETERS, attrs, units_summary
 from ..io.netcdf import global_attrs
 from ..model import Params
 from ..motion.checks import finite_float, model_record, whole_number
-from .arclength import scale_length
+from .tracer import scale_length
 from .branches import ORBIT_METRICS, orbit_metrics, point_of_one_branch
 from .curves import CurvePoint, System, centred, may_take, trace_curve
 from .orbits import Image, floquet_multipliers

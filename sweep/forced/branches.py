@@ -26,8 +26,9 @@ from ..batch.cases import axis_coord, check_axes, fixed_params
 from ..io.netcdf import global_attrs
 from ..model import Params
 from ..motion.checks import before_kernels, finite_float, model_record, whole_number
-from .arclength import PARAMETERS, Branch, branch_switch, trace
+from .arclength import PARAMETERS, Branch, trace
 from .orbits import family_range, floquet_multipliers, is_stable, solve_orbit, warm_start
+from .special_points import branch_switch
 
 #: Points of a branch at most, by default.
 MAX_POINTS = 5000
