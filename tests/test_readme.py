@@ -1,6 +1,7 @@
 """The README's usage section runs as written: every Python block and every shell line,
-in order, in a fresh folder with a copy of scripts/ (the lines the README marks ``long``
-shortened as it says), and every TOML block is a valid sweep file."""
+in order, in three parts that each run in a fresh folder with a copy of scripts/ (the
+lines the README marks ``long`` shortened as it says), and every TOML block is a valid
+sweep file."""
 
 import os
 import re
@@ -50,24 +51,65 @@ def test_every_toml_block_is_a_valid_sweep_file():
             assert config.parse(block, "the README").axes
 
 
+def _writes(line):
+    """The file a shell line writes (its ``-o``), or None."""
+    found = re.search(r"(?:^|\s)-o\s+(\S+)", line)
+    return found.group(1) if found else None
+
+
+def _part(name):
+    """The steps of one part of the usage section, in order: ("python", code) or ("sh",
+    line).  The parts are the first Python block (the API), the first shell block (the
+    sweep commands) and identification (the second Python block and the second shell
+    block), which first runs the lines of the first shell block that write a file it
+    reads; each runs in a folder of its own, so the three run side by side."""
+    blocks = _usage_blocks()
+    python = [block for kind, block in blocks if kind == "python"]
+    shell = [list(_shell_lines(block)) for kind, block in blocks if kind == "sh"]
+    if name == "the sweep API":
+        return [("python", python[0])]
+    if name == "the sweep commands":
+        return [("sh", line) for line in shell[0]]
+    later = python[1] + "\n".join(shell[1])
+    needed = [line for line in shell[0]
+              if _writes(line) and re.search(rf"(?<![\w.]){re.escape(_writes(line))}\b", later)]
+    return ([("sh", line) for line in needed] + [("python", python[1])]
+            + [("sh", line) for line in shell[1]])
+
+
+#: What each part leaves behind, among others.
+MADE = {"the sweep API": ("case_c.png", "grid.png", "big.nc", "branch.png", "curves.png"),
+        "the sweep commands": ("run.nc", "b.nc", "c.nc", "map.nc", "frf.nc", "history.png",
+                               "anim.gif", "resonance.png", "bifurcation.png", "branch.nc"),
+        "identification": ("data.csv", "forced.csv", "fit.json", "fit.png", "joint.json")}
+
+
+def test_the_parts_hold_every_step_of_the_usage_section_once():
+    steps = [step for name in MADE for step in _part(name)]
+    every = [("python", block) if kind == "python" else ("sh", line)
+             for kind, block in _usage_blocks() if kind in ("python", "sh")
+             for line in (_shell_lines(block) if kind == "sh" else [None])]
+    assert set(steps) == set(every)
+    borrowed = [step for step in _part("identification") if step in _part("the sweep commands")]
+    assert [_writes(line) for _, line in borrowed] == ["run.nc", "forced.nc"]
+
+
 @pytest.mark.slow
-def test_every_block_of_the_usage_section_runs_as_written(tmp_path):
+@pytest.mark.parametrize("name", list(MADE))
+def test_every_block_of_the_usage_section_runs_as_written(tmp_path, name):
     shutil.copytree(ROOT / "scripts", tmp_path / "scripts")
     env = dict(os.environ, MPLBACKEND="Agg",
                PATH=os.pathsep.join([str(Path(sys.executable).parent),
                                      os.environ.get("PATH", "")]))
-    for n, (kind, block) in enumerate(_usage_blocks()):
+    for n, (kind, step) in enumerate(_part(name)):
         if kind == "python":
             script = tmp_path / f"block_{n}.py"
-            script.write_text(block)
+            script.write_text(step)
             res = subprocess.run([sys.executable, str(script)], cwd=tmp_path, env=env,
                                  capture_output=True, text=True, timeout=900)
-            assert res.returncode == 0, (block, res.stderr[-2000:])
-        elif kind == "sh":
-            for line in _shell_lines(block):
-                res = subprocess.run(line, shell=True, cwd=tmp_path, env=env,
-                                     capture_output=True, text=True, timeout=900)
-                assert res.returncode == 0, (line, res.stderr[-2000:])
-    for made in ("run.nc", "b.nc", "c.nc", "map.nc", "frf.nc", "history.png", "anim.gif",
-                 "resonance.png", "bifurcation.png", "fit.json", "fit.png", "case_c.png"):
+        else:
+            res = subprocess.run(step, shell=True, cwd=tmp_path, env=env,
+                                 capture_output=True, text=True, timeout=900)
+        assert res.returncode == 0, (step, res.stderr[-2000:])
+    for made in MADE[name]:
         assert (tmp_path / made).is_file(), made

@@ -251,8 +251,12 @@ def animate(ds: xr.Dataset, path, *, frames: int = 120, fps: int = 20, trail: fl
         return point_v, point_a, trail_v, trail_a, stamp
 
     fig.tight_layout()
-    anim = animation.FuncAnimation(fig, draw, frames=frames, blit=False)
-    anim.save(str(path), writer=writer)
+    # frame by frame through the writer: one draw of the figure per frame, where
+    # FuncAnimation.save draws it three times
+    with writer.saving(fig, str(path), dpi=fig.dpi):
+        for j in range(frames):
+            draw(j)
+            writer.grab_frame()
     plt.close(fig)
     return path
 
