@@ -238,7 +238,7 @@ def _force_noise_covariance(records, change, J, m) -> np.ndarray:
     if not any(levels):
         return np.zeros((J.shape[1], J.shape[1]))
     rng = np.random.default_rng(0)
-    steps = []
+    changes = []
     for _ in range(FORCE_DRAWS):
         noise = [level * rng.standard_normal(rec.n) for rec, level in zip(records, levels)]
         moved = [rec if not level else replace(rec, sig=replace(rec.sig, f=rec.sig.f + e))
@@ -247,8 +247,9 @@ def _force_noise_covariance(records, change, J, m) -> np.ndarray:
         for (rec, _, of_a), e in zip(_layout(records), noise):
             if of_a is not None:
                 dr[of_a] -= e[rec.used_a] / m / rec.noise_a
-        steps.append(np.linalg.lstsq(J, dr, rcond=None)[0])
-    steps = np.array(steps)
+        changes.append(dr)
+    # every draw's step from one factorisation of J
+    steps = np.linalg.lstsq(J, np.array(changes).T, rcond=None)[0].T
     return steps.T @ steps / FORCE_DRAWS
 
 
