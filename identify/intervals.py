@@ -62,8 +62,8 @@ def bootstrap(result: FitResult, best: Variant, problem: Problem, n_boot: int,
                        for r, _, noise_a in paths)
     result.intervals = (f"parametric bootstrap over noise: {n_boot} refits of the fitted "
                         f"model plus noise ({levels}, estimated), velocity estimate and "
-                        "edge search redone each time; normal intervals about the estimate, widened by "
-                        "the refits' mean shift")
+                        "edge search redone each time; normal intervals about the estimate, "
+                        "widened by the refits' mean shift")
 
 
 def bootstrap_output_error(result: FitResult, fitted: oe.OutputErrorFit, signals,

@@ -1,5 +1,6 @@
 """A/B of two source trees of this project in one run, alternating: the
-benchmarks of ``docs/benchmarks.md`` through the public API, so that a change can be shown not to slow them.
+benchmarks of ``docs/benchmarks.md`` through the public API, so that a change can be
+shown not to slow them.
 
     python scripts/bench_ab.py TREE_A TREE_B [--rounds 3]
 

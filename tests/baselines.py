@@ -3,10 +3,10 @@
 ``scipy_events``: scipy ``solve_ivp`` restarted at every event, with its own force law
 and stick rule; ``scipy_driven`` the same under any external force f(t) (restarted at
 its kinks too), with stick releases found by Brent's method on |Fs + f(t)| - ffmax, and
-``scipy_forced`` under harmonic forcing.  ``scipy_sign``: ``solve_ivp`` on the piecewise force law with
-``np.sign`` friction and no events, as a user would write it first.  ``naive_rk4``: the
-textbook fixed-step RK4 that steps over the switching surfaces.  Each can be capped in
-wall time: a run past the cap raises ``TimeCap``.
+``scipy_forced`` under harmonic forcing.  ``scipy_sign``: ``solve_ivp`` on the piecewise
+force law with ``np.sign`` friction and no events, as a user would write it first.
+``naive_rk4``: the textbook fixed-step RK4 that steps over the switching surfaces. Each
+can be capped in wall time: a run past the cap raises ``TimeCap``.
 """
 
 import math

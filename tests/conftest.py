@@ -12,3 +12,9 @@ REFERENCE = Path(__file__).resolve().parent / "data" / "cases.json"
 def reference_cases():
     """The reference cases by name."""
     return {c["name"]: c for c in json.loads(REFERENCE.read_text())["cases"]}
+
+
+def pytest_collection_modifyitems(config, items):
+    """The slow tests first (each group in its own order): on several workers a long test
+    that starts near the end runs on alone while the other workers wait."""
+    items.sort(key=lambda item: item.get_closest_marker("slow") is None)

@@ -1,4 +1,5 @@
-"""Identification on data made by the simulator from known parameters (``docs/design.md``, "Identification").
+"""Identification on data made by the simulator from known parameters
+(``docs/design.md``, "Identification").
 
 Every record is sampled at dt = 1e-3 s over t in [0, 30] s (the coverage test: 5 s),
 with fixed seeds; the fit never sees its own output.

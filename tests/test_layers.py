@@ -177,3 +177,11 @@ def test_no_kernel_takes_more_than_eight_arguments():
             if isinstance(node, ast.FunctionDef):
                 n_args = len(node.args.args) + len(node.args.kwonlyargs)
                 assert n_args <= 8, (path.name, node.name, n_args)
+
+
+def test_no_line_is_longer_than_100_characters():
+    sources = [path for folder in (*PACKAGES, "tests", "scripts")
+               for path in sorted((ROOT / folder).rglob("*.py"))]
+    long = [f"{path.relative_to(ROOT)}:{n}" for path in sources
+            for n, line in enumerate(path.read_text().splitlines(), 1) if len(line) > 100]
+    assert len(sources) > 50 and not long, long

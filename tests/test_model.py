@@ -110,7 +110,8 @@ def test_nothing_compiles_when_the_package_is_imported():
     import subprocess
     import sys
 
-    code = ("import numba.core.dispatcher as d, sweep.model, sweep.batch.runner, sweep.motion.simulation\n"
+    code = ("import numba.core.dispatcher as d, sweep.model, sweep.batch.runner, "
+            "sweep.motion.simulation\n"
             "import sweep.forced.response, sweep.cli\n"
             "compiled = [f for f in vars(sweep.model).values()\n"
             "            if isinstance(f, d.Dispatcher) and f.signatures]\n"

@@ -123,7 +123,8 @@ def test_the_exact_jacobian_equals_central_differences_of_the_map(name):
         column = (stroboscopic(params, *(z + e)) - stroboscopic(params, *(z - e))) / (2 * h[j])
         # relative to the size of DP in the units of the state (x, v / omega)
         size = np.max(np.abs(orbit.image.jac * scale[:, None] / scale[None, :]))
-        np.testing.assert_allclose(column * scale[j] / scale, orbit.image.jac[:, j] * scale[j] / scale,
+        np.testing.assert_allclose(column * scale[j] / scale,
+                                   orbit.image.jac[:, j] * scale[j] / scale,
                                    rtol=0, atol=1e-6 * size)
 
 

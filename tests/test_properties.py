@@ -15,7 +15,8 @@ stiffness = st.one_of(st.just(0.0), st.floats(0.5, 50.0))
 nonneg = st.one_of(st.just(0.0), st.floats(0.01, 2.0))
 
 
-@settings(max_examples=60, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=60, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(m=positive, k1=stiffness, k2=stiffness, l=st.floats(0.0, 2.0), c=nonneg,
        ffmax=nonneg, x0=st.floats(-4.0, 4.0), v0=st.floats(-4.0, 4.0))
 def test_runs_keep_their_invariants(m, k1, k2, l, c, ffmax, x0, v0):
@@ -48,7 +49,8 @@ def test_runs_keep_their_invariants(m, k1, k2, l, c, ffmax, x0, v0):
         assert abs(spring_force(float(ds.rest_position), k1, k2, l)) <= ffmax
 
 
-@settings(max_examples=25, deadline=None, derandomize=True, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=25, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
 @given(k1=st.floats(1.0, 20.0), k2=st.floats(1.0, 20.0), l=st.floats(0.0, 1.5),
        c=nonneg, ffmax=nonneg, x0=st.floats(1.6, 4.0))
 def test_the_two_steppers_agree(k1, k2, l, c, ffmax, x0):

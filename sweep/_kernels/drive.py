@@ -229,7 +229,7 @@ def _stick_phase(model, x, t, k, seg, grid, samples, force):
     mass slides off in, next sample index, segment of a sampled force at the release)."""
     t_rel, direction, outcome = (math.inf, 0.0), 0.0, _FOR_GOOD
     if unforced(model):
-        pass
+        pass  # free vibration: a stick is for good
     elif force.shape[1] > 0:
         t_when, direction, seg = sampled.release(model, x, force, seg, t[0] + t[1])
         # the samples cover the run: no release before their end is none before t_end

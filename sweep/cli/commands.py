@@ -44,8 +44,9 @@ def _simulate(args: argparse.Namespace) -> None:
                           tolerance=args.tolerance, max_periods=args.max_periods,
                           max_order=args.max_order)
         found = ds.attrs["steady_found"]
-        print(f"steady state: {'order ' + str(int(ds.steady_period_ratio)) if found else 'none found'}"
-              f" after {int(ds.steady_periods_run)} periods", file=sys.stderr)
+        order = f"order {int(ds.steady_period_ratio)}" if found else "none found"
+        print(f"steady state: {order} after {int(ds.steady_periods_run)} periods",
+              file=sys.stderr)
     else:
         ds = simulate(params, args.x0, args.v0, t_end=args.t_end, dt=args.dt,
                       method=args.method, output="events" if args.events_only else "full",

@@ -2,10 +2,10 @@
 (``docs/forced-response.md``).
 
 For each combination of the other swept inputs (a chain) the forcing frequency (or the
-forcing amplitude f0) is stepped up through its axis and then back down; each step starts from the steady
-state of the previous one, so the branches of a nonlinear resonance are followed and its
-jumps and hysteresis appear where they exist.  Chains are independent and run in
-parallel; within a chain the steps are sequential by nature.
+forcing amplitude f0) is stepped up through its axis and then back down; each step
+starts from the steady state of the previous one, so the branches of a nonlinear
+resonance are followed and its jumps and hysteresis appear where they exist. Chains are
+independent and run in parallel; within a chain the steps are sequential by nature.
 """
 
 from __future__ import annotations

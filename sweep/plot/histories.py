@@ -218,7 +218,6 @@ def animate(ds: xr.Dataset, path, *, frames: int = 120, fps: int = 20, trail: fl
     where ffmpeg exists, an MP4.  A run that sticks is animated until soon after it
     rests.  Returns the path."""
     import matplotlib.pyplot as plt
-    from matplotlib import animation
 
     _need_history(ds)
     writer = _video_writer(str(path), fps)
