@@ -84,12 +84,14 @@ MADE = {"the sweep API": ("case_c.png", "grid.png", "big.nc", "branch.png", "cur
         "identification": ("data.csv", "forced.csv", "fit.json", "fit.png", "joint.json")}
 
 
-def test_the_parts_hold_every_step_of_the_usage_section_once():
-    steps = [step for name in MADE for step in _part(name)]
-    every = [("python", block) if kind == "python" else ("sh", line)
-             for kind, block in _usage_blocks() if kind in ("python", "sh")
-             for line in (_shell_lines(block) if kind == "sh" else [None])]
-    assert set(steps) == set(every)
+def test_the_parts_hold_every_step_of_the_usage_section():
+    every = []
+    for kind, block in _usage_blocks():
+        if kind == "python":
+            every.append(("python", block))
+        elif kind == "sh":
+            every.extend(("sh", line) for line in _shell_lines(block))
+    assert set(step for name in MADE for step in _part(name)) == set(every)
     borrowed = [step for step in _part("identification") if step in _part("the sweep commands")]
     assert [_writes(line) for _, line in borrowed] == ["run.nc", "forced.nc"]
 

@@ -7,7 +7,7 @@ else, so no kernel unpacks a row by index of its own.
 
 from collections import namedtuple
 
-from numba import njit, types
+from numba import njit
 
 from .._names import CASE_COLUMNS, MODEL_FIELDS
 
@@ -22,13 +22,6 @@ Model.__doc__ = "The oscillator's parameters, as the kernels take them."
 #: (``regions.unforced``): free vibration then pays nothing for forcing.
 FreeModel = namedtuple("FreeModel", MODEL_FIELDS)
 FreeModel.__doc__ = "The parameters of an oscillator that no force drives (f0 = 0)."
-
-def is_record_of(numba_type, classes):
-    """Whether ``numba_type`` is the type of a named tuple of one of ``classes``: what
-    the overloads that read a record's kind at compile time ask of their argument's type
-    (``regions.unforced``, ``regions._region_record``)."""
-    return isinstance(numba_type, types.BaseNamedTuple) and numba_type.instance_class in classes
-
 
 #: The output grid: samples at k dt for k < n_regular, then t_end when dt does not
 #: divide it; n_out samples in all.

@@ -22,11 +22,11 @@ import math
 from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 from numba.extending import overload
 
 from ..model import region_force
-from .record import FreeModel, is_record_of
+from .record import FreeModel
 
 FREE = 0  # no spring: exponential or parabola
 UNDER = 1
@@ -73,6 +73,12 @@ FreeRegion.__doc__ = "Constants of the motion in one region of an oscillator no 
 _FREE_RECORDS = (FreeModel, FreeRegion)
 
 
+def _is_record_of(numba_type, classes):
+    """Whether ``numba_type`` is the type of a named tuple of one of ``classes``: what the
+    overloads below read at compile time."""
+    return isinstance(numba_type, types.BaseNamedTuple) and numba_type.instance_class in classes
+
+
 def unforced(record):
     """Whether a model or region record is of a type no force drives (``FreeModel``,
     ``FreeRegion``): a constant at compile time, so that the forcing branches it guards
@@ -83,7 +89,7 @@ def unforced(record):
 
 @overload(unforced)
 def _unforced(record):
-    free = is_record_of(record, _FREE_RECORDS)
+    free = _is_record_of(record, _FREE_RECORDS)
     return lambda record: free
 
 
@@ -95,7 +101,7 @@ def _region_record(model, fields):
 
 @overload(_region_record)
 def _region_record_typed(model, fields):
-    cls = FreeRegion if is_record_of(model, (FreeModel,)) else Region
+    cls = FreeRegion if _is_record_of(model, (FreeModel,)) else Region
     return lambda model, fields: cls(*fields)
 
 

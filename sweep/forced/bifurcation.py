@@ -18,10 +18,10 @@ from .._names import CURVE_KINDS, PARAMETERS, attrs, units_summary
 from ..io.netcdf import global_attrs
 from ..model import Params
 from ..motion.checks import finite_float, model_record, whole_number
-from .tracer import scale_length
 from .branches import ORBIT_METRICS, orbit_metrics, point_of_one_branch
 from .curves import CurvePoint, System, centred, may_take, trace_curve
 from .orbits import Image, floquet_multipliers
+from .tracer import scale_length
 
 #: Points of a curve at most, by default.
 MAX_POINTS = 2000

@@ -247,7 +247,6 @@ def animate(ds: xr.Dataset, path, *, frames: int = 120, fps: int = 20, trail: fl
         trail_v.set_data(x[lo:i + 1], v[lo:i + 1])
         trail_a.set_data(x[lo:i + 1], acc[lo:i + 1])
         stamp.set_text(f"t = {t[i]:.2f} s")
-        return point_v, point_a, trail_v, trail_a, stamp
 
     fig.tight_layout()
     # frame by frame through the writer: one draw of the figure per frame, where
