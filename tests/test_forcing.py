@@ -14,7 +14,9 @@ from helpers import region
 from scipy.integrate import solve_ivp
 
 from sweep import Params, simulate
+from sweep._kernels.drive import _fill_segment
 from sweep._kernels.events import EXACT, forced_velocity_zero
+from sweep._kernels.record import TimeGrid
 from sweep._kernels.regions import (
     CRITICAL, DUHAMEL, FREE, OVER, PARTICULAR, UNDER, closed_form,
 )
@@ -27,11 +29,13 @@ def _scipy_region(k, xo, s, m, c, ffmax, f0, omega, phase, t):
         return [z[1], (-k * (z[0] - xo) - c * z[1] - s * ffmax
                        + f0 * math.cos(phase + omega * tt)) / m]
 
-    sol = solve_ivp(rhs, (0, t), [X0, V0], method="DOP853", rtol=1e-13, atol=1e-14)
-    return sol.y[:, -1]
+    times = np.atleast_1d(t)
+    sol = solve_ivp(rhs, (0, times[-1]), [X0, V0], method="DOP853", rtol=1e-13,
+                    atol=1e-14, t_eval=times)
+    return sol.y[:, -1] if np.ndim(t) == 0 else sol.y
 
 
-@pytest.mark.parametrize("args, regime, forced", [
+FORCED_REGIONS = [
     ((4.0, 1.0, 1.0, 1.0, 0.3, 0.2, 1.5, 1.3, 0.7), UNDER, DUHAMEL),
     ((4.0, 1.0, 1.0, 1.0, 0.0, 0.2, 1.5, 2.0, 0.7), UNDER, DUHAMEL),  # at resonance
     ((4.0, 1.0, 1.0, 1.0, 3.9, 0.2, 1.5, 1.3, 2.0), UNDER, PARTICULAR),  # near critical
@@ -40,7 +44,10 @@ def _scipy_region(k, xo, s, m, c, ffmax, f0, omega, phase, t):
     ((0.0, 0.0, 1.0, 1.0, 0.5, 0.2, 1.5, 1.3, 0.3), FREE, PARTICULAR),
     ((0.0, 0.0, -1.0, 1.0, 0.0, 0.2, 1.5, 1.3, 0.3), FREE, PARTICULAR),
     ((4.0, 0.0, 1.0, 2.0, 0.1, 0.3, 2.0, 1.4142135, 0.1), UNDER, DUHAMEL),
-])
+]
+
+
+@pytest.mark.parametrize("args, regime, forced", FORCED_REGIONS)
 def test_forced_closed_form_matches_a_tight_scipy_solution(args, regime, forced):
     r = region(*args)
     assert (r.regime, r.forced) == (regime, forced)
@@ -49,6 +56,36 @@ def test_forced_closed_form_matches_a_tight_scipy_solution(args, regime, forced)
         x_ref, v_ref = _scipy_region(*args, t)
         assert x == pytest.approx(x_ref, abs=1e-11)
         assert v == pytest.approx(v_ref, abs=1e-11)
+
+
+@pytest.mark.parametrize("args, regime, forced", FORCED_REGIONS)
+def test_forced_samples_stepped_between_closed_forms_keep_its_accuracy(args, regime,
+                                                                      forced):
+    # the samples of a forced region: the closed form every _REANCHOR samples, the exact
+    # step with the forcing's share between; against scipy at every sample of 3 s and
+    # against the closed form at each sample of a 200 s stretch (the step's rounding
+    # must not grow with the number of steps)
+    r = region(*args)
+    dt, t0 = 1e-3, (0.37, 1e-17)
+    for t_end, reference in ((3.0, "scipy"), (200.0, "closed form")):
+        n = int(round(t_end / dt)) + 1
+        grid = TimeGrid(t_end, dt, n, n)
+        start = int(math.ceil(t0[0] / dt))
+        samples = (np.full(n, np.nan), np.full(n, np.nan), np.full(n, np.nan))
+        assert _fill_segment(r, X0, V0, t0, math.inf, start, grid, samples) == n
+        xs, vs, acc = (s[start:] for s in samples)
+        tau = np.arange(start, n) * dt - t0[0]
+        if reference == "scipy":
+            x_ref, v_ref = _scipy_region(*args, tau)
+            tol = 1e-11
+        else:
+            x_ref, v_ref = np.array([closed_form(r, X0, V0, t) for t in tau]).T
+            tol = 1e-13 * max(1.0, np.max(np.abs(x_ref)), np.max(np.abs(v_ref)))
+        np.testing.assert_allclose(xs, x_ref, rtol=0, atol=tol)
+        np.testing.assert_allclose(vs, v_ref, rtol=0, atol=tol)
+        k, xo, s, m, c, ffmax, f0, omega, phase = args
+        a_ref = (-k * (xs - xo) - c * vs - s * ffmax + f0 * np.cos(phase + omega * tau)) / m
+        np.testing.assert_allclose(acc, a_ref, rtol=0, atol=1e-12 * max(1.0, *abs(a_ref)))
 
 
 def test_undamped_resonance_is_exact_and_the_limit_of_nearby_frequencies():
@@ -78,12 +115,19 @@ def test_a_velocity_zero_grazed_between_sub_interval_ends_is_found():
     r = region(0.0, 0.0, 1.0, m, 0.0, 0.0, f0, w, phase)
     reach = (f0 / (m * w)) * (1 + math.sin(phase))
     eps = 1e-9
-    t_v = forced_velocity_zero(EXACT, r, 0.0, reach * (1 - eps), 2 * math.pi / w)
+    t_v, x_h, v_h = forced_velocity_zero(EXACT, r, 0.0, reach * (1 - eps), 2 * math.pi / w)
+    assert math.isnan(x_h) and math.isnan(v_h)
     # first zero: sin(theta) = sin(phase) - v0 m w / f0 = -(1 - eps (1 + sin phase))
     theta = math.pi + math.asin(1 - eps * (1 + math.sin(phase)))
     assert t_v == pytest.approx((theta - phase) / w, abs=1e-8)
-    assert forced_velocity_zero(EXACT, r, 0.0, reach * (1 + eps), 2 * math.pi / w) \
-        == math.inf
+    t_v, x_h, v_h = forced_velocity_zero(EXACT, r, 0.0, reach * (1 + eps), 2 * math.pi / w)
+    assert t_v == math.inf
+    # no zero: the state at the horizon T = 2 pi / w, from v = v0 + (f0 / m w)(sin(phase +
+    # w t) - sin phase): x = (v0 - f0 sin(phase) / m w) T
+    period = 2 * math.pi / w
+    v0 = reach * (1 + eps)
+    assert x_h == pytest.approx((v0 - f0 * math.sin(phase) / (m * w)) * period, rel=1e-12)
+    assert v_h == pytest.approx(reach * (1 + eps), rel=1e-12)
 
 
 CASES = {

@@ -22,6 +22,7 @@ dt does not divide t_end (``record.TimeGrid``).  Time is accumulated with a
 compensated sum, so thousands of event times do not drift (``docs/numerical-methods.md``).
 """
 
+import cmath
 import math
 
 import numpy as np
@@ -35,7 +36,10 @@ from .events import (
     settle, start,
 )
 from .record import RunResult, is_free, sample_time
-from .regions import UNFORCED, acceleration, closed_form, make_region, step_map, unforced
+from .regions import (
+    RAMP, UNFORCED, acceleration, acceleration_under, closed_form, decay, forced_part,
+    make_region, step_map, unforced,
+)
 
 #: The force ramp of a region without a sampled force.
 NO_RAMP = (0.0, 0.0)
@@ -126,8 +130,10 @@ def _fill_segment(r, x0, v0, t0, t_stop, k, grid, samples):
 
     Each run of samples starts from the closed form at its own time and continues by
     the exact step map for at most ``_REANCHOR`` samples, so the recursion's rounding
-    never accumulates past that (with forcing every sample is the closed form).
-    Returns the next sample index.
+    never accumulates past that.  Under f0 cos(omega t) the step adds the forcing's
+    share of one step (``regions.forced_part``), turned by omega dt from step to step;
+    under a force ramp every sample is the closed form (a sampled force's segment holds
+    few samples).  Returns the next sample index.
     """
     xs, vs, acc = samples
     n_out = xs.shape[0]
@@ -135,32 +141,48 @@ def _fill_segment(r, x0, v0, t0, t_stop, k, grid, samples):
     if k >= n_out or not sample_time(k, grid) < t_stop:
         return k
     forced = not unforced(r) and r.forced != UNFORCED
+    ramp = forced and r.forced == RAMP
     dt, n_regular = grid.dt, grid.n_regular
     shift, d11, d12, d21, d22, b1, b2 = 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0
-    if not forced:  # with forcing every sample is the closed form
+    if not ramp:
         shift, d11, d12, d21, d22, b1, b2 = step_map(r, dt)
+    # under f0 cos(omega t): the forcing's share of one step, its turn per step and the
+    # forcing over the mass, each as a complex amplitude of e^{i omega tau}
+    share_x, share_v, turn, drive = 0j, 0j, 1.0 + 0j, 0j
+    if forced and not ramp:
+        share_x, share_v = forced_part(r, dt, decay(r, dt))
+        turn = cmath.exp(1j * r.omega * dt)
+        drive = r.f0_per_m * cmath.exp(1j * r.phase)
     while k < n_out:
         t_k = sample_time(k, grid)
         if not t_k < t_stop:
             break
         tau = (t_k - t0_hi) - t0_lo
-        x, v = closed_form(r, x0, v0, tau)
+        # a sample at the entry (every sample of a force sampled with the output) is
+        # the entry state itself
+        x, v = (x0, v0) if tau == 0.0 else closed_form(r, x0, v0, tau)
         xs[k] = x
         vs[k] = v
         acc[k] = acceleration(r, x, v, tau)
         k += 1
-        if forced:
+        if ramp:
             continue
         u = x - shift
+        z = cmath.exp(1j * r.omega * tau) if forced else 1.0 + 0j
         stop = min(n_regular, k + _REANCHOR)
         while k < stop and k * dt < t_stop:
-            u, v = u + (d11 * u + d12 * v + b1), v + (d21 * u + d22 * v + b2)
+            f_x, f_v, f_a = 0.0, 0.0, 0.0
+            if forced:
+                f_x, f_v = (z * share_x).real, (z * share_v).real
+                z *= turn
+                f_a = (drive * z).real
+            u, v = u + (d11 * u + d12 * v + b1) + f_x, v + (d21 * u + d22 * v + b2) + f_v
             if abs(v) < _TINY:
                 v = 0.0
             x = u + shift
             xs[k] = x
             vs[k] = v
-            acc[k] = acceleration(r, x, v, 0.0)
+            acc[k] = acceleration_under(r, x, v, f_a)
             k += 1
     return k
 

@@ -184,7 +184,9 @@ def search_step(r):
 
 @njit(cache=True)
 def forced_velocity_zero(method, r, x0, v0, horizon):
-    """Time [s] of the first velocity zero in (0, horizon] of a forced region, or inf.
+    """Time [s] of the first velocity zero in (0, horizon] of a forced region, or inf,
+    and when there is none the state (x [m], v [m/s]) at the horizon, which the caller
+    needs next (NaN otherwise).
 
     On each sub-interval (``search_step``) a sign change of s v brackets the zero; with
     none, a minimum of s v inside (a changes sign from - to +) is located and, when s v
@@ -199,6 +201,7 @@ def forced_velocity_zero(method, r, x0, v0, horizon):
         # s was chosen by the force at this velocity zero: s a >= 0, up to rounding at a
         # release on the threshold (where a = 0)
         a_a = max(a_a, 0.0)
+    x_b, v_b = x0, v0
     while t_a < horizon:
         t_b = min(t_a + step, horizon)
         x_b, v_b = propagate(method, r, x0, v0, t_b)
@@ -211,18 +214,19 @@ def forced_velocity_zero(method, r, x0, v0, horizon):
                 x_c, v_c = propagate(method, r, x0, v0, t_c)
                 if s * v_c > 0.0:
                     return find_root(method, r, x0, v0, True, 0.0, (t_c, v_c),
-                                     (t_b, v_b))[0]
-            return t_b
+                                     (t_b, v_b))[0], math.nan, math.nan
+            return t_b, math.nan, math.nan
         if f_b <= 0.0:
-            return find_root(method, r, x0, v0, True, 0.0, (t_a, s * f_a), (t_b, v_b))[0]
+            return (find_root(method, r, x0, v0, True, 0.0, (t_a, s * f_a), (t_b, v_b))[0],
+                    math.nan, math.nan)
         a_b = s * acceleration(r, x_b, v_b, t_b)
         if a_a < 0.0 < a_b:
             t_m, f_m = _velocity_minimum(method, r, x0, v0, t_a, t_b)
             if f_m <= 0.0:  # f_a > 0 here: at entry a_a >= 0
-                return find_root(method, r, x0, v0, True, 0.0, (t_a, s * f_a),
-                                 (t_m, s * f_m))[0]
+                return (find_root(method, r, x0, v0, True, 0.0, (t_a, s * f_a),
+                                  (t_m, s * f_m))[0], math.nan, math.nan)
         t_a, f_a, a_a = t_b, f_b, a_b
-    return math.inf
+    return math.inf, x_b, v_b
 
 
 @njit(cache=True)
@@ -272,7 +276,8 @@ def locate(method, r, region, l, x0, v0, horizon):
     x_h, v_h = math.nan, math.nan
     have_h = False
     if not unforced(r) and r.forced != UNFORCED:
-        t_v = forced_velocity_zero(method, r, x0, v0, horizon)
+        t_v, x_h, v_h = forced_velocity_zero(method, r, x0, v0, horizon)
+        have_h = t_v == math.inf
     elif method == EXACT:
         t_v = velocity_zero_time(r, x0, v0)
     else:

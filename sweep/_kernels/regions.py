@@ -208,41 +208,61 @@ def _divided_exp(a, b, t):
 
 
 @njit(cache=True)
-def _forced_closed_form(r, x0, v0, t):
-    """closed_form with the forcing f0 cos(phase + omega t) (``r.forced`` != UNFORCED).
+def decay(r, t):
+    """What the free motion t [s] after entry is made of: C(t) and S(t) with a spring
+    (``_cs``), e^{-t c/m} - 1 and 0 in a free region."""
+    if r.regime != FREE:
+        return _cs(r, t)
+    return (math.expm1(-t / (r.m / r.c)) if r.c > 0.0 else 0.0), 0.0
 
-    DUHAMEL adds (f0/m) Re(e^{i phase} J) to the free motion, J = int_0^t S(t - u)
-    e^{i omega u} du = (E(lam) - E(conj lam)) / (2 i b) with E(z) = (e^{i omega t} -
-    e^{z t}) / (i omega - z): each E a divided difference, finite at i omega = lam.
-    """
-    iwt = 1j * r.omega * t
+
+@njit(cache=True)
+def _free_motion(r, x0, v0, t, terms):
+    """The closed form of an unforced region, given its ``terms``: ``decay(r, t)``."""
+    cc, ss = terms
     if r.regime == FREE:
         if r.c > 0.0:
             tau_c = r.m / r.c
-            e = math.expm1(-t / tau_c)
-            vt, pc = r.terminal_velocity, r.forced_amplitude
-            v0f = v0 - pc.real  # the free part: v minus the particular solution
-            x = x0 + vt * t - (v0f - vt) * tau_c * e + (pc * t * _phi(iwt, 1)).real
-            return x, v0f + (v0f - vt) * e + (pc * cmath.exp(iwt)).real
-        pc = r.forced_amplitude
-        x = x0 + (v0 + 0.5 * r.a0 * t) * t + (pc * t * t * _phi(iwt, 2)).real
-        return x, v0 + r.a0 * t + (pc * t * _phi(iwt, 1)).real
+            vt = r.terminal_velocity
+            return x0 + vt * t - (v0 - vt) * tau_c * cc, v0 + (v0 - vt) * cc
+        return x0 + (v0 + 0.5 * r.a0 * t) * t, v0 + r.a0 * t
     y0 = x0 - r.xq
-    cc, ss = _cs(r, t)
-    if r.forced == PARTICULAR:
-        p = r.forced_amplitude * cmath.exp(iwt)
-        y0 -= r.forced_amplitude.real
-        v0 -= (1j * r.omega * r.forced_amplitude).real
-        y = cc * y0 + ss * (v0 + r.g * y0) + p.real
-        return r.xq + y, cc * v0 - ss * (r.w2 * y0 + r.g * v0) + (1j * r.omega * p).real
+    y = cc * y0 + ss * (v0 + r.g * y0)
+    v = cc * v0 - ss * (r.w2 * y0 + r.g * v0)
+    return r.xq + y, v
+
+
+@njit(cache=True)
+def forced_part(r, t, terms):
+    """What the forcing f0 cos(phase + omega t) (``r.forced`` DUHAMEL or PARTICULAR) adds
+    to the unforced motion t [s] after entry, whatever the entry state (the system is
+    linear): complex numbers (x part [m], v part [m/s]) whose real parts are it
+    (``terms``: ``decay(r, t)``).
+
+    A step of the forcing's phase by omega h multiplies both by e^{i omega h}, which is
+    how the samples of a forced region are stepped (``drive._fill_segment``).  DUHAMEL
+    is (f0/m) e^{i phase} J, J = int_0^t S(t - u) e^{i omega u} du = (E(lam) - E(conj
+    lam)) / (2 i b) with E(z) = (e^{i omega t} - e^{z t}) / (i omega - z): each E a
+    divided difference, finite at i omega = lam.  PARTICULAR is the particular solution
+    P e^{i omega t} less the free motion from its value at entry.
+    """
     iw = 1j * r.omega
+    pc = r.forced_amplitude
+    if r.regime == FREE:
+        iwt = iw * t
+        if r.c > 0.0:
+            e = terms[0]
+            return pc * (r.m / r.c * e + t * _phi(iwt, 1)), pc * (cmath.exp(iwt) - 1.0 - e)
+        return pc * t * t * _phi(iwt, 2), pc * t * _phi(iwt, 1)
+    cc, ss = terms
+    if r.forced == PARTICULAR:
+        lag = cmath.exp(iw * t) - cc
+        return pc * (lag - ss * (iw + r.g)), pc * (iw * lag + ss * (r.w2 + r.g * iw))
     lam_c = r.eigenvalue.conjugate()
     e1 = _divided_exp(iw, r.eigenvalue, t)
     e2 = _divided_exp(iw, lam_c, t)
-    scale = r.forced_amplitude / (2j * r.root)
-    y = cc * y0 + ss * (v0 + r.g * y0) + (scale * (e1 - e2)).real
-    v = cc * v0 - ss * (r.w2 * y0 + r.g * v0) + (scale * (r.eigenvalue * e1 - lam_c * e2)).real
-    return r.xq + y, v
+    scale = pc / (2j * r.root)
+    return scale * (e1 - e2), scale * (r.eigenvalue * e1 - lam_c * e2)
 
 
 @njit(cache=True)
@@ -272,23 +292,14 @@ def _ramp_closed_form(r, x0, v0, t):
 @njit(cache=True)
 def closed_form(r, x0, v0, t):
     """State (x [m], v [m/s]) a time t [s] after entering the region at (x0, v0)."""
-    if not unforced(r):
-        if r.forced == RAMP:
-            return _ramp_closed_form(r, x0, v0, t)
-        if r.forced != UNFORCED:
-            return _forced_closed_form(r, x0, v0, t)
-    if r.regime == FREE:
-        if r.c > 0.0:
-            tau_c = r.m / r.c
-            e = math.expm1(-t / tau_c)
-            vt = r.terminal_velocity
-            return x0 + vt * t - (v0 - vt) * tau_c * e, v0 + (v0 - vt) * e
-        return x0 + (v0 + 0.5 * r.a0 * t) * t, v0 + r.a0 * t
-    y0 = x0 - r.xq
-    cc, ss = _cs(r, t)
-    y = cc * y0 + ss * (v0 + r.g * y0)
-    v = cc * v0 - ss * (r.w2 * y0 + r.g * v0)
-    return r.xq + y, v
+    if not unforced(r) and r.forced == RAMP:
+        return _ramp_closed_form(r, x0, v0, t)
+    terms = decay(r, t)
+    x, v = _free_motion(r, x0, v0, t, terms)
+    if not unforced(r) and r.forced != UNFORCED:
+        px, pv = forced_part(r, t, terms)
+        return x + px.real, v + pv.real
+    return x, v
 
 
 @njit(cache=True)
@@ -328,7 +339,14 @@ def forcing(r, t):
 def acceleration(r, x, v, t):
     """a [m/s^2] in the region t [s] after entry, from the model's force law with the
     region's spring (and the forcing)."""
-    return region_force(x, v, r.s, r.k, r.xo, r.c, r.ffmax) / r.m + forcing(r, t)
+    return acceleration_under(r, x, v, forcing(r, t))
+
+
+@njit(cache=True)
+def acceleration_under(r, x, v, f_per_m):
+    """a [m/s^2] from the model's force law with the region's spring, under a forcing
+    of f_per_m [m/s^2] (the force over the mass)."""
+    return region_force(x, v, r.s, r.k, r.xo, r.c, r.ffmax) / r.m + f_per_m
 
 
 @njit(cache=True)
