@@ -1,7 +1,14 @@
 import json
+import os
 from pathlib import Path
 
 import pytest
+
+# One BLAS thread in each test process (the workers, and the commands they start, which
+# inherit it): the workers already take every core, and OpenBLAS's own threads on the
+# output error's tall, narrow Jacobians cost more than they give (docs/benchmarks.md,
+# "The test suite").  Set here, before any worker starts and imports numpy.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 #: Reference cases (``tests/data/README.md``: an independent closed-form event-driven solver,
 #: cross-checked against scipy and mpmath; see its "description").
