@@ -31,6 +31,16 @@ print(rate(lambda: sweep.simulate(p, 3.0, method="rk4"), 10))""",
     "simulate C exact (events only)": """
 p = sweep.Params(ffmax=0.9); sweep.simulate(p, 3.0, output="events")
 print(rate(lambda: sweep.simulate(p, 3.0, output="events"), 400))""",
+    "simulate forced 6 cos(3 t) N, exact (full, 20 s at dt 1e-3)": """
+p = sweep.Params(k1=9.0, k2=4.0, c=0.1, ffmax=0.2, f0=6.0, omega=3.0)
+sweep.simulate(p, 0.3, t_end=20.0)
+print(rate(lambda: sweep.simulate(p, 0.3, t_end=20.0), 20))""",
+    "simulate under three tones sampled at dt, exact (full, 20 s)": """
+p = sweep.Params(k1=9.0, k2=4.0, c=0.1, ffmax=0.2)
+t = np.arange(20001) * 1e-3
+f = (t, 3 * np.cos(2.1 * t) + 2.5 * np.cos(3.3 * t + 1) + 2 * np.cos(4.7 * t + 2))
+sweep.simulate(p, 0.3, t_end=20.0, force=f)
+print(rate(lambda: sweep.simulate(p, 0.3, t_end=20.0, force=f), 20))""",
     "sweep 10 000 case-B-like cases, exact, 1 thread": """
 axes = {"x0": np.linspace(1.5, 5, 100), "c": np.linspace(0.1, 0.5, 100)}
 sweep.run(axes, threads=1)

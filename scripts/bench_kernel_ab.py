@@ -1,9 +1,7 @@
 """The sweep kernel of two or more source trees, alternated in one process: free
-vibration on the kernel distribution of docs/benchmarks.md, one thread; or with
-``--forcing``, one forced run with its samples stored, as the output error simulates.
+vibration on the kernel distribution of docs/benchmarks.md, one thread.
 
     python scripts/bench_kernel_ab.py TREE_A TREE_B [...] [--rounds 60]
-        [--forcing {harmonic,sampled}]
 
 Each tree's ``sweep`` package is copied under a name of its own (its modules import
 each other relatively), so that one interpreter holds every tree's kernel and runs them
@@ -35,8 +33,6 @@ from bench_simulate import machine
 
 #: Cases of one run, the cycle limit and the block handed to the kernel at a time.
 N_CASES, MAX_CYCLES, BLOCK = 20_000, 64, 4096
-#: The forced run (``--forcing``): runs per round, t_end [s] and dt [s].
-N_RUNS, FORCED_T_END, FORCED_DT = 20, 20.0, 1e-3
 
 
 def case_values(n: int) -> dict:
@@ -55,35 +51,12 @@ def _first_module(root: Path, package: str, *names: str):
     return importlib.import_module(f"{package}.{name}")
 
 
-def load_forced(name: str, forcing: str):
-    """One round of the tree's forced runs: an oscillator with a gap, damping and
-    friction under 6 cos(3 t) N or three tones sampled at the output's dt, 20 s, its
-    samples stored (the output error's simulation of a record)."""
-    simulation = importlib.import_module(f"{name}.motion.simulation")
-    checks = importlib.import_module(f"{name}.motion.checks")
-    harmonic = forcing == "harmonic"
-    params = importlib.import_module(f"{name}.model").Params(
-        m=1.0, k1=9.0, k2=4.0, l=1.0, c=0.1, ffmax=0.2, f0=6.0 if harmonic else 0.0,
-        omega=3.0 if harmonic else 0.0)
-    grid = checks.check_time_grid(params, FORCED_T_END, FORCED_DT, "exact")
-    t = np.arange(int(round(FORCED_T_END / FORCED_DT)) + 1) * FORCED_DT
-    tones = 3.0 * np.cos(2.1 * t) + 2.5 * np.cos(3.3 * t + 1.0) + 2.0 * np.cos(4.7 * t + 2.0)
-    force = None if harmonic else np.vstack([t, tones])
-
-    def one_round():
-        for _ in range(N_RUNS):
-            simulation.run_kernel(params, 0.3, 0.0, grid, 0, True, force=force)
-    return one_round
-
-
-def load(tree: str, work: Path, forcing: str = "none"):
-    """One round of the tree's kernel: the case table in blocks (or ``load_forced``)."""
+def load(tree: str, work: Path):
+    """The tree's kernel as a function of a block of cases, and the case table."""
     name = "ab_" + "".join(c if c.isalnum() else "_" for c in str(Path(tree).resolve()))
     # copy2 keeps the modification times, so numba's cache of an unchanged tree holds
     shutil.copytree(Path(tree) / "sweep", work / name, dirs_exist_ok=True,
                     ignore=shutil.ignore_patterns("__pycache__"))
-    if forcing != "none":
-        return load_forced(name, forcing)
     kernels = _first_module(work / name, name, "_kernels.batch", "_kernels.grid")
     if hasattr(kernels, "CASE_COLUMNS"):  # the kernel before the model record
         columns = kernels.CASE_COLUMNS
@@ -119,11 +92,7 @@ def load(tree: str, work: Path, forcing: str = "none"):
     values = case_values(N_CASES)
     table = np.ascontiguousarray(
         np.column_stack([np.broadcast_to(values[column], N_CASES) for column in columns]))
-
-    def one_round():
-        for i in range(0, N_CASES, BLOCK):
-            call(table[i:i + BLOCK])
-    return one_round
+    return call, table
 
 
 def main(argv=None) -> None:
@@ -132,38 +101,31 @@ def main(argv=None) -> None:
     parser.add_argument("--rounds", type=int, default=60)
     parser.add_argument("--work", default=str(Path(tempfile.gettempdir()) / "gapvib-kernel-ab"),
                         help="where the renamed copies (and their numba caches) live")
-    parser.add_argument("--forcing", choices=("none", "harmonic", "sampled"),
-                        default="none", help="time forced runs with samples instead")
     args = parser.parse_args(argv)
     numba.set_num_threads(1)
     work = Path(args.work)
     work.mkdir(parents=True, exist_ok=True)
     sys.path.insert(0, str(work))
-    rounds = {}
+    runs = {}
     for tree in args.trees:
-        rounds[tree] = load(tree, work, args.forcing)
-        rounds[tree]()  # loads or compiles the kernel
+        call, table = load(tree, work)
+        call(table[:64])  # loads or compiles the kernel
+        runs[tree] = (call, table)
     seconds = {tree: [] for tree in args.trees}
     for _ in range(args.rounds):
-        for tree, one_round in rounds.items():
+        for tree, (call, table) in runs.items():
             start = time.perf_counter()
-            one_round()
+            for i in range(0, N_CASES, BLOCK):
+                call(table[i:i + BLOCK])
             seconds[tree].append(time.perf_counter() - start)
     base = seconds[args.trees[0]]
-    if args.forcing == "none":
-        count, unit = N_CASES, "cases"
-        what = f"{N_CASES} free-vibration cases"
-    else:
-        count, unit = N_RUNS, "runs"
-        what = (f"{N_RUNS} runs under {args.forcing} forcing ({FORCED_T_END:g} s, dt = "
-                f"{FORCED_DT:g} s, samples stored)")
-    print(f"# bench_kernel_ab: {machine()}\n# {what} per round, "
+    print(f"# bench_kernel_ab: {machine()}\n# {N_CASES} free-vibration cases per round, "
           f"{args.rounds} rounds, one thread, the first tree as the reference\n")
     print("| tree | best rate | best / first | median of round ratios |")
     print("|---|---|---|---|")
     for tree, own in seconds.items():
         ratios = [b / a for a, b in zip(own, base)]
-        print(f"| {tree} | {count / min(own):,.0f} {unit}/s | {min(base) / min(own):.3f} | "
+        print(f"| {tree} | {N_CASES / min(own):,.0f} cases/s | {min(base) / min(own):.3f} | "
               f"{statistics.median(ratios):.3f} |")
 
 

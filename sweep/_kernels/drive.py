@@ -176,7 +176,9 @@ def _fill_segment(r, x0, v0, t0, t_stop, k, grid, samples):
                 f_x, f_v = (z * share_x).real, (z * share_v).real
                 z *= turn
                 f_a = (drive * z).real
-            u, v = u + (d11 * u + d12 * v + b1) + f_x, v + (d21 * u + d22 * v + b2) + f_v
+            # the forcing's share joins the constant term, off the recursion's chain of
+            # dependent operations (free vibration: + 0, and no slower)
+            u, v = u + (d11 * u + d12 * v + (b1 + f_x)), v + (d21 * u + d22 * v + (b2 + f_v))
             if abs(v) < _TINY:
                 v = 0.0
             x = u + shift
