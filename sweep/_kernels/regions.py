@@ -217,18 +217,24 @@ def decay(r, t):
 
 
 @njit(cache=True)
+def _about_centre(r, y0, v0, terms):
+    """(y [m], v [m/s]) of the free motion of a region with a spring about its centre,
+    entered at y0 from the centre with velocity v0 (``terms``: C(t), S(t))."""
+    cc, ss = terms
+    return cc * y0 + ss * (v0 + r.g * y0), cc * v0 - ss * (r.w2 * y0 + r.g * v0)
+
+
+@njit(cache=True)
 def _free_motion(r, x0, v0, t, terms):
     """The closed form of an unforced region, given its ``terms``: ``decay(r, t)``."""
-    cc, ss = terms
     if r.regime == FREE:
         if r.c > 0.0:
+            e = terms[0]
             tau_c = r.m / r.c
             vt = r.terminal_velocity
-            return x0 + vt * t - (v0 - vt) * tau_c * cc, v0 + (v0 - vt) * cc
+            return x0 + vt * t - (v0 - vt) * tau_c * e, v0 + (v0 - vt) * e
         return x0 + (v0 + 0.5 * r.a0 * t) * t, v0 + r.a0 * t
-    y0 = x0 - r.xq
-    y = cc * y0 + ss * (v0 + r.g * y0)
-    v = cc * v0 - ss * (r.w2 * y0 + r.g * v0)
+    y, v = _about_centre(r, x0 - r.xq, v0, terms)
     return r.xq + y, v
 
 
@@ -281,12 +287,8 @@ def _ramp_closed_form(r, x0, v0, t):
         return x, v0 * math.exp(z) + t * (b0 * p1 + t * b1 * p2)
     slope = r.ramp_slope / r.w2
     offset = (r.ramp_start - 2.0 * r.g * slope) / r.w2
-    y0 = x0 - r.xq - offset
-    w0 = v0 - slope
-    cc, ss = _cs(r, t)
-    y = cc * y0 + ss * (w0 + r.g * y0)
-    return (r.xq + offset + slope * t + y,
-            slope + cc * w0 - ss * (r.w2 * y0 + r.g * w0))
+    y, w = _about_centre(r, x0 - r.xq - offset, v0 - slope, _cs(r, t))
+    return r.xq + offset + slope * t + y, slope + w
 
 
 @njit(cache=True)
