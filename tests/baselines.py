@@ -161,7 +161,8 @@ def scipy_driven(m, k1, k2, l, c, ffmax, force, x0, v0, t_end, max_step, breaks=
     def fill(t_a, t_b, values):
         if states is not None:
             idx = np.flatnonzero((t_eval >= t_a) & (t_eval < t_b))
-            states[:, idx] = values(t_eval[idx])
+            if idx.size:  # scipy's dense output takes no empty array
+                states[:, idx] = values(t_eval[idx])
 
     while t < t_end:
         if at_rest:
