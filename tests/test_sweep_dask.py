@@ -1,5 +1,8 @@
 """The Dask path: a real LocalCluster on loopback gives the local Dataset bit for bit."""
 
+import socket
+import warnings
+
 import numpy as np
 import pytest
 import xarray as xr
@@ -11,10 +14,28 @@ distributed = pytest.importorskip("dask.distributed")
 
 @pytest.fixture(scope="module")
 def client():
+    # the scheduler's HTTP server off port 8787, which a command under test may want
     cluster = distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                       host="127.0.0.1", dashboard_address=None)
+                                       host="127.0.0.1", dashboard_address=None,
+                                       scheduler_kwargs={"dashboard_address": "127.0.0.1:0"})
     with cluster, distributed.Client(cluster) as c:
         yield c
+
+
+def test_the_local_cluster_says_nothing_when_port_8787_is_taken():
+    # another cluster (or any server) on the default dashboard port: the sweep's own
+    # cluster takes none of its ports, so distributed has nothing to warn about
+    with socket.socket() as taken:
+        try:
+            taken.bind(("", 8787))
+            taken.listen()
+        except OSError:
+            pass  # already taken by something else: the same situation
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            ds = run({"x0": [2.0, 3.0]}, dt=1e-2, scheduler="local")
+    assert ds.sizes["x0"] == 2
+    assert not [w for w in caught if "already in use" in str(w.message)], caught
 
 
 @pytest.mark.parametrize("method", ["exact", "rk4"])

@@ -35,7 +35,11 @@ def _client(scheduler: Any, stack: contextlib.ExitStack):
         with _signals_held():
             cluster = stack.enter_context(LocalCluster(
                 n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
-                dashboard_address=None, silence_logs=logging.ERROR))
+                dashboard_address=None, silence_logs=logging.ERROR,
+                # no dashboard, and the scheduler's own HTTP server on a free loopback
+                # port: on its default, 8787, any other cluster running makes distributed
+                # warn that the port is taken
+                scheduler_kwargs={"dashboard_address": "127.0.0.1:0"}))
             return stack.enter_context(Client(cluster))
     if isinstance(scheduler, str):
         try:
