@@ -1,7 +1,5 @@
 """``python -m sweep.cli``: the ``sweep`` command."""
 
-import sys
+from .commands import command
 
-from .commands import main
-
-sys.exit(main())
+command()

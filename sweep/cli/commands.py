@@ -9,6 +9,7 @@ ends like any other interrupt.
 from __future__ import annotations
 
 import argparse
+import os
 import signal
 import sys
 import warnings
@@ -260,6 +261,24 @@ def _interrupt(signum, frame):
     raise KeyboardInterrupt
 
 
+#: The exit status of a command ended by SIGINT or SIGTERM (the shell's 128 + 2).
+INTERRUPTED = 130
+
+
+def command() -> None:
+    """The console entry point: ``main``, then exit with its status; after an interrupt
+    at once, without the interpreter's teardown of numba, xarray and the libraries under
+    them (about half a second, measured after a small ``sweep map``), which a user who
+    stopped the command should not wait for.  By then the command has removed its
+    partial file, closed any cluster it started and said that it was interrupted."""
+    status = main()
+    if status == INTERRUPTED:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    sys.exit(status)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sweep`` console command; returns the exit status."""
     parser = build_parser({"simulate": _simulate, "map": _map, "response": _response,
@@ -285,7 +304,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 2
     except KeyboardInterrupt:
         print(f"sweep {args.command}: interrupted", file=sys.stderr)
-        return 130
+        return INTERRUPTED
     finally:
         for sig, handler in handlers.items():
             signal.signal(sig, handler)
