@@ -149,7 +149,7 @@ from sweep._names import CASE_COLUMNS, PER_CYCLE, RUN_SUMMARY
 from sweep._kernels.drive import LOG_DIR, LOG_KIND, LOG_T, LOG_X, integrate as drive
 from sweep._kernels.events import EXACT, event_bound, is_turning_point
 from sweep._kernels.batch import run_cases
-from sweep._kernels.record import V0, X0, free_model_of
+from sweep._kernels.record import FREE_VIBRATION, V0, X0, model_of
 from sweep._kernels.sampled import no_force
 from sweep.motion.checks import check_time_grid
 
@@ -173,8 +173,9 @@ def reduced(cases, grid, max_cycles, periods, amplitudes):
     empty = np.empty(0)
     none = no_force()
     for i in prange(cases.shape[0]):
-        model = free_model_of(cases[i])
-        log, n_ev, _, _, _, _ = drive(EXACT, model, cases[i, X0], cases[i, V0], grid,
+        model = model_of(cases[i])
+        log, n_ev, _, _, _, _ = drive(EXACT, FREE_VIBRATION, model,
+                                      (cases[i, X0], cases[i, V0]), grid,
                                       (empty, empty, empty),
                                       (event_bound(model, grid.t_end), max_cycles), none)
         k, t_max, x_min = 0, math.nan, math.nan

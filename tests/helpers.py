@@ -7,7 +7,9 @@ import sys
 from pathlib import Path
 from types import SimpleNamespace
 
-from sweep._kernels.record import Model
+from numba import njit
+
+from sweep._kernels.record import FORCED_VIBRATION, Model
 from sweep._kernels.regions import make_region
 
 
@@ -16,8 +18,15 @@ def region(k, xo, s, m, c, ffmax, f0=0.0, omega=0.0, phase=0.0, ramp=(0.0, 0.0))
     constants (the springs of the model record do not enter a region's constants);
     ``ramp``: a force ramp[0] + ramp[1] t [N, N/s] instead of the harmonic one."""
     model = Model(float(m), 0.0, 0.0, 0.0, float(c), float(ffmax), float(f0), float(omega))
-    return make_region(model, float(k), float(xo), float(s), float(phase),
-                       (float(ramp[0]), float(ramp[1])))
+    return _forced_region(model, float(k), float(xo), float(s), float(phase),
+                          (float(ramp[0]), float(ramp[1])))
+
+
+@njit(cache=True)
+def _forced_region(model, k, xo, s, phase, ramp):
+    # the forcing code as a constant, as the kernels pass it (from Python numba would
+    # take it for a plain integer)
+    return make_region(FORCED_VIBRATION, model, k, xo, s, phase, ramp)
 
 
 def run_on_terminal(cmd):

@@ -15,7 +15,7 @@ from baselines import scipy_events
 from sweep import Params, simulate
 from sweep._kernels.drive import _REANCHOR, DRIVERS, LOG_KIND
 from sweep._kernels.events import END, EXACT, RK4
-from sweep._kernels.record import FreeModel
+from sweep._kernels.record import FORCED_VIBRATION, FREE_VIBRATION
 from sweep._names import EVENT_KINDS
 from sweep.motion.checks import check_time_grid, model_record
 from sweep.model import energy, is_turning_point
@@ -248,9 +248,8 @@ def test_the_event_bound_stops_both_steppers_alike_and_says_so(stored):
     for method in (EXACT, RK4):
         size = grid.n_out if stored else 0
         samples = (np.empty(size), np.empty(size), np.empty(size))
-        log, n_ev, status, _, _, limit_hit = DRIVERS[method](model_record(p), 3.0, 0.0, grid,
-                                                             samples, (10, 2**62),
-                                                             np.empty((2, 0)))
+        log, n_ev, status, _, _, limit_hit = DRIVERS[method, FORCED_VIBRATION](
+            model_record(p), 3.0, 0.0, grid, samples, (10, 2**62), np.empty((2, 0)))
         assert limit_hit and n_ev == 11 and log[LOG_KIND, n_ev - 1] == END
         logs[method] = log[:, :n_ev]
         if stored:  # samples up to the stop, none after it
@@ -272,14 +271,14 @@ def test_the_event_bound_stops_both_steppers_alike_and_says_so(stored):
 ])
 def test_the_free_vibration_kernel_is_the_driver_with_forcing_folded_away(method, params,
                                                                           x0, v0):
-    # FreeModel compiles the same driver with the forcing branches removed: on these
-    # cases it gives the general driver's events, samples and outcome to the last bit
+    # FREE_VIBRATION compiles the same driver with the forcing branches removed: on
+    # these cases it gives the general driver's events, samples and outcome to the last bit
     grid = check_time_grid(params, 12.0, 0.01, "exact" if method == EXACT else "rk4")
     results = []
-    for model in (model_record(params), FreeModel(*model_record(params))):
+    for forcing in (FORCED_VIBRATION, FREE_VIBRATION):
         samples = (np.empty(grid.n_out), np.empty(grid.n_out), np.empty(grid.n_out))
-        log, n_ev, status, rest_t, rest_x, hit = DRIVERS[method](
-            model, x0, v0, grid, samples, (10_000, 2**62), np.empty((2, 0)))
+        log, n_ev, status, rest_t, rest_x, hit = DRIVERS[method, forcing](
+            model_record(params), x0, v0, grid, samples, (10_000, 2**62), np.empty((2, 0)))
         results.append((log[:, :n_ev], np.array(samples), status, rest_t, rest_x, hit))
     general, free = results
     np.testing.assert_array_equal(general[0], free[0])

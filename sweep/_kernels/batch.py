@@ -15,7 +15,7 @@ from .._names import RUN_SUMMARY
 from .drive import integrate
 from .events import EXACT, RK4, event_bound
 from .metrics import cycle_outputs
-from .record import F0, L, X0, V0, free_model_of, is_free, model_of
+from .record import F0, FORCED_VIBRATION, FREE_VIBRATION, L, X0, V0, is_free, model_of
 from .sampled import no_force
 
 # Rows of the per-case summary: positions in ``sweep._names.RUN_SUMMARY``.
@@ -25,13 +25,14 @@ N_CYCLES, REST_TIME, REST_POSITION, STATUS, EVENT_LIMIT_HIT = (
 
 
 @njit(cache=True)
-def _run_case(method, model, row, grid, max_cycles, samples, none):
-    """One case of the sweep: the driver on ``model`` from the row's start, with the
-    empty ``samples`` and no sampled force."""
+def _run_case(method, forcing, row, grid, max_cycles, samples, none):
+    """One case of the sweep: the driver on the row's model from its start, with the
+    empty ``samples`` and no sampled force (``forcing``: a constant code)."""
+    model = model_of(row)
     limits = (event_bound(model, grid.t_end), max_cycles)
     if method == RK4:  # the stepper as a constant: one specialised driver each
-        return integrate(RK4, model, row[X0], row[V0], grid, samples, limits, none)
-    return integrate(EXACT, model, row[X0], row[V0], grid, samples, limits, none)
+        return integrate(RK4, forcing, model, (row[X0], row[V0]), grid, samples, limits, none)
+    return integrate(EXACT, forcing, model, (row[X0], row[V0]), grid, samples, limits, none)
 
 
 @njit(cache=True, parallel=True, nogil=True)
@@ -55,10 +56,10 @@ def run_cases(cases, grid, method, max_cycles, work, summary):
     filled = np.empty(n, np.int64)
     for i in prange(n):
         row = cases[i]
-        if is_free(row[F0], 0):  # the driver compiled without forcing
-            out = _run_case(method, free_model_of(row), row, grid, max_cycles, samples, none)
+        if is_free(row[F0], 0):
+            out = _run_case(method, FREE_VIBRATION, row, grid, max_cycles, samples, none)
         else:
-            out = _run_case(method, model_of(row), row, grid, max_cycles, samples, none)
+            out = _run_case(method, FORCED_VIBRATION, row, grid, max_cycles, samples, none)
         summary[N_CYCLES, i], filled[i] = cycle_outputs(out.log, out.n_events, row[L],
                                                         work[:, i])
         summary[REST_TIME, i] = out.rest_time

@@ -1,7 +1,7 @@
 """The driver: one run from (x0, v0) to t_end, for either stepper.
 
-``integrate(method, model, x0, v0, grid, samples, limits, force)`` holds everything about a
-run once: the start, the stick phase and its release under the forcing (harmonic,
+``integrate(method, forcing, model, initial, grid, samples, limits, force)`` holds
+everything about a run once: the start, the stick phase and its release under the forcing (harmonic,
 f0 cos(omega t), or a sampled force, linear between its samples: ``sampled``),
 the transitions at events (``events.settle``), the event log, the event bound, the
 end of the run and its status.  A stepper (``events.EXACT`` or ``events.RK4``) supplies
@@ -35,7 +35,7 @@ from .events import (
     START_TURN, STUCK, event_direction, is_turning_point, locate, propagate, release,
     settle, start,
 )
-from .record import RunResult, is_free, sample_time
+from .record import FORCED_VIBRATION, FREE_VIBRATION, RunResult, is_free, sample_time
 from .regions import (
     RAMP, UNFORCED, acceleration, acceleration_under, closed_form, decay, forced_part,
     make_region, step_map, unforced,
@@ -190,21 +190,21 @@ def _fill_segment(r, x0, v0, t0, t_stop, k, grid, samples):
 
 
 @njit(cache=True)
-def _phase(model, t):
+def _phase(forcing, model, t):
     """omega t [rad] at the compensated time t, reduced to [0, 2 pi) before the low part
     is added (0 without forcing, so that free vibration pays nothing for it)."""
-    if unforced(model) or model.f0 == 0.0:
+    if forcing == FREE_VIBRATION or model.f0 == 0.0:
         return 0.0
     return (model.omega * t[0]) % (2.0 * math.pi) + model.omega * t[1]
 
 
 @njit(cache=True)
-def _region(model, x, s, t, ramp):
+def _region(forcing, model, x, s, t, ramp):
     """The region at x moving in direction s at time t under the force ramp ``ramp``
     ((0, 0): none), and its constants."""
     region = region_of(x, s, model.l)
     k, xo = active_spring(region, model.k1, model.k2, model.l)
-    return region, make_region(model, k, xo, s, _phase(model, t), ramp)
+    return region, make_region(forcing, model, k, xo, s, _phase(forcing, model, t), ramp)
 
 
 @njit(cache=True)
@@ -222,11 +222,11 @@ def _horizon(method, model, t, k, grid, t_limit):
 
 @njit(cache=True)
 def _external(model, force, seg, t):
-    """The external force [N] at time t (a compensated pair)."""
+    """The external force [N] at time t (a compensated pair) in a forced run."""
     if force.shape[1] > 0:
         return sampled.value(force, seg, t[0] + t[1])
     if model.f0 > 0.0:
-        return model.f0 * math.cos(_phase(model, t))
+        return model.f0 * math.cos(_phase(FORCED_VIBRATION, model, t))
     return 0.0
 
 
@@ -247,19 +247,21 @@ _PAST_END = 2  # after t_end
 
 
 @njit(cache=True)
-def _stick_phase(model, x, t, k, seg, grid, samples, force):
-    """A stick at x begun at time t (a compensated pair), to its end: its samples from
-    index k written, then (outcome, release time as a compensated pair, direction the
-    mass slides off in, next sample index, segment of a sampled force at the release)."""
+def _stick_phase(forcing, model, stick, k, seg, grid, samples, force):
+    """A stick at x begun at time t (``stick`` = (x, t), t a compensated pair), to its
+    end: its samples from index k written, then (outcome, release time as a compensated
+    pair, direction the mass slides off in, next sample index, segment of a sampled
+    force at the release)."""
+    x, t = stick
     t_rel, direction, outcome = (math.inf, 0.0), 0.0, _FOR_GOOD
-    if unforced(model):
-        pass  # free vibration: a stick is for good
+    if forcing == FREE_VIBRATION:
+        pass  # a stick is for good
     elif force.shape[1] > 0:
         t_when, direction, seg = sampled.release(model, x, force, seg, t[0] + t[1])
         # the samples cover the run: no release before their end is none before t_end
         t_rel, outcome = (t_when, 0.0), (_PAST_END if t_when > grid.t_end else _RELEASED)
     elif model.f0 > 0.0:
-        wait, slide = release(model, x, _phase(model, t))
+        wait, slide = release(model, x, _phase(forcing, model, t))
         if wait < math.inf:
             t_rel, direction = _two_sum(t[0], t[1], wait / model.omega), slide
             outcome = _PAST_END if t_rel[0] > grid.t_end else _RELEASED
@@ -295,12 +297,13 @@ def _final_status(method, kind, r, region, l, x, v, x_limit):
 
 
 @njit(cache=True)
-def integrate(method, model, x0, v0, grid, samples, limits, force):
-    """One run of ``model`` (a ``record.Model``) from (x0 [m], v0 [m/s]) at t = 0 to
-    grid.t_end [s] by the stepper ``method`` (``events.EXACT`` or ``events.RK4``),
-    under the sampled force ``force`` ((2, n): times [s] covering [0, t_end] and force
-    [N], linear between; n = 0: none, the model's harmonic forcing if any; the exact
-    stepper only).
+def integrate(method, forcing, model, initial, grid, samples, limits, force):
+    """One run of ``model`` (a ``record.Model``) from ``initial`` = (x0 [m], v0 [m/s]) at
+    t = 0 to grid.t_end [s] by the stepper ``method`` (``events.EXACT`` or
+    ``events.RK4``), under the sampled force ``force`` ((2, n): times [s] covering
+    [0, t_end] and force [N], linear between; n = 0: none, the model's harmonic forcing
+    if any; the exact stepper only).  ``forcing`` is ``record.FREE_VIBRATION`` for a
+    run that ``record.is_free`` calls free, ``FORCED_VIBRATION`` for any run.
 
     ``samples`` is (xs, vs, acc), each of length grid.n_out, or three empty arrays for
     events only.  ``limits`` is (max_events, max_maxima): the run stops when the event
@@ -312,17 +315,20 @@ def integrate(method, model, x0, v0, grid, samples, limits, force):
     an event (``_at_event``), the exact stepper's samples (``_fill_segment``) and the
     final status (``_final_status``) are parts of their own.
     """
-    # compiled once per stepper (callers pass a constant: ``integrate_exact``, ``integrate_rk4``):
-    # the other stepper's branches fold away in every function it reaches
+    # compiled once per stepper and forcing code (callers pass constants: ``DRIVERS``):
+    # numba removes the branches of the other codes from every function they reach
     literally(method)
+    literally(forcing)
+    x0, v0 = initial
     max_events, max_maxima = limits
     xs, vs, acc = samples
     store = xs.shape[0] > 0
-    has_samples = not unforced(model) and force.shape[1] > 0
-    forced = not unforced(model) and not is_free(model.f0, force.shape[1])
+    has_samples = forcing == FORCED_VIBRATION and force.shape[1] > 0
+    forced = forcing == FORCED_VIBRATION and not is_free(model.f0, force.shape[1])
     seg = sampled.segment_of(force, 0.0, 0) if has_samples else 0
     t_limit = _segment_end(grid, force, seg, forced, has_samples)
-    kind, s, stuck = start(model, x0, v0, _external(model, force, seg, (0.0, 0.0)))
+    kind, s, stuck = start(model, x0, v0,
+                           _external(model, force, seg, (0.0, 0.0)) if forced else 0.0)
     log = _push(new_log(64), 0, 0.0, kind, x0, v0, event_direction(kind, s, s))
     n_ev = 1
     n_max = 1 if (kind == START_TURN and s < 0.0) else 0
@@ -333,7 +339,7 @@ def integrate(method, model, x0, v0, grid, samples, limits, force):
     # the force array is passed on only where there is one: passing an array costs
     # reference counting at every event
     ramp = sampled.ramp(force, seg, 0.0) if has_samples else NO_RAMP
-    region, r = _region(model, x, s, t, ramp)
+    region, r = _region(forcing, model, x, s, t, ramp)
     k = 0
     if method == RK4 and not stuck:  # rk4 writes the state at the start of each step
         if store:
@@ -342,8 +348,8 @@ def integrate(method, model, x0, v0, grid, samples, limits, force):
     rebuild_region = False
     while True:
         if stuck:
-            outcome, t_rel, direction, k, seg = _stick_phase(model, x, t, k, seg, grid,
-                                                             samples, force)
+            outcome, t_rel, direction, k, seg = _stick_phase(forcing, model, (x, t), k,
+                                                             seg, grid, samples, force)
             t_limit = _segment_end(grid, force, seg, forced, has_samples)
             if outcome == _FOR_GOOD:
                 status, rest_t, rest_x = STUCK, t[0] + t[1], x
@@ -361,7 +367,7 @@ def integrate(method, model, x0, v0, grid, samples, limits, force):
             break
         if rebuild_region or forced:  # a region changes only at events (and its phase in time)
             ramp = sampled.ramp(force, seg, t[0] + t[1]) if has_samples else NO_RAMP
-            region, r = _region(model, x, s, t, ramp)
+            region, r = _region(forcing, model, x, s, t, ramp)
             rebuild_region = False
         tau, kind, x_e, v_e = locate(method, r, region, model.l, x, v,
                                      _horizon(method, model, t, k, grid, t_limit))
@@ -413,17 +419,18 @@ def integrate(method, model, x0, v0, grid, samples, limits, force):
     return RunResult(log, n_ev, status, rest_t, rest_x, limit_hit)
 
 
-@njit(cache=True)
-def integrate_exact(model, x0, v0, grid, samples, limits, force):
-    """``integrate`` by the exact stepper (the entry point from Python)."""
-    return integrate(EXACT, model, x0, v0, grid, samples, limits, force)
+def _entry(method, forcing, name):
+    """``integrate`` with the stepper and forcing codes fixed, jitted under ``name``: an
+    entry point from Python.  numba dispatches a literal argument from Python slowly
+    (about 3 ms a call); a code captured here is a constant, hence a literal."""
+    def entry(model, x0, v0, grid, samples, limits, force):
+        return integrate(method, forcing, model, (x0, v0), grid, samples, limits, force)
+    # numba's cache files are named after the function: one set per pair of codes
+    entry.__name__ = entry.__qualname__ = name
+    return njit(cache=True)(entry)
 
 
-@njit(cache=True)
-def integrate_rk4(model, x0, v0, grid, samples, limits, force):
-    """``integrate`` by the rk4 stepper (the entry point from Python)."""
-    return integrate(RK4, model, x0, v0, grid, samples, limits, force)
-
-
-#: The driver of each stepper code.
-DRIVERS = {EXACT: integrate_exact, RK4: integrate_rk4}
+#: The entry point from Python of each (stepper, forcing) pair of codes.
+DRIVERS = {(method, forcing): _entry(method, forcing, f"integrate_{stepper}_{kind}")
+           for method, stepper in ((EXACT, "exact"), (RK4, "rk4"))
+           for forcing, kind in ((FORCED_VIBRATION, "forced"), (FREE_VIBRATION, "free"))}

@@ -21,7 +21,7 @@ from .drive import LOG_DIR, LOG_KIND, LOG_T, LOG_V, LOG_X, integrate
 from .events import (
     EXACT, END, RELEASE, START, START_STICK, START_TURN, STICK, TURN, event_bound,
 )
-from .record import StrobeImage, TimeGrid
+from .record import FORCED_VIBRATION, StrobeImage, TimeGrid
 from .regions import make_region, step_map
 from .sampled import no_force
 
@@ -31,7 +31,7 @@ def _transition(model, x, s, tau):
     """State-transition matrix (a11, a12, a21, a22) over tau [s] of the region at x moving
     in direction s, and its determinant exp(-c tau / m)."""
     k, xo = active_spring(region_of(x, s, model.l), model.k1, model.k2, model.l)
-    r = make_region(model, k, xo, s, 0.0, (0.0, 0.0))
+    r = make_region(FORCED_VIBRATION, model, k, xo, s, 0.0, (0.0, 0.0))
     _, d11, d12, d21, d22, _, _ = step_map(r, tau)
     return 1.0 + d11, d12, d21, 1.0 + d22, math.exp(-model.c * tau / model.m)
 
@@ -58,8 +58,8 @@ def strobe_map(model, x0, v0, periods):
     t_end = periods * 2.0 * math.pi / model.omega
     empty = np.empty(0)
     bound = event_bound(model, t_end)
-    ran = integrate(EXACT, model, x0, v0, TimeGrid(t_end, t_end, 2, 2), (empty, empty, empty),
-              (bound, 2**62), no_force())
+    ran = integrate(EXACT, FORCED_VIBRATION, model, (x0, v0), TimeGrid(t_end, t_end, 2, 2),
+                    (empty, empty, empty), (bound, 2**62), no_force())
     log, n_ev = ran.log, ran.n_events
     jac = np.eye(2)
     det = 1.0

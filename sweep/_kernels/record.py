@@ -16,12 +16,13 @@ from .._names import CASE_COLUMNS, MODEL_FIELDS
 Model = namedtuple("Model", MODEL_FIELDS)
 Model.__doc__ = "The oscillator's parameters, as the kernels take them."
 
-#: The same fields as ``Model`` for a run that no force drives (f0 = 0, no force
-#: samples).  It is a type of its own so that numba compiles every kernel it reaches a
-#: second time, from the same source, with the forcing branches folded away
-#: (``regions.unforced``): free vibration then pays nothing for forcing.
-FreeModel = namedtuple("FreeModel", MODEL_FIELDS)
-FreeModel.__doc__ = "The parameters of an oscillator that no force drives (f0 = 0)."
+#: Whether a force may drive a run, the driver's second code beside the stepper's:
+#: FREE_VIBRATION (``is_free``) or FORCED_VIBRATION (f0 cos(omega t) or a sampled force;
+#: f0 = 0 is allowed).  Given as a constant, it compiles every kernel a free run reaches
+#: a second time, from the same source, with the forcing branches removed: free
+#: vibration then pays nothing for forcing.
+FREE_VIBRATION = 0
+FORCED_VIBRATION = 1
 
 #: The output grid: samples at k dt for k < n_regular, then t_end when dt does not
 #: divide it; n_out samples in all.
@@ -73,14 +74,8 @@ def with_forcing(model, f0, omega):
 @njit(cache=True)
 def is_free(f0, n_force_samples):
     """Whether a run is free vibration: no harmonic forcing (f0 = 0 [N]) and no sampled
-    force.  Such a run takes a ``FreeModel``."""
+    force.  Such a run is driven with the code FREE_VIBRATION."""
     return not (f0 > 0.0 or n_force_samples > 0)
-
-
-@njit(cache=True)
-def free_model_of(row):
-    """The ``FreeModel`` of a case row whose f0 is 0."""
-    return FreeModel(*model_of(row))
 
 
 @njit(cache=True)

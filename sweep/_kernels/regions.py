@@ -22,11 +22,11 @@ import math
 from collections import namedtuple
 
 import numpy as np
-from numba import njit, types
+from numba import errors, njit, types
 from numba.extending import overload
 
 from ..model import region_force
-from .record import FreeModel
+from .record import FREE_VIBRATION
 
 FREE = 0  # no spring: exponential or parabola
 UNDER = 1
@@ -66,51 +66,48 @@ ramp_start, ramp_slope : a force linear in time over the mass (RAMP): (ramp_star
     ramp_slope t) [m/s^2], t from entry.
 """
 
-#: The region of a ``record.FreeModel``: the same fields, forced always UNFORCED.
+#: The region of a free run (``record.FREE_VIBRATION``): the same fields, ``forced``
+#: always UNFORCED.  Region helpers take a region and no code, so the record's type is
+#: how the driver's forcing code reaches them (``unforced``).
 FreeRegion = namedtuple("FreeRegion", Region._fields)
 FreeRegion.__doc__ = "Constants of the motion in one region of an oscillator no force drives."
 
-_FREE_RECORDS = (FreeModel, FreeRegion)
 
-
-def _is_record_of(numba_type, classes):
-    """Whether ``numba_type`` is the type of a named tuple of one of ``classes``: what the
-    overloads below read at compile time."""
-    return isinstance(numba_type, types.BaseNamedTuple) and numba_type.instance_class in classes
-
-
-def unforced(record):
-    """Whether a model or region record is of a type no force drives (``FreeModel``,
-    ``FreeRegion``): a constant at compile time, so that the forcing branches it guards
-    fold away in the free-vibration specialisation of every kernel.  Kernels only: its
-    one implementation is the overload below, chosen by the record's type."""
+def unforced(r):
+    """Whether region record ``r`` is a ``FreeRegion``: a constant at compile time, so
+    that the forcing branches it guards are not compiled into free vibration.  Kernels
+    only: its one implementation is the overload below, chosen by the record's type."""
     raise NotImplementedError("unforced is compiled into the kernels, not called")
 
 
 @overload(unforced)
-def _unforced(record):
-    free = _is_record_of(record, _FREE_RECORDS)
-    return lambda record: free
+def _unforced(r):
+    free = isinstance(r, types.BaseNamedTuple) and r.instance_class is FreeRegion
+    return lambda r: free
 
 
-def _region_record(model, fields):
-    """A ``Region`` (``FreeRegion`` for a ``FreeModel``) of the given fields.  Kernels
-    only: its one implementation is the overload below."""
+def _region_record(forcing, fields):
+    """A ``Region`` of the given fields, a ``FreeRegion`` for the forcing code
+    FREE_VIBRATION.  Kernels only: its one implementation is the overload below."""
     raise NotImplementedError("_region_record is compiled into the kernels, not called")
 
 
-@overload(_region_record)
-def _region_record_typed(model, fields):
-    cls = FreeRegion if _is_record_of(model, (FreeModel,)) else Region
-    return lambda model, fields: cls(*fields)
+@overload(_region_record, prefer_literal=True)
+def _region_record_typed(forcing, fields):
+    if not isinstance(forcing, types.IntegerLiteral):
+        raise errors.TypingError("the forcing code of a region must be a constant")
+    cls = FreeRegion if forcing.literal_value == FREE_VIBRATION else Region
+    return lambda forcing, fields: cls(*fields)
 
 
 @njit(cache=True)
-def make_region(model, k, xo, s, phase, ramp):
-    """Region constants of ``model`` with the spring (k [N/m], origin xo [m]) active,
-    sliding direction s and the forcing f0 cos(phase + omega t) [N] from the region's
-    entry (phase [rad]; f0 = 0: unforced), or, without f0, the force ramp[0] +
-    ramp[1] t [N, N/s] (one segment of a sampled force; (0, 0): none)."""
+def make_region(forcing, model, k, xo, s, phase, ramp):
+    """Region constants of ``model`` (a ``record.Model`` in a run of the constant code
+    ``forcing``, ``record.FREE_VIBRATION`` or ``FORCED_VIBRATION``) with the spring
+    (k [N/m], origin xo [m]) active, sliding direction s and the forcing
+    f0 cos(phase + omega t) [N] from the region's entry (phase [rad]; f0 = 0: unforced),
+    or, without f0, the force ramp[0] + ramp[1] t [N, N/s] (one segment of a sampled
+    force; (0, 0): none)."""
     m, c, ffmax, f0, omega = model.m, model.c, model.ffmax, model.f0, model.omega
     g = 0.5 * c / m
     vt = -s * ffmax / c if c > 0.0 else 0.0
@@ -130,7 +127,7 @@ def make_region(model, k, xo, s, phase, ramp):
             regime, root = OVER, math.sqrt(-b2)
             lam1 = w2 / (g + root)
     forced, pc, lam = UNFORCED, 0j, 0j
-    if unforced(model):  # a constant: what follows is not compiled into free vibration
+    if forcing == FREE_VIBRATION:  # a constant: what follows is not compiled into free runs
         pass
     elif f0 == 0.0 and (ramp[0] != 0.0 or ramp[1] != 0.0):
         forced = RAMP
@@ -146,9 +143,9 @@ def make_region(model, k, xo, s, phase, ramp):
         else:
             # |w2 - omega^2 + 2 i g omega| >= w2 here: no resonance, no cancellation.
             forced, pc = PARTICULAR, force / (w2 - omega * omega + 2.0 * g * iw)
-    return _region_record(model, (regime, s, m, c, ffmax, k, xo, xq, g, w2, root, lam1, vt,
-                                  a0, forced, f0 / m, omega, phase, pc, lam, ramp[0] / m,
-                                  ramp[1] / m))
+    return _region_record(forcing, (regime, s, m, c, ffmax, k, xo, xq, g, w2, root, lam1,
+                                    vt, a0, forced, f0 / m, omega, phase, pc, lam,
+                                    ramp[0] / m, ramp[1] / m))
 
 
 @njit(cache=True)

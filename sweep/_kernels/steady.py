@@ -15,7 +15,7 @@ from numba import njit, prange
 from .._names import STEADY_OUTPUTS
 from .drive import LOG_KIND, LOG_T, LOG_V, LOG_X, integrate
 from .events import EXACT, RELEASE, START_STICK, STICK, TURN, event_bound
-from .record import TimeGrid, model_of, with_forcing
+from .record import FORCED_VIBRATION, TimeGrid, model_of, with_forcing
 from .sampled import no_force
 
 #: Outputs of one steady state: positions in ``sweep._names.STEADY_OUTPUTS``.
@@ -35,8 +35,8 @@ def one_period(model, x, v, period, bound):
     """One forcing period from (x, v) at phase 0: (x_end, v_end, x_max, x_min,
     time stuck [s], velocity zeros (turns and sticks))."""
     empty = np.empty(0)
-    ran = integrate(EXACT, model, x, v, TimeGrid(period, period, 2, 2), (empty, empty, empty),
-              (bound, 2**62), no_force())
+    ran = integrate(EXACT, FORCED_VIBRATION, model, (x, v), TimeGrid(period, period, 2, 2),
+                    (empty, empty, empty), (bound, 2**62), no_force())
     log, n_ev = ran.log, ran.n_events
     x_max, x_min = -math.inf, math.inf
     stuck_time, stick_from = 0.0, math.nan

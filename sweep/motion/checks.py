@@ -9,7 +9,7 @@ import numpy as np
 
 from .._kernels.events import EXACT, RK4
 from .._kernels.events import event_bound as _event_bound
-from .._kernels.record import FreeModel, Model, TimeGrid, model_of
+from .._kernels.record import Model, TimeGrid, model_of
 from .._names import METHOD_NAMES, MODEL_FIELDS
 from ..model import Params
 
@@ -109,9 +109,9 @@ def model_record(params: Params) -> Model:
     return model_of(case_row(params))
 
 
-def event_bound(params: Params | Model | FreeModel, t_end: float) -> int:
+def event_bound(params: Params | Model, t_end: float) -> int:
     """Most events a run may log before it is stopped and flagged (``events.event_bound``)."""
-    model = params if isinstance(params, (Model, FreeModel)) else model_record(params)
+    model = params if isinstance(params, Model) else model_record(params)
     return int(_event_bound(model, float(t_end)))
 
 

@@ -8,7 +8,7 @@ import numpy as np
 import xarray as xr
 
 from .._kernels.drive import DRIVERS, LOG_KIND, LOG_T, LOG_V, LOG_X
-from .._kernels.record import FreeModel, TimeGrid, is_free
+from .._kernels.record import FORCED_VIBRATION, FREE_VIBRATION, TimeGrid, is_free
 from .._kernels.sampled import no_force
 from .._names import EVENT_KINDS, HISTORY, PARAMETERS, RUN_DEFAULTS, TIME, TIME_ATTRS, \
     attrs, units_summary
@@ -24,9 +24,6 @@ MAX_HISTORY_BYTES = 2 * 1024**3
 OUTPUTS = ("full", "events")
 
 
-#: No sampled force: the (2, 0) array the driver takes.
-
-
 def run_kernel(params: Params, x0: float, v0: float, grid: TimeGrid, method_code: int,
                store: bool, max_maxima: int = 2**62, force: np.ndarray | None = None):
     """Call the driver kernel (``force``: a sampled force as (2, n) times and values, or
@@ -34,14 +31,14 @@ def run_kernel(params: Params, x0: float, v0: float, grid: TimeGrid, method_code
     limit hit)."""
     force = no_force() if force is None else force
     size = grid.n_out if store else 0
-    before_kernels(DRIVERS[method_code])
+    forcing = FREE_VIBRATION if is_free(params.f0, force.shape[1]) else FORCED_VIBRATION
+    driver = DRIVERS[method_code, forcing]
+    before_kernels(driver)
     samples = (np.empty(size), np.empty(size), np.empty(size))
     model = model_record(params)
-    if is_free(params.f0, force.shape[1]):
-        model = FreeModel(*model)  # the driver compiled without forcing
     # each segment of a sampled force may hold a stick, a release and two crossings
     limits = (event_bound(model, grid.t_end) + 4 * force.shape[1], max_maxima)
-    ran = DRIVERS[method_code](model, float(x0), float(v0), grid, samples, limits, force)
+    ran = driver(model, float(x0), float(v0), grid, samples, limits, force)
     return (samples if store else None, ran.log[:, :ran.n_events].copy(), int(ran.status),
             float(ran.rest_time), float(ran.rest_position), bool(ran.event_limit_hit))
 
