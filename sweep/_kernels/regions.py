@@ -75,7 +75,7 @@ FreeRegion.__doc__ = "Constants of the motion in one region of an oscillator no 
 
 def unforced(r):
     """Whether region record ``r`` is a ``FreeRegion``: a constant at compile time, so
-    that the forcing branches it guards are not compiled into free vibration.  Kernels
+    that the forcing branches it guards fold away from free vibration's code.  Kernels
     only: its one implementation is the overload below, chosen by the record's type."""
     raise NotImplementedError("unforced is compiled into the kernels, not called")
 
