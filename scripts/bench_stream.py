@@ -65,9 +65,8 @@ def run_path(path: str, n: int, max_cycles: int, folder: Path,
     out = folder / f"{path}.nc"
     t0 = time.perf_counter()
     if path == "memory":
-        ds = sweep.run(axes_of(n), PARAMS, t_end=T_END, max_cycles=max_cycles,
-                       period_map=True)
-        del ds
+        # the Dataset is dropped at once: its freeing is timed too
+        sweep.run(axes_of(n), PARAMS, t_end=T_END, max_cycles=max_cycles, period_map=True)
         return time.perf_counter() - t0, 0
     if path == "stream":
         sweep.run(axes_of(n), PARAMS, t_end=T_END, max_cycles=max_cycles,

@@ -316,7 +316,8 @@ def integrate(method, forcing, model, initial, grid, samples, limits, force):
     final status (``_final_status``) are parts of their own.
     """
     # compiled once per stepper and forcing code (callers pass constants: ``DRIVERS``):
-    # numba removes the branches of the other codes from every function they reach
+    # every function they reach is compiled with them as constants, and the branches of
+    # the other codes fold away
     literally(method)
     literally(forcing)
     x0, v0 = initial

@@ -127,7 +127,7 @@ def make_region(forcing, model, k, xo, s, phase, ramp):
             regime, root = OVER, math.sqrt(-b2)
             lam1 = w2 / (g + root)
     forced, pc, lam = UNFORCED, 0j, 0j
-    if forcing == FREE_VIBRATION:  # a constant: what follows is not compiled into free runs
+    if forcing == FREE_VIBRATION:  # a constant: what follows folds away in free runs
         pass
     elif f0 == 0.0 and (ramp[0] != 0.0 or ramp[1] != 0.0):
         forced = RAMP
