@@ -36,3 +36,8 @@ def fit_dataset(ds, **kwargs) -> FitResult:
 
 
 __all__ = ["Estimate", "FitResult", "__version__", "fit", "fit_dataset", "fit_records", "load"]
+
+
+def __dir__() -> list[str]:
+    # the public names, as ``dir(sweep)`` lists them: not the helpers imported above
+    return sorted(__all__)

@@ -191,6 +191,16 @@ def test_the_plot_module_is_an_attribute_of_the_package():
     assert sweep.plot is plot
 
 
+@pytest.mark.parametrize("package", ["sweep", "identify"])
+def test_tab_completion_offers_the_public_names_only(package):
+    # dir() is what an interactive shell completes from: not numpy or the submodules
+    # behind the public functions
+    module = __import__(package)
+    assert dir(module) == sorted(module.__all__)
+    for name in module.__all__:
+        assert hasattr(module, name)
+
+
 @pytest.mark.slow
 def test_a_video_format_without_its_writer_is_refused_before_rendering(tmp_path):
     from matplotlib import animation

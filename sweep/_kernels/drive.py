@@ -1,11 +1,11 @@
 """The driver: one run from (x0, v0) to t_end, for either stepper.
 
 ``integrate(method, forcing, model, initial, grid, samples, limits, force)`` holds
-everything about a run once: the start, the stick phase and its release under the forcing (harmonic,
-f0 cos(omega t), or a sampled force, linear between its samples: ``sampled``),
-the transitions at events (``events.settle``), the event log, the event bound, the
-end of the run and its status.  A stepper (``events.EXACT`` or ``events.RK4``) supplies
-only its small parts, in the spirit of scipy's ``OdeSolver``:
+everything about a run once: the start, the stick phase and its release under the
+forcing (harmonic, f0 cos(omega t), or a sampled force, linear between its samples:
+``sampled``), the transitions at events (``events.settle``), the event log, the event
+bound, the end of the run and its status.  A stepper (``events.EXACT`` or
+``events.RK4``) supplies only its small parts, in the spirit of scipy's ``OdeSolver``:
 
 - how far one call of ``events.locate`` looks ahead (``_horizon``): the exact stepper
   from event to event (under forcing to t_end, where velocity zeros are bracketed, or
