@@ -310,15 +310,16 @@ def step_map(r, h):
     (``docs/numerical-methods.md``, "One region": M z + b itself loses accuracy over many
     steps).
     """
+    terms = decay(r, h)
     if r.regime == FREE:
         if r.c > 0.0:
             tau_c = r.m / r.c
-            e = math.expm1(-h / tau_c)
+            e = terms[0]
             # x' - x = vt h - (v - vt) tau_c e,  v' - v = (v - vt) e
             vt = r.terminal_velocity
             return 0.0, 0.0, -tau_c * e, 0.0, e, vt * h + vt * tau_c * e, -vt * e
         return 0.0, 0.0, h, 0.0, 0.0, 0.5 * r.a0 * h * h, r.a0 * h
-    _, ss = _cs(r, h)
+    ss = terms[1]
     c_m1 = _c_minus_1(r, h)
     return (r.xq, c_m1 + r.g * ss, ss, -r.w2 * ss, c_m1 - r.g * ss, 0.0, 0.0)
 
