@@ -8,10 +8,9 @@ from collections.abc import Sequence
 
 from sweep import __version__
 from sweep.io.terminal import OneLineParser as _Parser
-from sweep.io.terminal import join_negative_values, print_quietly
+from sweep.io.terminal import exit_with, join_negative_values, print_quietly, run_command
 
-from .data import load
-from .fit import DEFAULT_BOOT, INTERVALS, fit_records
+from .options import DEFAULT_BOOT, INTERVALS, UNIT_FLAGS, UNITS
 
 
 def _build_parser() -> argparse.ArgumentParser:
@@ -40,6 +39,15 @@ def _build_parser() -> argparse.ArgumentParser:
                    help="name of the column of the measured force on the mass [N], used "
                         "when present (default f); a netCDF file from sweep simulate with "
                         "forcing gets its f0 cos(omega t)")
+    for signal, (flag, _) in UNIT_FLAGS.items():
+        units = UNITS[signal]
+        p.add_argument(flag, choices=list(units), default=next(iter(units)),
+                       help=f"unit of the {signal} column (default %(default)s; converted to "
+                            "SI before the fit, which checks a against d2x/dt2 first)")
+    p.add_argument("--own-offsets", action="store_true",
+                   help="several records in different sensor frames: shift each into the "
+                        "first one's by its own offset (otherwise records whose gap edges "
+                        "disagree are refused)")
     p.add_argument("--fit-m", action="store_true",
                    help="estimate the mass too (needs a measured force)")
     p.add_argument("--no-v", action="store_true",
@@ -64,36 +72,44 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``identify`` console command; returns the exit status."""
     args = _build_parser().parse_args(join_negative_values(sys.argv[1:] if argv is None
                                                            else argv))
-    try:
-        records = [load(path, time=args.time_col, x=args.x_col, a=args.a_col,
-                        v=None if args.no_v else args.v_col,
-                        f=None if args.f_col == "f" else args.f_col) for path in args.data]
-        if args.m is None and not args.fit_m and all(r.m is None for r in records):
-            raise ValueError("the mass is needed: give --m KG (a CSV file does not carry "
-                             "it; a netCDF file written by sweep simulate does)")
-        result = fit_records(records, args.m, fit_m=args.fit_m, intervals=args.intervals,
-                             n_boot=args.n_boot, seed=args.seed,
-                             output_error=not args.equation_error)
-        if args.m is not None and not args.fit_m:
-            result.m_source = "given by --m"
-        result.to_json(args.output)
-        if args.plot:
-            import matplotlib
+    return run_command("identify", lambda: _identify(args))
 
-            matplotlib.use("Agg")
-            from .plot import fit_diagnostics
 
-            fit_diagnostics(result, records=records).savefig(args.plot, dpi=120)
-        # the files first: a reader that closes the pipe early (| head) loses none
-        print_quietly(result.table())
-    except ValueError as err:
-        print(f"identify: error: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("identify: interrupted", file=sys.stderr)
-        return 130
-    return 0
+def command() -> None:
+    """The console entry point: ``main``, then exit with its status (after a signal at
+    once)."""
+    exit_with(main())
+
+
+def _identify(args) -> None:
+    # numpy, numba and scipy load here, once an interrupt ends the command in one line
+    from .api import fit_records
+    from .data import load
+
+    records = [load(path, time=args.time_col, x=args.x_col, a=args.a_col,
+                    v=None if args.no_v else args.v_col,
+                    f=None if args.f_col == "f" else args.f_col) for path in args.data]
+    if args.m is None and not args.fit_m and all(r.m is None for r in records):
+        raise ValueError("the mass is needed: give --m KG (a CSV file does not carry "
+                         "it; a netCDF file written by sweep simulate does)")
+    result = fit_records(records, args.m, fit_m=args.fit_m, intervals=args.intervals,
+                         n_boot=args.n_boot, seed=args.seed,
+                         output_error=not args.equation_error, time_unit=args.time_unit,
+                         x_unit=args.x_unit, a_unit=args.a_unit,
+                         own_offsets=args.own_offsets)
+    if args.m is not None and not args.fit_m:
+        result.m_source = "given by --m"
+    result.to_json(args.output)
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from .plot import fit_diagnostics
+
+        fit_diagnostics(result, records=records).savefig(args.plot, dpi=120)
+    # the files first: a reader that closes the pipe early (| head) loses none
+    print_quietly(result.table())
 
 
 if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())
+    command()

@@ -128,9 +128,11 @@ def unreached(spring, edge_name, bound, side, x_extreme):
     return (f"spring {spring} is not resolved by the data (the record does not enter it "
             f"by enough: fewer than {MIN_REGION_SAMPLES} sliding samples, or its force "
             f"there under {REACH_SNR:g} times the noise): its stiffness and the edge "
-            f"{edge_name} are undetermined; x reaches {x_extreme:.6g} m, so {edge_name} "
-            f"lies {side} {bound:.6g} m (allowing for the noise of x, with "
-            f"{1 - EDGE_MISS:.0%} confidence) and spring {spring} {where} it")
+            f"{edge_name} are undetermined; x reaches {x_extreme:.6g} m, so if the record "
+            f"never entered spring {spring}, {edge_name} lies {side} {bound:.6g} m "
+            f"(allowing for the noise of x, with {1 - EDGE_MISS:.0%} confidence) and spring "
+            f"{spring} {where} it; an entry whose force stays under that threshold is not "
+            "ruled out, and would put the edge on the other side of this bound")
 
 
 def fill_estimates(result, values, names, cov, best, problem):

@@ -17,9 +17,6 @@ from .result import FitResult, Z95
 from .select import Variant, fit_variant
 
 
-DEFAULT_BOOT = 100
-
-
 def bootstrap(result: FitResult, best: Variant, problem: Problem, n_boot: int,
                seed: int) -> None:
     """Parametric bootstrap over noise with bias-corrected normal intervals."""

@@ -37,18 +37,15 @@ from .derivative import MIN_WINDOW, choose_window, noise_level
 ORDER = ("k1", "k2", "c", "ffmax", "f_bias", "m", "x_gap", "l", "x_upper")
 #: Parameters that are >= 0.
 NON_NEGATIVE = ("k1", "k2", "c", "ffmax", "m", "l")
-#: The fit is kept when its rms of x is at most this multiple of the noise of x (above
-#: it the model does not follow the record, and Wald intervals would mean nothing).
-TRACKING = 1.5
+#: The fit is kept when the rms of its residual in x and in a is at most this multiple
+#: of the noise each signal shows apart from the model (above it the model does not
+#: follow the record, and Wald intervals would mean nothing).
+TRACKING = 1.3
 #: Relative step of the difference Jacobian: the exact stepper is smooth to rounding.
 DIFF_STEP = 1e-7
 #: Fraction of each record on which the initial states are fitted first, the
 #: parameters held: the start of a record fixes its phase.
 START = 0.1
-#: Fits at most, each with the signals weighted by the last one's residuals...
-REWEIGHTS = 3
-#: ... until no weight moves by more than this fraction.
-REWEIGHT_TOL = 0.05
 #: Noisy copies of a measured force drawn for its share of the covariance.
 FORCE_DRAWS = 32
 _EXACT = METHODS["exact"][0]
@@ -176,7 +173,7 @@ def fit(signals: list[Signals], start: dict[str, float], free: list[str],
     value of ``ORDER`` but l), so that the simulated x, and a on the samples
     ``used_a`` of each record (none: x alone), match the records'."""
     used_a = used_a or [None] * len(signals)
-    records = [Record(s, *initial_state(s, w), u, noise_level(s.x), noise_level(s.a))
+    records = [Record(s, *initial_state(s, w), u, *measured_noise(s, start["m"]))
                for s, w, u in zip(signals, windows, used_a)]
     for rec in records:
         # noise-free records: weights on the scale of the signal's own rounding
@@ -200,13 +197,9 @@ def fit(signals: list[Signals], start: dict[str, float], free: list[str],
                                     x_scale="jac", diff_step=DIFF_STEP)
     p[k:] = states.x
     x_errors = _x_errors(records, residual(p))
-    evaluations = states.nfev
-    for _ in range(REWEIGHTS):
-        res = optimize.least_squares(residual, p, bounds=(lower, upper), x_scale="jac",
-                                     diff_step=DIFF_STEP, max_nfev=200)
-        p, r, evaluations = res.x, res.fun, evaluations + res.nfev
-        if not _reweight(records, r):
-            break
+    res = optimize.least_squares(residual, p, bounds=(lower, upper), x_scale="jac",
+                                 diff_step=DIFF_STEP, max_nfev=200)
+    p, r, evaluations = res.x, res.fun, states.nfev + res.nfev
     cov = _covariance(res.jac, r, p.size) + _force_noise_covariance(
         records, lambda on: residual(p, on=on) - r, res.jac, vec.values(p)["m"])
     sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
@@ -215,10 +208,13 @@ def fit(signals: list[Signals], start: dict[str, float], free: list[str],
     errors = _x_errors(records, r)
     rms, noise_x = _rms(np.concatenate(errors)), _rms(np.array([rec.noise_x for rec in records]))
     accepted, why = True, ""
-    if not rms <= TRACKING * noise_x:
-        accepted = False
-        why = (f"the simulated model follows x to an rms of {rms:.3g} m, more than "
-               f"{TRACKING:g} times the noise of x ({noise_x:.3g} m)")
+    for signal, ratio in (("x", rms / noise_x), ("a", _rms_of_a(records, r))):
+        if not ratio <= TRACKING:
+            accepted = False
+            why = (f"the simulated model follows {signal} to {ratio:.3g} times the noise "
+                   f"{signal} shows apart from the model (at most {TRACKING:g} follows the "
+                   "data)")
+            break
     return OutputErrorFit(values, stderr, cov[:k, :k], list(free), vec.states(p), rms,
                           _rms(np.concatenate(x_errors)), noise_x, int(evaluations),
                           accepted, why, errors)
@@ -253,20 +249,20 @@ def _force_noise_covariance(records, change, J, m) -> np.ndarray:
     return steps.T @ steps / FORCE_DRAWS
 
 
-def _reweight(records, r) -> bool:
-    """Set each signal's weight to its residual's rms (a measured force's noise, for
-    one, adds to that of a); True when a weight moved by more than ``REWEIGHT_TOL``."""
-    moved = False
-    for rec, of_x, of_a in _layout(records):
-        pairs = [("noise_x", r[of_x] * rec.noise_x)]
-        if of_a is not None:
-            pairs.append(("noise_a", r[of_a] * rec.noise_a))
-        for name, part in pairs:
-            level = _rms(part)
-            if level > 0.0 and abs(level / getattr(rec, name) - 1.0) > REWEIGHT_TOL:
-                setattr(rec, name, level)
-                moved = True
-    return moved
+def measured_noise(sig: Signals, m: float) -> tuple[float, float]:
+    """The noise of x [m] and of the a residual [m/s^2] measured apart from any model
+    (fourth differences, ``identify.derivative.noise_level``); a measured force's noise,
+    divided by the mass m [kg], adds to that of a (the simulation's a holds f / m)."""
+    noise_a = noise_level(sig.a)
+    if sig.f is not None and not sig.harmonic:
+        noise_a = math.hypot(noise_a, noise_level(sig.f) / m)
+    return noise_level(sig.x), noise_a
+
+
+def _rms_of_a(records, r) -> float:
+    """The rms of the weighted residual of a over every record (1 at the noise)."""
+    parts = [r[of_a] for _, _, of_a in _layout(records) if of_a is not None]
+    return _rms(np.concatenate(parts)) if parts else 0.0
 
 
 def _x_errors(records, r) -> list[np.ndarray]:

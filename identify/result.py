@@ -101,6 +101,8 @@ class FitResult:
     output_error: dict[str, float] | None = None
     #: Where the mass came from (the caller, a flag, a file's attribute).
     m_source: str = "given"
+    #: Each record's shift into the first one's sensor frame [m] (0 in one frame).
+    offsets: list[float] = field(default_factory=list)
     #: The velocity the fit used [m/s] and the mask of samples in the residual, one
     #: array of each per record.
     v_used: Any = field(default=None, repr=False)
@@ -129,6 +131,8 @@ class FitResult:
         if "m" in self.params:
             out["m_estimate"] = self.params["m"].to_dict()
         out["estimator"] = self.estimator
+        if any(self.offsets):
+            out["offsets"] = [float(d) for d in self.offsets]
         if self.output_error is not None:
             out["output_error"] = {k: _num(v) for k, v in self.output_error.items()}
         if self.equation_error is not None:

@@ -9,13 +9,12 @@ from __future__ import annotations
 
 import contextlib
 import logging
-import signal
-import threading
 import warnings
 from typing import Any
 
 import numpy as np
 
+from ..io.terminal import signals_held
 from .blocks import SweepSettings, compute_chunk, concatenate
 
 #: Seconds to keep trying to reach a scheduler given by address.
@@ -32,7 +31,7 @@ def _client(scheduler: Any, stack: contextlib.ExitStack):
     if scheduler == "local":
         # an interrupt while the cluster starts would leave it half made (its own exit
         # hook then fails): signals wait until it is up and owned by ``stack``
-        with _signals_held():
+        with signals_held():
             cluster = stack.enter_context(LocalCluster(
                 n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
                 dashboard_address=None, silence_logs=logging.ERROR,
@@ -47,20 +46,6 @@ def _client(scheduler: Any, stack: contextlib.ExitStack):
         except (OSError, TimeoutError) as err:
             raise ValueError(f"cannot reach the Dask scheduler {scheduler!r}: {err}") from None
     raise ValueError(f"scheduler must be an address, 'local' or a Client, got {scheduler!r}")
-
-
-@contextlib.contextmanager
-def _signals_held():
-    """SIGINT and SIGTERM held back (delivered when the block ends), in the main thread."""
-    held = {signal.SIGINT, signal.SIGTERM}
-    main = threading.current_thread() is threading.main_thread()
-    if main:
-        signal.pthread_sigmask(signal.SIG_BLOCK, held)
-    try:
-        yield
-    finally:
-        if main:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, held)
 
 
 #: Tasks in flight per worker thread: enough to keep the workers busy, few enough that
@@ -123,7 +108,7 @@ def map_blocks(function, cases, args: tuple, scheduler: Any, *, chunk: int,
         except KeyboardInterrupt:
             logging.getLogger("distributed").setLevel(logging.CRITICAL)
             warnings.simplefilter("ignore")
-            with _signals_held():
+            with signals_held():
                 client.cancel(futures)
                 stack.close()
             raise

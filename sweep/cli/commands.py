@@ -9,14 +9,12 @@ ends like any other interrupt.
 from __future__ import annotations
 
 import argparse
-import os
-import signal
 import sys
 import warnings
 from collections.abc import Sequence
 
 from .._names import PARAMETERS, TIME
-from ..io.terminal import join_negative_values
+from ..io.terminal import exit_with, interrupted, join_negative_values, run_command
 from .parser import build_parser
 from .plot_command import plot_file
 
@@ -88,7 +86,7 @@ def _progress_bar(args: argparse.Namespace, kind: str, unit: str):
     def progress(done: int, total: int) -> None:
         if bar is not None:
             bar(done, total)
-        if _INTERRUPTED:  # the KeyboardInterrupt was swallowed (numba's compiler does)
+        if interrupted():  # the KeyboardInterrupt was swallowed (numba's compiler does)
             raise KeyboardInterrupt
 
     return progress
@@ -230,8 +228,6 @@ def _curves(args: argparse.Namespace, definition) -> None:
           f"{found} codimension-two points", file=sys.stderr)
 
 
-_INTERRUPTED = False
-
 
 def _notice_compiling(command: str) -> None:
     """Have the API say on stderr when it compiles the kernels: only when they are not
@@ -248,35 +244,14 @@ def _notice_compiling(command: str) -> None:
 def _unless_interrupted() -> None:
     """Raise KeyboardInterrupt for an interrupt that a library swallowed (numba's
     compiler, Dask's shutdown): an interrupted run writes no file."""
-    if _INTERRUPTED:
+    if interrupted():
         raise KeyboardInterrupt
 
 
-def _interrupt(signum, frame):
-    """SIGINT and SIGTERM: raise KeyboardInterrupt, and remember it, because an interrupt
-    that lands while numba compiles a kernel can be swallowed there; the sweep's
-    progress callback raises it again after the block."""
-    global _INTERRUPTED
-    _INTERRUPTED = True
-    raise KeyboardInterrupt
-
-
-#: The exit status of a command ended by SIGINT or SIGTERM (the shell's 128 + 2).
-INTERRUPTED = 130
-
-
 def command() -> None:
-    """The console entry point: ``main``, then exit with its status; after an interrupt
-    at once, without the interpreter's teardown of numba, xarray and the libraries under
-    them (about half a second, measured after a small ``sweep map``), which a user who
-    stopped the command should not wait for.  By then the command has removed its
-    partial file, closed any cluster it started and said that it was interrupted."""
-    status = main()
-    if status == INTERRUPTED:
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(status)
-    sys.exit(status)
+    """The console entry point: ``main``, then exit with its status (after a signal at
+    once, ``io.terminal.exit_with``)."""
+    exit_with(main())
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -287,11 +262,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     if args.command is None:
         parser.print_help(sys.stderr)
         return 2
-    # both signals end a run, leaving no file; the caller's handlers come back after it
-    handlers = {sig: signal.signal(sig, _interrupt) for sig in (signal.SIGINT, signal.SIGTERM)}
-    global _INTERRUPTED
-    _INTERRUPTED = False
-    try:
+
+    def work() -> None:
         # warnings of the API (a capped thread count, the event bound) as one-line notes
         # on stderr, each once per command
         with warnings.catch_warnings():
@@ -299,17 +271,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             warnings.showwarning = lambda message, *_, **__: print(
                 f"sweep {args.command}: note: {message}", file=sys.stderr)
             args.handler(args)
-    except ValueError as err:
-        print(f"sweep {args.command}: error: {err}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"sweep {args.command}: interrupted", file=sys.stderr)
-        return INTERRUPTED
+
+    try:
+        # both signals end a run, leaving no file
+        return run_command(f"sweep {args.command}", work)
     finally:
-        for sig, handler in handlers.items():
-            signal.signal(sig, handler)
         if "sweep.motion.checks" in sys.modules:  # the notice belongs to this command only
             sys.modules["sweep.motion.checks"].compile_notice = None
-    return 0
-
-

@@ -1,6 +1,7 @@
 """What both commands share: a parser whose errors are one line (an unknown flag named
 with its sub-command and the nearest known one), option values that are negative
-numbers in any notation, and output to a pipe that may close early."""
+numbers in any notation, output to a pipe that may close early, and how a command ends
+on an error or a signal (one line, exit 2, 130 or 143)."""
 
 from __future__ import annotations
 
@@ -8,8 +9,11 @@ import argparse
 import difflib
 import os
 import re
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 
 #: A negative number in any notation argparse would take for an option (-1e-2, -.5e3).
 _NEGATIVE = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|nan)$", re.IGNORECASE)
@@ -69,3 +73,70 @@ def print_quietly(text: str) -> None:
     except BrokenPipeError:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
+
+
+#: The exit status of a command ended by a signal: the shell's 128 + its number.
+SIGNAL_STATUS = {signal.SIGINT: 130, signal.SIGTERM: 143}
+#: The signal that ended the running command (None while none has come).
+_received: int | None = None
+
+
+def interrupted() -> bool:
+    """Whether SIGINT or SIGTERM came while the command ran (a library may have swallowed
+    the KeyboardInterrupt it raised: numba's compiler does)."""
+    return _received is not None
+
+
+def _on_signal(signum, frame):
+    global _received
+    _received = signum
+    raise KeyboardInterrupt
+
+
+def run_command(prog: str, work: Callable[[], None]) -> int:
+    """Run ``work`` as the command ``prog``: SIGINT and SIGTERM raise KeyboardInterrupt
+    inside it; a ValueError ends it with one line and status 2, an interrupt with one line
+    and 130 (SIGINT) or 143 (SIGTERM).  The caller's handlers come back after it."""
+    global _received
+    _received = None
+    handlers = {sig: signal.signal(sig, _on_signal) for sig in SIGNAL_STATUS}
+    try:
+        work()
+    except ValueError as err:
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"{prog}: interrupted", file=sys.stderr)
+        return SIGNAL_STATUS.get(_received, SIGNAL_STATUS[signal.SIGINT])
+    finally:
+        for sig, handler in handlers.items():
+            signal.signal(sig, handler)
+    return 0
+
+
+def exit_with(status: int) -> None:
+    """Leave with ``status``; after a signal at once, without the interpreter's teardown of
+    numba, xarray and the libraries under them (about half a second), which a user who
+    stopped the command should not wait for.  By then the command has removed its partial
+    file and said that it was interrupted."""
+    if status in SIGNAL_STATUS.values():
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    sys.exit(status)
+
+
+@contextmanager
+def signals_held() -> Iterator[None]:
+    """SIGINT and SIGTERM held back in the main thread, delivered when the block ends: for
+    a call that an interrupt must not land inside (a jitted kernel's dispatch, which can
+    crash on an exception raised by a signal handler; a cluster half started)."""
+    held = set(SIGNAL_STATUS)
+    main = threading.current_thread() is threading.main_thread()
+    if main:
+        signal.pthread_sigmask(signal.SIG_BLOCK, held)
+    try:
+        yield
+    finally:
+        if main:
+            signal.pthread_sigmask(signal.SIG_UNBLOCK, held)

@@ -13,6 +13,7 @@ from .._kernels.sampled import no_force
 from .._names import EVENT_KINDS, HISTORY, PARAMETERS, RUN_DEFAULTS, TIME, TIME_ATTRS, \
     attrs, units_summary
 from ..io.netcdf import global_attrs
+from ..io.terminal import signals_held
 from ..model import Params
 from .checks import METHODS, before_kernels, check_time_grid, event_bound, \
     finite_float, model_record
@@ -38,7 +39,10 @@ def run_kernel(params: Params, x0: float, v0: float, grid: TimeGrid, method_code
     model = model_record(params)
     # each segment of a sampled force may hold a stick, a release and two crossings
     limits = (event_bound(model, grid.t_end) + 4 * force.shape[1], max_maxima)
-    ran = driver(model, float(x0), float(v0), grid, samples, limits, force)
+    # a signal's KeyboardInterrupt raised inside numba's dispatch can crash the process
+    # (signal 11): it is delivered once the run is back
+    with signals_held():
+        ran = driver(model, float(x0), float(v0), grid, samples, limits, force)
     return (samples if store else None, ran.log[:, :ran.n_events].copy(), int(ran.status),
             float(ran.rest_time), float(ran.rest_position), bool(ran.event_limit_hit))
 

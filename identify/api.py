@@ -28,36 +28,46 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import replace
 
 import numpy as np
 
+from sweep.io import TIME
+
 from . import output_error as oe
-from .data import Signals, check_signals
+from .checks import EdgesSeen, check_frames, check_units, frame_offsets, in_units
+from .data import Signals, check_signals, time_variable
 from .equation_error import check_mass_against_data, edge_bounds, point_fit, unreached
-from .intervals import DEFAULT_BOOT, bootstrap, bootstrap_output_error
+from .intervals import bootstrap, bootstrap_output_error
+from .options import DEFAULT_BOOT, INTERVALS, unit_factor
 from .prepare import MIN_SAMPLES, NOISE_FREE, Problem, as_signals, is_noise_free, mass_of, prepare
 from .result import Estimate, FitResult, wald
 
 
-INTERVALS = ("bootstrap", "wald")
 #: A refit without a spring the output error found weak is kept when it follows x to
 #: within this factor of the fit with it.
 SAME_FIT = 1.01
+#: The two stages disagree on a parameter when their estimates lie more than this many
+#: standard errors of their difference apart.
+DISAGREE = 3.0
 
 
 def fit(t, x, a, v=None, m: float = 1.0, *, f=None, fit_m: bool = False,
         intervals: str = "wald", n_boot: int = DEFAULT_BOOT, seed: int = 0,
-        output_error: bool = True) -> FitResult:
+        output_error: bool = True, time_unit: str = "s", x_unit: str = "m",
+        a_unit: str = "m/s2") -> FitResult:
     """Fit the oscillator's parameters to a measured or simulated x-a trajectory.
 
     Parameters
     ----------
     t : array
-        Time [s], strictly increasing and uniformly sampled.
+        Time [s] (or ``time_unit``), strictly increasing and uniformly sampled.
     x : array
-        Displacement [m].
+        Displacement [m] (or ``x_unit``).
     a : array
-        Acceleration [m/s^2].
+        Acceleration [m/s^2] (or ``a_unit``).  It is checked against the second
+        derivative of x before the fit: a factor far from 1 (time in ms, x in mm, a in g)
+        is refused with the likely unit, a factor of a few percent is noted.
     v : array, optional
         Velocity [m/s]; estimated from x (Savitzky-Golay, ``identify.derivative``) when
         not given.
@@ -79,6 +89,10 @@ def fit(t, x, a, v=None, m: float = 1.0, *, f=None, fit_m: bool = False,
         estimate (widened by the refits' mean shift from it).
     n_boot, seed : int
         Bootstrap refits and the seed of their noise.
+    time_unit, x_unit, a_unit : str
+        The units the arrays are in (``identify.options.UNITS``: "s", "ms", "us",
+        "min"; "m", "cm", "mm", "um", "in"; "m/s2", "g", "cm/s2", "mm/s2"); v is in units
+        of x per unit of time.  Everything is converted to SI before the fit.
     output_error : bool
         Refine by output error (default): simulate the model from fitted initial
         states and match the measured x (``identify.output_error``), which no noise in
@@ -97,15 +111,17 @@ def fit(t, x, a, v=None, m: float = 1.0, *, f=None, fit_m: bool = False,
     """
     sig = check_signals(t, x, a, v, f, min_samples=MIN_SAMPLES)
     return fit_records([sig], m, fit_m=fit_m, intervals=intervals, n_boot=n_boot,
-                       seed=seed, output_error=output_error)
+                       seed=seed, output_error=output_error, time_unit=time_unit,
+                       x_unit=x_unit, a_unit=a_unit)
 
 
 def fit_records(records: Sequence[Signals | Mapping], m: float | None = None, *,
                 fit_m: bool = False, intervals: str = "wald",
                 n_boot: int = DEFAULT_BOOT, seed: int = 0,
-                output_error: bool = True) -> FitResult:
+                output_error: bool = True, time_unit: str = "s", x_unit: str = "m",
+                a_unit: str = "m/s2", own_offsets: bool = False) -> FitResult:
     """Fit one parameter set to several records of one rig (one sensor frame: the gap's
-    edges are shared).
+    edges are shared, which is checked).
 
     Parameters
     ----------
@@ -115,30 +131,43 @@ def fit_records(records: Sequence[Signals | Mapping], m: float | None = None, *,
         attribute m) must agree with ``m``.
     m : float, optional
         Mass [kg]; taken from the records when they state it and it is not given.
-    fit_m, intervals, n_boot, seed, output_error
-        As for ``identify.fit`` (output error takes one record).
+    fit_m, intervals, n_boot, seed, output_error, time_unit, x_unit, a_unit
+        As for ``identify.fit`` (the units hold for every record).
+    own_offsets : bool
+        Records whose gap edges, each fitted alone, disagree beyond their noise are
+        refused as taken in different sensor frames.  With ``own_offsets`` each record
+        is shifted into the first one's frame by its own offset (from the edges both
+        determine; reported in ``offsets`` and a note) and then fitted with the others.
 
     Returns
     -------
     FitResult
         As ``identify.fit``; ``samples`` counts over all records.
     """
+    # every choice is checked before anything is computed
+    for signal, unit in (("time", time_unit), ("x", x_unit), ("a", a_unit)):
+        unit_factor(signal, unit)
     if intervals not in INTERVALS:
         raise ValueError(f"intervals must be one of {INTERVALS}, got {intervals!r}")
     if intervals == "bootstrap" and (isinstance(n_boot, bool) or not isinstance(n_boot, int)
                                      or n_boot < 20):
         raise ValueError(f"n_boot must be a whole number >= 20, got {n_boot!r}")
-    signals = [as_signals(r, i) for i, r in enumerate(records)]
+    signals = [in_units(as_signals(r, i), time_unit, x_unit, a_unit)
+               for i, r in enumerate(records)]
     if not signals:
         raise ValueError("no records to fit")
     m, m_source = mass_of(signals, m, fit_m)
     if fit_m and not any(s.f is not None for s in signals):
         raise ValueError("fit_m needs a measured force f: without one the equation of "
                          "motion fixes the parameters only relative to m")
+    checked = [note for note in map(check_units, signals) if note]
+    signals, offsets, frame_note = _in_one_frame(signals, m, fit_m, own_offsets)
     problem = Problem([prepare(s) for s in signals], m, fit_m)
     result, best = point_fit(problem)
     result.m_source = "estimated from the data with the measured force" if fit_m else m_source
-    result.notes[:0] = [note for s in signals for note in s.notes]
+    result.offsets = offsets
+    result.notes[:0] = ([note for s in signals for note in s.notes] + checked
+                        + ([frame_note] if frame_note else []))
     if any(s.f is not None for s in signals) and not fit_m:
         check_mass_against_data(result, problem, best)
     refined, noise_free = None, is_noise_free(signals)
@@ -158,6 +187,28 @@ def fit_records(records: Sequence[Signals | Mapping], m: float | None = None, *,
                             "exact); intervals='bootstrap' (--intervals bootstrap) gives "
                             "ones that hold")
     return result
+
+
+def _in_one_frame(signals: list[Signals], m: float, fit_m: bool, own_offsets: bool):
+    """The records in one sensor frame, each record's offset into it [m] and a note:
+    the edges each record shows alone are compared (``identify.checks``)."""
+    if len(signals) == 1:
+        return signals, [0.0], None
+    seen = []
+    for sig in signals:
+        ready = prepare(sig)
+        alone, _ = point_fit(Problem([ready], m, fit_m))
+        edges = {e: (alone.params[e].value, alone.params[e].stderr)
+                 for e in ("x_gap", "x_upper") if alone.params[e].identifiable}
+        seen.append(EdgesSeen(sig.name, edges, ready.noise_x))
+    if not own_offsets:
+        return signals, [0.0] * len(signals), check_frames(seen)
+    offsets = frame_offsets(seen)
+    moved = [replace(sig, x=sig.x + d) for sig, d in zip(signals, offsets)]
+    note = ("each record in its own frame, shifted into the first one's by "
+            + ", ".join(f"{sig.name}: {d:+.6g} m" for sig, d in zip(signals, offsets))
+            + " (from the gap edges each determines alone)")
+    return moved, offsets, note
 
 
 def _output_error(result: FitResult, problem: Problem, signals) -> oe.OutputErrorFit | None:
@@ -199,8 +250,30 @@ def _output_error(result: FitResult, problem: Problem, signals) -> oe.OutputErro
         result.m = fitted.values["m"]
     result.estimator = "output error"
     result.intervals = ("Wald, from the Jacobian of the output error (simulated minus "
-                        "measured x and a, each weighted by its noise)")
+                        "measured x and a, each weighted by the noise each shows apart "
+                        "from the model)")
+    result.notes.extend(_disagreements(result.equation_error, result.params, fitted))
     return fitted
+
+
+def _disagreements(before: dict[str, Estimate], after: dict[str, Estimate],
+                   fitted: oe.OutputErrorFit) -> list[str]:
+    """A note for each parameter on which the two stages disagree beyond DISAGREE
+    standard errors of their difference, saying which is reported and why."""
+    notes = []
+    for name, new in after.items():
+        old = before.get(name)
+        if old is None or not (old.identifiable and new.identifiable):
+            continue
+        spread = math.hypot(old.stderr, new.stderr)
+        if abs(new.value - old.value) > DISAGREE * spread:
+            notes.append(
+                f"{name}: the equation error put it at {old.value:.6g} ± {old.stderr:.2g}, "
+                f"the output error at {new.value:.6g} ± {new.stderr:.2g}; the output "
+                "error's is reported: its simulation follows x and a to their measured "
+                f"noise (x to {fitted.rms_x / fitted.noise_x:.3g} times it), while the "
+                "equation error's regressors carry the noise of x and v")
+    return notes
 
 
 def _weak_springs(result: FitResult, problem: Problem, fitted: oe.OutputErrorFit):
@@ -247,3 +320,24 @@ def _drop_spring(result: FitResult, problem: Problem, spring: int) -> None:
         f"l = x_upper - x_gap needs both edges, and {edge} is undetermined",
         lower=max(span, 0.0))
     result.notes.append(f"{k}: {why}")
+
+
+def fit_dataset(ds, **kwargs) -> FitResult:
+    """Fit a Dataset written by ``sweep simulate`` (t, x, a and v; m from its
+    attribute m unless given; forced by f0 cos(omega t) when its attributes say so)."""
+    time = time_variable(ds, TIME)
+    for name in (time, "x", "a"):
+        if name not in ds.variables:
+            raise ValueError(f"the Dataset has no variable {name!r}: not a simulation")
+    source = "given"
+    if "m" not in kwargs:
+        if "m" not in ds.attrs:
+            raise ValueError("the Dataset has no attribute m: give the mass, m=...")
+        kwargs["m"], source = float(ds.attrs["m"]), "the Dataset's attribute m"
+    v = ds["v"].values if "v" in ds.variables and kwargs.pop("use_v", True) else None
+    t = ds[time].values
+    if "f" not in kwargs and float(ds.attrs.get("f0", 0.0)) > 0.0:
+        kwargs["f"] = float(ds.attrs["f0"]) * np.cos(float(ds.attrs["omega"]) * t)
+    result = fit(t, ds["x"].values, ds["a"].values, v, **kwargs)
+    result.m_source = source
+    return result
