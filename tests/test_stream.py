@@ -213,7 +213,7 @@ def test_sigterm_ends_a_million_case_map_within_a_second(tmp_path):
     sent = time.perf_counter()
     proc.wait(timeout=30)
     assert time.perf_counter() - sent < 1.0
-    assert proc.returncode == 130 and "interrupted" in proc.stderr.read()
+    assert proc.returncode == 143 and "interrupted" in proc.stderr.read()
     assert sorted(p.name for p in tmp_path.iterdir()) == ["big.toml", "small.nc",
                                                           "small.toml"]
 
