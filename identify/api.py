@@ -197,7 +197,11 @@ def _in_one_frame(signals: list[Signals], m: float, fit_m: bool, own_offsets: bo
     seen = []
     for sig in signals:
         ready = prepare(sig)
-        alone, _ = point_fit(Problem([ready], m, fit_m))
+        try:
+            alone, _ = point_fit(Problem([ready], m, fit_m))
+        except ValueError:  # too little alone to fit (it still counts with the others)
+            seen.append(EdgesSeen(sig.name, {}, ready.noise_x))
+            continue
         edges = {e: (alone.params[e].value, alone.params[e].stderr)
                  for e in ("x_gap", "x_upper") if alone.params[e].identifiable}
         seen.append(EdgesSeen(sig.name, edges, ready.noise_x))
