@@ -17,11 +17,12 @@ the velocity (v = 0 when v is given), where friction is undetermined (the stick 
 estimated from x also half a filter window around each zero of v (the filter smooths
 the kink friction puts there) and at each end of the record.
 
-The final estimate is the output error's (``identify.output_error``,
-``docs/identification.md``), started from this one: the model simulated from fitted
-initial states and matched to x and a, which no noise in a regressor can lean; its Wald
-intervals are the default.  A parametric bootstrap of whichever stage gives the
-estimate is the alternative.
+The final estimate is the output error's where it follows the data
+(``identify.output_error``, ``docs/identification.md``), started from this one: the
+model simulated from fitted initial states and matched to x and a, which no noise in a
+regressor can lean; its Wald intervals are the default, a parametric bootstrap of
+whichever stage gives the estimate the alternative.  Before either stage each record is
+checked apart from the model (``identify.checks``: units, sensor frames).
 """
 
 from __future__ import annotations
@@ -96,8 +97,9 @@ def fit(t, x, a, v=None, m: float = 1.0, *, f=None, fit_m: bool = False,
     output_error : bool
         Refine by output error (default): simulate the model from fitted initial
         states and match the measured x (``identify.output_error``), which no noise in
-        a regressor can lean.  Its estimates replace the equation error's when the
-        simulation follows x to within its noise; otherwise a note says why not.
+        a regressor can lean.  Its estimates replace the equation error's when its
+        residuals in x and a are at most 1.3 times the noise each signal shows apart
+        from the model; otherwise a note says why not.
 
     Returns
     -------
@@ -161,8 +163,8 @@ def fit_records(records: Sequence[Signals | Mapping], m: float | None = None, *,
         raise ValueError("fit_m needs a measured force f: without one the equation of "
                          "motion fixes the parameters only relative to m")
     checked = [note for note in map(check_units, signals) if note]
-    signals, offsets, frame_note = _in_one_frame(signals, m, fit_m, own_offsets)
-    problem = Problem([prepare(s) for s in signals], m, fit_m)
+    signals, ready, offsets, frame_note = _in_one_frame(signals, m, fit_m, own_offsets)
+    problem = Problem(ready, m, fit_m)
     result, best = point_fit(problem)
     result.m_source = "estimated from the data with the measured force" if fit_m else m_source
     result.offsets = offsets
@@ -190,29 +192,32 @@ def fit_records(records: Sequence[Signals | Mapping], m: float | None = None, *,
 
 
 def _in_one_frame(signals: list[Signals], m: float, fit_m: bool, own_offsets: bool):
-    """The records in one sensor frame, each record's offset into it [m] and a note:
-    the edges each record shows alone are compared (``identify.checks``)."""
+    """The records in one sensor frame, as signals and prepared for the fit, each
+    record's offset into it [m] and a note: the edges each record shows alone are
+    compared (``identify.checks``)."""
+    ready = [prepare(s) for s in signals]
     if len(signals) == 1:
-        return signals, [0.0], None
+        return signals, ready, [0.0], None
     seen = []
-    for sig in signals:
-        ready = prepare(sig)
+    for sig, rec in zip(signals, ready):
         try:
-            alone, _ = point_fit(Problem([ready], m, fit_m))
+            alone, _ = point_fit(Problem([rec], m, fit_m))
+            edges = {e: (alone.params[e].value, alone.params[e].stderr)
+                     for e in ("x_gap", "x_upper") if alone.params[e].identifiable}
         except ValueError:  # too little alone to fit (it still counts with the others)
-            seen.append(EdgesSeen(sig.name, {}, ready.noise_x))
-            continue
-        edges = {e: (alone.params[e].value, alone.params[e].stderr)
-                 for e in ("x_gap", "x_upper") if alone.params[e].identifiable}
-        seen.append(EdgesSeen(sig.name, edges, ready.noise_x))
+            edges = {}
+        seen.append(EdgesSeen(sig.name, edges, rec.noise_x))
     if not own_offsets:
-        return signals, [0.0] * len(signals), check_frames(seen)
+        return signals, ready, [0.0] * len(signals), check_frames(seen)
     offsets = frame_offsets(seen)
+    # a shift moves x and its smoothed copy alike; v and the samples used stay
     moved = [replace(sig, x=sig.x + d) for sig, d in zip(signals, offsets)]
+    ready = [replace(rec, x=sig.x, x_smooth=rec.x_smooth + d)
+             for rec, sig, d in zip(ready, moved, offsets)]
     note = ("each record in its own frame, shifted into the first one's by "
             + ", ".join(f"{sig.name}: {d:+.6g} m" for sig, d in zip(signals, offsets))
             + " (from the gap edges each determines alone)")
-    return moved, offsets, note
+    return moved, ready, offsets, note
 
 
 def _output_error(result: FitResult, problem: Problem, signals) -> oe.OutputErrorFit | None:
