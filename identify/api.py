@@ -51,6 +51,9 @@ SAME_FIT = 1.01
 #: The two stages disagree on a parameter when their estimates lie more than this many
 #: standard errors of their difference apart.
 DISAGREE = 3.0
+#: A term the output error's BIC would leave out is kept when leaving it out moves
+#: another estimate by more than this many of its standard errors.
+MOVED = 3.0
 
 
 def fit(t, x, a, v=None, m: float = 1.0, *, f=None, fit_m: bool = False,
@@ -236,6 +239,9 @@ def _output_error(result: FitResult, problem: Problem, signals) -> oe.OutputErro
                 fitted = without
             else:
                 result.params, result.notes = kept
+        held = {}
+        if fitted.accepted:
+            fitted, held = _terms_by_output_error(result, problem, signals, fitted)
     except (ValueError, np.linalg.LinAlgError) as err:
         result.notes.append(f"output error not used ({err}): the estimates are the "
                             "equation error's")
@@ -250,7 +256,7 @@ def _output_error(result: FitResult, problem: Problem, signals) -> oe.OutputErro
         result.notes.append(f"output error not used ({fitted.why}): the estimates are "
                             "the equation error's")
         return None
-    result.equation_error = dict(result.params)
+    result.equation_error = dict(result.params) | held
     sd = oe.edge_covariance(fitted)
     for name in sd:
         result.params[name] = wald(fitted.values[name], sd[name], name)
@@ -283,6 +289,63 @@ def _disagreements(before: dict[str, Estimate], after: dict[str, Estimate],
                 f"noise (x to {fitted.rms_x / fitted.noise_x:.3g} times it), while the "
                 "equation error's regressors carry the noise of x and v")
     return notes
+
+
+def _terms_by_output_error(result: FitResult, problem: Problem, signals,
+                           fitted: oe.OutputErrorFit):
+    """Each of c, ffmax and f_bias that the equation error left out is tried in the
+    output error, the final criterion: it is kept where BIC on the output error's
+    likelihood (its residual weighted by the measured noise) favours it, or where leaving
+    it out would move another parameter by more than ``MOVED`` of that parameter's
+    standard errors (the smaller model's intervals would then not hold the truth: a
+    small damping left out pulls the friction).  Returns the final fit and the equation
+    error's estimates of the terms it adds."""
+    labels = {"c": "viscous damping", "ffmax": "dry friction", "f_bias": "a constant force"}
+    price = math.log(max(fitted.n_residuals, 2))
+    held = {}
+    for name, label in labels.items():
+        est = result.params.get(name)
+        if est is None or not est.fixed:
+            continue
+        start, free = oe.start_from(result)
+        start[name] = _small_start(name, problem)
+        try:
+            with_it = oe.fit(signals, start, [*free, name], [r.window for r in problem.records],
+                             [r.used for r in problem.records])
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        if not with_it.accepted:
+            continue
+        gain = fitted.chi2 - with_it.chi2
+        # in the standard errors the smaller model would report
+        moved = [k for k in fitted.names if k in with_it.stderr and abs(
+            with_it.values[k] - fitted.values[k]) > MOVED * fitted.stderr[k]]
+        if gain > price:
+            note = (f"{label} is supported by the output error (BIC on its likelihood lower "
+                    f"with it by {gain - price:.3g}), though the equation error left it out")
+            result.model_selection[name] = {"supported": True, "delta_bic": gain - price,
+                                            "decided_by": "output error"}
+        elif moved:
+            note = (f"{label} is not supported by the output error's BIC either ({name} is "
+                    "not needed to explain the data), but it is kept in the fit: without it "
+                    f"{', '.join(moved)} would move by more than {MOVED:g} of the standard "
+                    f"errors reported, so its interval says how large {name} may be")
+            result.model_selection[name] |= {"kept": True}
+        if gain > price or moved:
+            result.notes = [n for n in result.notes if not n.startswith(f"{label} is not")]
+            result.notes.append(note)
+            # identifiable now: the output error fits it (its interval comes below)
+            held[name], result.params[name] = est, Estimate(with_it.values[name])
+            fitted = with_it
+    return fitted, held
+
+
+def _small_start(name: str, problem: Problem) -> float:
+    """A start just inside the bound of a term the equation error held at 0: a thousandth
+    of the data's force scale m rms(a) [N] (over their speed scale rms(v) for c)."""
+    a, v = problem.stacked("a"), problem.stacked("v")
+    force = 1e-3 * problem.m * math.sqrt(float(np.mean(a * a)))
+    return force / max(math.sqrt(float(np.mean(v * v))), 1e-300) if name == "c" else force
 
 
 def _weak_springs(result: FitResult, problem: Problem, fitted: oe.OutputErrorFit):

@@ -87,6 +87,8 @@ def joint_refine(problem: Problem, best: Variant):
             cols.append(d["k1"] * (x > x_upper))
         return np.column_stack(cols)
 
+    if not names:  # nothing left to fit: every term and spring was left out
+        return names, np.zeros(0), np.zeros((y.size, 0)), resid(np.zeros(0))
     coef = dict(zip(COLUMNS, best.theta))
     lower = np.array([(-np.inf if c in SIGNED else 0.0) if c in COLUMNS else -np.inf
                       for c in names])

@@ -93,6 +93,10 @@ class OutputErrorFit:
     accepted: bool
     why: str = ""
     residuals: list[np.ndarray] = field(default_factory=list, repr=False)
+    #: Sum of squares of the residual weighted by the measured noise, and its length:
+    #: the likelihood that decides which terms the model holds.
+    chi2: float = math.nan
+    n_residuals: int = 0
 
 
 def simulate(values: dict[str, float], record: Record, x0: float, v0: float,
@@ -217,7 +221,7 @@ def fit(signals: list[Signals], start: dict[str, float], free: list[str],
             break
     return OutputErrorFit(values, stderr, cov[:k, :k], list(free), vec.states(p), rms,
                           _rms(np.concatenate(x_errors)), noise_x, int(evaluations),
-                          accepted, why, errors)
+                          accepted, why, errors, float(r @ r), int(r.size))
 
 
 def _force_noise_covariance(records, change, J, m) -> np.ndarray:

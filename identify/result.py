@@ -124,6 +124,7 @@ class FitResult:
             "model_selection": {k: {"supported": bool(v["supported"]),
                                     "delta_bic": _num(v["delta_bic"])}
                                 | ({"reason": v["reason"]} if "reason" in v else {})
+                                | ({"kept": True} if v.get("kept") else {})
                                 for k, v in self.model_selection.items()},
             "units": dict(PARAMETERS) | {"m": "kg", "rms_a": "m/s2"},
             "notes": list(self.notes),

@@ -91,3 +91,23 @@ def noisy_fit(scene: Scene, rec: dict, seed: int, v_given: bool, **kwargs):
         f = noisy(f)
     return identify.fit(rec["t"], x, a, v if v_given else None, m=scene.p[0], f=f,
                         fit_m=scene.fit_m, **kwargs)
+
+
+def random_scene(seed: int) -> tuple[Scene, np.ndarray | None]:
+    """A free scene drawn at random: asymmetric springs, friction on or off (half the
+    draws), a damping from small to large, a record of 8 or 20 s from a start above the
+    gap that reaches both springs."""
+    r = np.random.default_rng(seed)
+    m, k1, k2 = r.uniform(0.5, 2.0), r.uniform(3.0, 30.0), r.uniform(3.0, 30.0)
+    l, c = r.uniform(0.2, 1.5), r.uniform(0.02, 0.3)
+    ffmax = float(r.choice([0.0, r.uniform(0.05, 0.3)]))
+    gap, t_end = r.uniform(-1.0, 1.0), float(r.choice([8.0, 20.0]))
+    return Scene(f"random free {seed}", (m, k1, k2, l, c, ffmax), gap,
+                 l + r.uniform(0.8, 2.0), t_end)
+
+
+def noisy_record(rec: dict, seed: int, level: float) -> dict:
+    """The record with white noise of ``level`` times each signal's rms on x and a."""
+    rng = np.random.default_rng(seed)
+    return rec | {k: rec[k] + level * _rms(rec[k]) * rng.standard_normal(rec[k].size)
+                  for k in ("x", "a")}

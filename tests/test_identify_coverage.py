@@ -13,7 +13,9 @@ intervals would hide), the mean relative error within 0.2 % (springs and edges) 
 import numpy as np
 import pytest
 
-from coverage_scenes import NAMES, SCENES, noisy_fit, record, truth
+import identify
+from coverage_scenes import NAMES, SCENES, noisy_fit, noisy_record, random_scene, record, \
+    truth
 
 pytestmark = pytest.mark.slow
 
@@ -56,3 +58,28 @@ def test_default_intervals_cover_and_estimates_do_not_lean(records, key, v_given
         assert abs(err.mean()) <= ACCURACY.get(name, 0.002) * abs(true[name]), name
     pooled = sum(hits[n] for n in determined) / (DRAWS * len(determined))
     assert 0.90 <= pooled <= 0.98, (pooled, hits)
+
+
+@pytest.mark.parametrize("level", [0.01, 0.05])
+def test_random_free_scenes_cover_with_terms_chosen_by_the_final_estimate(level):
+    """Sixteen random free scenes (friction on and off, records of 8 and 20 s), v
+    estimated: the intervals pooled cover at about their level and no estimate lies far
+    outside its interval.  Where BIC on the equation error drops a term the data need
+    (dry friction at 5 % noise on draws 5 and 7), the output error, deciding on its own
+    likelihood, restores it; before, c and ffmax came out 60 to 90 standard errors off."""
+    hits = total = 0
+    worst = []
+    for seed in range(16):
+        scene = random_scene(seed)
+        rec = noisy_record(record(scene), seed + 77, level)
+        result = identify.fit(rec["t"], rec["x"], rec["a"], m=scene.p[0])
+        true = truth(scene)
+        for name in ("k1", "k2", "c", "ffmax", "x_gap", "x_upper"):
+            est = result.params[name]
+            if not est.identifiable or est.fixed:
+                continue
+            z = abs(est.value - true[name]) / est.stderr
+            total, hits = total + 1, hits + (z <= 1.96)
+            worst.append((z, seed, name))
+    assert 0.90 <= hits / total <= 0.995, (hits, total)
+    assert max(worst)[0] < 4.0, sorted(worst)[-3:]
