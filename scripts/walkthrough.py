@@ -9,6 +9,7 @@
 # amplitude-period map and fits a noisy signal.
 
 # %%
+import builtins
 import os
 import sys
 import tempfile
@@ -27,7 +28,8 @@ from sweep.io import open_file, write_netcdf  # noqa: E402
 from sweep.batch.period_map import with_period_map  # noqa: E402
 
 # a Jupyter kernel's own arguments are not ours: only a script reads the command line
-script_args = [] if "ipykernel" in sys.modules else sys.argv[1:]
+# (IPython marks its shells in builtins; ipykernel may be imported where no kernel runs)
+script_args = [] if hasattr(builtins, "__IPYTHON__") else sys.argv[1:]
 out = Path(script_args[0] if script_args else
            os.environ.get("WALKTHROUGH_OUT") or tempfile.mkdtemp(prefix="walkthrough-"))
 out.mkdir(parents=True, exist_ok=True)
