@@ -11,6 +11,10 @@ global columns g_j (viscous, friction, constant force, mass: ``identify.design``
 import numpy as np
 from numba import njit
 
+from sweep.signals import hold_signals_while_compiling
+
+hold_signals_while_compiling()
+
 N, X, XX, Y, XY, G0 = range(6)
 #: Most columns of the linear problem (two springs and four global columns).
 MAX_COLUMNS = 6

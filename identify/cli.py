@@ -8,7 +8,8 @@ from collections.abc import Sequence
 
 from sweep import __version__
 from sweep.io.terminal import OneLineParser as _Parser
-from sweep.io.terminal import exit_with, join_negative_values, print_quietly, run_command
+from sweep.io.terminal import (exit_with, join_negative_values, print_quietly,
+                               raise_if_interrupted, run_command)
 
 from .options import DEFAULT_BOOT, INTERVALS, UNIT_FLAGS, UNITS
 
@@ -99,6 +100,7 @@ def _identify(args) -> None:
                          own_offsets=args.own_offsets)
     if args.m is not None and not args.fit_m:
         result.m_source = "given by --m"
+    raise_if_interrupted()
     result.to_json(args.output)
     if args.plot:
         import matplotlib

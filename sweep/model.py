@@ -22,6 +22,9 @@ import numpy as np
 from numba import njit
 
 from ._names import PARAMETER_DEFAULTS, PARAMETERS, TURNING_POINTS
+from .signals import hold_signals_while_compiling
+
+hold_signals_while_compiling()
 
 #: Units of the parameters of ``Params``: name -> units.
 UNITS: dict[str, str] = {name: units for name, (units, _) in PARAMETERS.items()}

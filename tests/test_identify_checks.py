@@ -157,7 +157,8 @@ def test_own_offsets_need_an_edge_both_records_determine():
 @pytest.mark.slow
 def test_an_interrupted_two_record_fit_ends_in_one_line(tmp_path):
     """SIGINT 0.5 to 3 s into a fit of two forced records (numba kernels, scipy, the
-    output error): exit 130 and one line each time, never signal 11."""
+    output error), and 4 and 9 s into one that compiles its kernels: exit 130 and one
+    line each time, never signal 11, no file."""
     p = Params(m=1.0, k1=12.0, k2=4.0, l=0.8, c=0.1, ffmax=0.2, f0=6.0, omega=3.0)
     paths = []
     for i in range(2):
@@ -170,11 +171,15 @@ def test_an_interrupted_two_record_fit_ends_in_one_line(tmp_path):
         paths.append(str(path))
     out = tmp_path / "fit.json"
     env = os.environ | {"OPENBLAS_NUM_THREADS": "1"}
-    for delay in np.linspace(0.5, 3.0, 10):
+    # the last two compile from nothing (an empty cache): the signal comes in numba's
+    # compiler, which ignores exceptions raised in its callbacks
+    cold = {**env, "NUMBA_CACHE_DIR": str(tmp_path / "cold")}
+    for delay, run_env in [*((d, env) for d in np.linspace(0.5, 3.0, 10)),
+                           (4.0, cold), (9.0, cold)]:
         proc = subprocess.Popen([sys.executable, "-c", "from identify.cli import command; "
                                  "command()", *paths, "--m", "1", "-o", str(out)],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                                env=env)
+                                env=run_env)
         time.sleep(delay)
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=120)

@@ -12,13 +12,14 @@ PACKAGES = ("sweep", "identify")
 #: The layers, bottom up (``docs/design.md``, "Layers"): each package of ``sweep`` (or
 #: module at its top) and what it may import from the two packages besides itself.
 #: An entry allows that module and everything under it.
-_BASE = ("sweep._names", "sweep._lazy")
+_BASE = ("sweep._names", "sweep._lazy", "sweep.signals")
 _ONE_RUN = (*_BASE, "sweep._kernels", "sweep.model", "sweep.io")
 ALLOWED = {
     "sweep._names": (),
     "sweep._lazy": (),
     "sweep._version": (),
-    "sweep.model": ("sweep._names",),
+    "sweep.signals": (),
+    "sweep.model": ("sweep._names", "sweep.signals"),
     "sweep._kernels": ("sweep._names", "sweep.model"),
     "sweep.io": (*_BASE, "sweep._version"),
     "sweep.motion": _ONE_RUN,
@@ -28,7 +29,7 @@ ALLOWED = {
     "sweep.cli": ("sweep",),
     "sweep": ("sweep._lazy", "sweep._version"),
     # identification builds on the public API, the model, one run, files and pictures
-    "identify": ("identify", "=sweep", "sweep.model", "sweep.motion", "sweep.io",
+    "identify": ("identify", "=sweep", "sweep.signals", "sweep.model", "sweep.motion", "sweep.io",
                  "sweep.plot"),
 }
 #: Third-party modules and the layers that may import them (nothing else may).
@@ -37,7 +38,7 @@ ONLY_IN = {"matplotlib": ("sweep.plot", "sweep.cli", "identify.plot", "identify.
 #: Third-party modules these layers must not import (the kernels, the model and what the
 #: command line's parsers load stay free of xarray).
 NEVER_IN = {"xarray": ("sweep._kernels", "sweep.model", "sweep._names", "sweep._lazy",
-                       "sweep._version", "sweep.io.terminal", "sweep.io.config",
+                       "sweep._version", "sweep.signals", "sweep.io.terminal", "sweep.io.config",
                        "sweep.io.csv_files", "sweep.cli")}
 
 

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from ..io.terminal import signals_held
+from ..signals import signals_held
 from .blocks import SweepSettings, compute_chunk, concatenate
 
 #: Seconds to keep trying to reach a scheduler given by address.

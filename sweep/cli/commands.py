@@ -14,7 +14,8 @@ import warnings
 from collections.abc import Sequence
 
 from .._names import PARAMETERS, TIME
-from ..io.terminal import exit_with, interrupted, join_negative_values, run_command
+from ..io.terminal import (exit_with, join_negative_values, raise_if_interrupted,
+                           run_command)
 from .parser import build_parser
 from .plot_command import plot_file
 
@@ -86,8 +87,7 @@ def _progress_bar(args: argparse.Namespace, kind: str, unit: str):
     def progress(done: int, total: int) -> None:
         if bar is not None:
             bar(done, total)
-        if interrupted():  # the KeyboardInterrupt was swallowed (numba's compiler does)
-            raise KeyboardInterrupt
+        raise_if_interrupted()
 
     return progress
 
@@ -119,7 +119,7 @@ def _response(args: argparse.Namespace) -> None:
         "max_order": args.max_order, "poincare": args.poincare, "threads": args.threads})
     _omega_axis(args, kwargs)
     ds = frequency_response(**kwargs)
-    _unless_interrupted()
+    raise_if_interrupted()
     write_netcdf(ds, args.output)
     found = int(np.isfinite(ds.period_ratio.values).sum())
     print(f"wrote {args.output}: {dict(ds.sizes)}, steady state found for {found} of "
@@ -178,7 +178,7 @@ def _continue(args: argparse.Namespace) -> None:
     if source is not None:
         kwargs["from_point"] = (_branch_file(source), index)
     ds = continuation(**kwargs, progress=_progress_bar(args, "continue", "parts"))
-    _unless_interrupted()
+    raise_if_interrupted()
     write_netcdf(ds, args.output)
     ends = ", ".join(sorted(set(str(e) for e in ds.branch_end.values.ravel())))
     found = sum(len(str(s).split()) for s in ds.special.values.ravel())
@@ -239,13 +239,6 @@ def _notice_compiling(command: str) -> None:
               "install; cached for later runs)", file=sys.stderr, flush=True)
 
     checks.compile_notice = notice
-
-
-def _unless_interrupted() -> None:
-    """Raise KeyboardInterrupt for an interrupt that a library swallowed (numba's
-    compiler, Dask's shutdown): an interrupted run writes no file."""
-    if interrupted():
-        raise KeyboardInterrupt
 
 
 def command() -> None:

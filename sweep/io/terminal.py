@@ -11,9 +11,7 @@ import os
 import re
 import signal
 import sys
-import threading
-from collections.abc import Callable, Iterator, Sequence
-from contextlib import contextmanager
+from collections.abc import Callable, Sequence
 
 #: A negative number in any notation argparse would take for an option (-1e-2, -.5e3).
 _NEGATIVE = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|nan)$", re.IGNORECASE)
@@ -87,10 +85,26 @@ def interrupted() -> bool:
     return _received is not None
 
 
+def raise_if_interrupted() -> None:
+    """Raise KeyboardInterrupt again for an interrupt that a library swallowed (numba's
+    compiler runs Python callbacks whose exceptions it ignores; Dask's shutdown): the
+    command stops at the next such check and writes no file."""
+    if interrupted():
+        raise KeyboardInterrupt
+
+
 def _on_signal(signum, frame):
     global _received
     _received = signum
     raise KeyboardInterrupt
+
+
+def _quiet_about_interrupts(unraisable) -> None:
+    """sys.unraisablehook while a command runs: the KeyboardInterrupt of a signal that
+    landed in a callback whose exceptions a library ignores says nothing (it is raised
+    again at the next check); anything else is reported as Python would."""
+    if not (interrupted() and issubclass(unraisable.exc_type, KeyboardInterrupt)):
+        sys.__unraisablehook__(unraisable)
 
 
 def run_command(prog: str, work: Callable[[], None]) -> int:
@@ -100,8 +114,10 @@ def run_command(prog: str, work: Callable[[], None]) -> int:
     global _received
     _received = None
     handlers = {sig: signal.signal(sig, _on_signal) for sig in SIGNAL_STATUS}
+    hook, sys.unraisablehook = sys.unraisablehook, _quiet_about_interrupts
     try:
         work()
+        raise_if_interrupted()
     except ValueError as err:
         print(f"{prog}: error: {err}", file=sys.stderr)
         return 2
@@ -109,6 +125,8 @@ def run_command(prog: str, work: Callable[[], None]) -> int:
         print(f"{prog}: interrupted", file=sys.stderr)
         return SIGNAL_STATUS.get(_received, SIGNAL_STATUS[signal.SIGINT])
     finally:
+        _received = None  # a later call in the same session starts uninterrupted
+        sys.unraisablehook = hook
         for sig, handler in handlers.items():
             signal.signal(sig, handler)
     return 0
@@ -124,19 +142,3 @@ def exit_with(status: int) -> None:
         sys.stderr.flush()
         os._exit(status)
     sys.exit(status)
-
-
-@contextmanager
-def signals_held() -> Iterator[None]:
-    """SIGINT and SIGTERM held back in the main thread, delivered when the block ends: for
-    a call that an interrupt must not land inside (a jitted kernel's dispatch, which can
-    crash on an exception raised by a signal handler; a cluster half started)."""
-    held = set(SIGNAL_STATUS)
-    main = threading.current_thread() is threading.main_thread()
-    if main:
-        signal.pthread_sigmask(signal.SIG_BLOCK, held)
-    try:
-        yield
-    finally:
-        if main:
-            signal.pthread_sigmask(signal.SIG_UNBLOCK, held)

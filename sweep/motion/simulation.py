@@ -13,7 +13,8 @@ from .._kernels.sampled import no_force
 from .._names import EVENT_KINDS, HISTORY, PARAMETERS, RUN_DEFAULTS, TIME, TIME_ATTRS, \
     attrs, units_summary
 from ..io.netcdf import global_attrs
-from ..io.terminal import signals_held
+from ..signals import signals_held
+from ..io.terminal import raise_if_interrupted
 from ..model import Params
 from .checks import METHODS, before_kernels, check_time_grid, event_bound, \
     finite_float, model_record
@@ -43,6 +44,7 @@ def run_kernel(params: Params, x0: float, v0: float, grid: TimeGrid, method_code
     # (signal 11): it is delivered once the run is back
     with signals_held():
         ran = driver(model, float(x0), float(v0), grid, samples, limits, force)
+    raise_if_interrupted()  # one that came while the driver compiled
     return (samples if store else None, ran.log[:, :ran.n_events].copy(), int(ran.status),
             float(ran.rest_time), float(ran.rest_position), bool(ran.event_limit_hit))
 

@@ -1,0 +1,93 @@
+"""SIGINT and SIGTERM held back where an exception raised by their handler would do harm:
+inside numba's compiler and its cache (a KeyboardInterrupt there is swallowed by a
+callback and leaves a half-built library that fails later with "no compiled object
+yet"), and in calls that must finish once begun (a kernel's dispatch, which can crash
+with signal 11; a cluster half started).
+
+A held signal is recorded by a handler that only notes it, and sent again once the
+outermost hold ends, to the handler that was there before.  Masking the signal instead
+would not do: a process with other threads (numba's workers, Dask's, a test runner's)
+gets it in one of them, and Python runs its handler in the main thread all the same.
+"""
+
+from __future__ import annotations
+
+import signal
+import threading
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+#: The signals that end a command.
+HELD = (signal.SIGINT, signal.SIGTERM)
+
+_depth = 0  # how many holds are open in the main thread
+_before: dict[int, object] = {}  # the handlers the outermost hold replaced
+_pending: list[int] = []  # the signals that came while held, in order
+
+
+def _note(signum, frame) -> None:
+    _pending.append(signum)
+
+
+def _hold() -> None:
+    global _depth
+    _depth += 1
+    if _depth == 1:
+        _pending.clear()
+        _before.update({sig: signal.signal(sig, _note) for sig in HELD})
+
+
+def _release() -> None:
+    global _depth
+    _depth -= 1
+    if _depth == 0:
+        for sig, handler in _before.items():
+            signal.signal(sig, handler)
+        _before.clear()
+        if _pending:
+            signal.raise_signal(_pending[0])
+
+
+def _in_main_thread() -> bool:
+    """Python runs signal handlers in the main thread only (and sets them only there)."""
+    return threading.current_thread() is threading.main_thread()
+
+
+@contextmanager
+def signals_held() -> Iterator[None]:
+    """SIGINT and SIGTERM held back for the block when it runs in the main thread; blocks
+    nest, and the first signal that came is delivered when the outermost one ends."""
+    if not _in_main_thread():
+        yield
+        return
+    _hold()
+    try:
+        yield
+    finally:
+        _release()
+
+
+def hold_signals_while_compiling() -> None:
+    """Hold the signals while numba's compiler lock is held in the main thread (it is
+    taken around every compilation and every load from the cache on disk, and again
+    inside); registered once per process by the modules that define jitted functions,
+    when they are imported."""
+    global _registered
+    if _registered:
+        return
+    from numba.core import event
+
+    class HeldWhileCompiling(event.Listener):
+        def on_start(self, _):
+            if _in_main_thread():
+                _hold()
+
+        def on_end(self, _):
+            if _in_main_thread() and _depth > 0:
+                _release()
+
+    event.register("numba:compiler_lock", HeldWhileCompiling())
+    _registered = True
+
+
+_registered = False
