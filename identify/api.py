@@ -18,7 +18,8 @@ estimated from x also half a filter window around each zero of v (the filter smo
 the kink friction puts there) and at each end of the record.
 
 The final estimate is the output error's where it follows the data
-(``identify.output_error``, ``docs/identification.md``), started from this one: the
+(``identify.refine``, ``identify.output_error``, ``docs/identification.md``), started
+from this one: the
 model simulated from fitted initial states and matched to x and a, which no noise in a
 regressor can lean; its Wald intervals are the default, a parametric bootstrap of
 whichever stage gives the estimate the alternative.  Before either stage each record is
@@ -27,7 +28,6 @@ checked apart from the model (``identify.checks``: units, sensor frames).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 
@@ -35,25 +35,14 @@ import numpy as np
 
 from sweep.io import TIME
 
-from . import output_error as oe
 from .checks import EdgesSeen, check_frames, check_units, frame_offsets, in_units
 from .data import Signals, check_signals, time_variable
-from .equation_error import check_mass_against_data, edge_bounds, point_fit, unreached
+from .equation_error import check_mass_against_data, point_fit
 from .intervals import bootstrap, bootstrap_output_error
 from .options import DEFAULT_BOOT, INTERVALS, unit_factor
 from .prepare import MIN_SAMPLES, NOISE_FREE, Problem, as_signals, is_noise_free, mass_of, prepare
-from .result import Estimate, FitResult, wald
-
-
-#: A refit without a spring the output error found weak is kept when it follows x to
-#: within this factor of the fit with it.
-SAME_FIT = 1.01
-#: The two stages disagree on a parameter when their estimates lie more than this many
-#: standard errors of their difference apart.
-DISAGREE = 3.0
-#: A term the output error's BIC would leave out is kept when leaving it out moves
-#: another estimate by more than this many of its standard errors.
-MOVED = 3.0
+from .refine import refine
+from .result import FitResult
 
 
 def fit(t, x, a, v=None, m: float = 1.0, *, f=None, fit_m: bool = False,
@@ -181,7 +170,7 @@ def fit_records(records: Sequence[Signals | Mapping], m: float | None = None, *,
                             f"at most {NOISE_FREE:g} of its rms): the equation error is "
                             "exact, and no output-error refinement is made")
     elif output_error:
-        refined = _output_error(result, problem, signals)
+        refined = refine(result, problem, signals)
     if intervals == "bootstrap" and refined is not None:
         bootstrap_output_error(result, refined, signals, problem, n_boot, seed)
     elif intervals == "bootstrap":
@@ -221,177 +210,6 @@ def _in_one_frame(signals: list[Signals], m: float, fit_m: bool, own_offsets: bo
             + ", ".join(f"{sig.name}: {d:+.6g} m" for sig, d in zip(signals, offsets))
             + " (from the gap edges each determines alone)")
     return moved, ready, offsets, note
-
-
-def _output_error(result: FitResult, problem: Problem, signals) -> oe.OutputErrorFit | None:
-    """Refine by output error from the equation-error result; the refined estimates
-    and their Wald intervals replace the equation error's where it follows the data."""
-    try:
-        fitted = _fit_output_error(result, problem, signals)
-        weak = _weak_springs(result, problem, fitted) if fitted.accepted else []
-        if weak:
-            kept = dict(result.params), list(result.notes)
-            for spring in weak:
-                _drop_spring(result, problem, spring)
-            without = _fit_output_error(result, problem, signals)
-            # a spring the data resolve is not dropped: without it x is followed worse
-            if without.accepted and without.rms_x <= SAME_FIT * fitted.rms_x:
-                fitted = without
-            else:
-                result.params, result.notes = kept
-        held = {}
-        if fitted.accepted:
-            fitted, held = _terms_by_output_error(result, problem, signals, fitted)
-    except (ValueError, np.linalg.LinAlgError) as err:
-        result.notes.append(f"output error not used ({err}): the estimates are the "
-                            "equation error's")
-        return None
-    result.output_error = {"rms_x": fitted.rms_x,
-                           "rms_x_equation_error_fit": fitted.rms_x_start,
-                           "noise_x": fitted.noise_x, "evaluations": fitted.evaluations}
-    for i, (x0, v0) in enumerate(fitted.states):
-        suffix = "" if len(fitted.states) == 1 else f"_{i}"
-        result.output_error |= {f"x0{suffix}": x0, f"v0{suffix}": v0}
-    if not fitted.accepted:
-        result.notes.append(f"output error not used ({fitted.why}): the estimates are "
-                            "the equation error's")
-        return None
-    result.equation_error = dict(result.params) | held
-    sd = oe.edge_covariance(fitted)
-    for name in sd:
-        result.params[name] = wald(fitted.values[name], sd[name], name)
-        result.params[name].wald_stderr = sd[name]
-    if problem.fit_m:
-        result.m = fitted.values["m"]
-    result.estimator = "output error"
-    result.intervals = ("Wald, from the Jacobian of the output error (simulated minus "
-                        "measured x and a, each weighted by the noise each shows apart "
-                        "from the model)")
-    result.notes.extend(_disagreements(result.equation_error, result.params, fitted))
-    return fitted
-
-
-def _disagreements(before: dict[str, Estimate], after: dict[str, Estimate],
-                   fitted: oe.OutputErrorFit) -> list[str]:
-    """A note for each parameter on which the two stages disagree beyond DISAGREE
-    standard errors of their difference, saying which is reported and why."""
-    notes = []
-    for name, new in after.items():
-        old = before.get(name)
-        if old is None or not (old.identifiable and new.identifiable):
-            continue
-        spread = math.hypot(old.stderr, new.stderr)
-        if abs(new.value - old.value) > DISAGREE * spread:
-            notes.append(
-                f"{name}: the equation error put it at {old.value:.6g} ± {old.stderr:.2g}, "
-                f"the output error at {new.value:.6g} ± {new.stderr:.2g}; the output "
-                "error's is reported: its simulation follows x and a to their measured "
-                f"noise (x to {fitted.rms_x / fitted.noise_x:.3g} times it), while the "
-                "equation error's regressors carry the noise of x and v")
-    return notes
-
-
-def _terms_by_output_error(result: FitResult, problem: Problem, signals,
-                           fitted: oe.OutputErrorFit):
-    """Each of c, ffmax and f_bias that the equation error left out is tried in the
-    output error, the final criterion: it is kept where BIC on the output error's
-    likelihood (its residual weighted by the measured noise) favours it, or where leaving
-    it out would move another parameter by more than ``MOVED`` of that parameter's
-    standard errors (the smaller model's intervals would then not hold the truth: a
-    small damping left out pulls the friction).  Returns the final fit and the equation
-    error's estimates of the terms it adds."""
-    labels = {"c": "viscous damping", "ffmax": "dry friction", "f_bias": "a constant force"}
-    price = math.log(max(fitted.n_residuals, 2))
-    held = {}
-    for name, label in labels.items():
-        est = result.params.get(name)
-        if est is None or not est.fixed:
-            continue
-        start, free = oe.start_from(result)
-        start[name] = _small_start(name, problem)
-        try:
-            with_it = oe.fit(signals, start, [*free, name], [r.window for r in problem.records],
-                             [r.used for r in problem.records])
-        except (ValueError, np.linalg.LinAlgError):
-            continue
-        if not with_it.accepted:
-            continue
-        gain = fitted.chi2 - with_it.chi2
-        # in the standard errors the smaller model would report
-        moved = [k for k in fitted.names if k in with_it.stderr and abs(
-            with_it.values[k] - fitted.values[k]) > MOVED * fitted.stderr[k]]
-        if gain > price:
-            note = (f"{label} is supported by the output error (BIC on its likelihood lower "
-                    f"with it by {gain - price:.3g}), though the equation error left it out")
-            result.model_selection[name] = {"supported": True, "delta_bic": gain - price,
-                                            "decided_by": "output error"}
-        elif moved:
-            note = (f"{label} is not supported by the output error's BIC either ({name} is "
-                    "not needed to explain the data), but it is kept in the fit: without it "
-                    f"{', '.join(moved)} would move by more than {MOVED:g} of the standard "
-                    f"errors reported, so its interval says how large {name} may be")
-            result.model_selection[name] |= {"kept": True}
-        if gain > price or moved:
-            result.notes = [n for n in result.notes if not n.startswith(f"{label} is not")]
-            result.notes.append(note)
-            # identifiable now: the output error fits it (its interval comes below)
-            held[name], result.params[name] = est, Estimate(with_it.values[name])
-            fitted = with_it
-    return fitted, held
-
-
-def _small_start(name: str, problem: Problem) -> float:
-    """A start just inside the bound of a term the equation error held at 0: a thousandth
-    of the data's force scale m rms(a) [N] (over their speed scale rms(v) for c)."""
-    a, v = problem.stacked("a"), problem.stacked("v")
-    force = 1e-3 * problem.m * math.sqrt(float(np.mean(a * a)))
-    return force / max(math.sqrt(float(np.mean(v * v))), 1e-300) if name == "c" else force
-
-
-def _weak_springs(result: FitResult, problem: Problem, fitted: oe.OutputErrorFit):
-    """The springs the output error does not need, which the data then do not
-    resolve: a stiffness within sqrt(2 ln n) standard errors of zero (the price BIC puts
-    on a spring's two parameters, n residuals), or a force at the deepest sample below
-    the noise of m a."""
-    x = np.concatenate([r.x for r in problem.records])
-    z = math.sqrt(2.0 * math.log(max(x.size, 2)))
-    weak = []
-    for spring, k, edge in ((1, "k1", "x_upper"), (2, "k2", "x_gap")):
-        if k not in fitted.names:
-            continue
-        value, sd = fitted.values[k], fitted.stderr[k]
-        depth = (x.max() - fitted.values[edge]) if spring == 1 else (
-            fitted.values[edge] - x.min())
-        if value <= z * sd or value * max(depth, 0.0) <= result.m * result.rms_a:
-            weak.append(spring)
-    return weak
-
-
-def _fit_output_error(result: FitResult, problem: Problem, signals) -> oe.OutputErrorFit:
-    start, free = oe.start_from(result)
-    return oe.fit(signals, start, free, [r.window for r in problem.records],
-                  [r.used for r in problem.records])
-
-
-def _drop_spring(result: FitResult, problem: Problem, spring: int) -> None:
-    """Mark spring 1 or 2 as not resolved, with the bound the data give its edge."""
-    top, bottom = edge_bounds(problem)
-    x_all = np.concatenate([r.x for r in problem.records])
-    k, edge = ("k1", "x_upper") if spring == 1 else ("k2", "x_gap")
-    bound, side = (top, "above") if spring == 1 else (bottom, "below")
-    why = unreached(spring, edge, bound, side,
-                     float(x_all.max() if spring == 1 else x_all.min()))
-    result.params[k] = Estimate.undetermined(why, lower=0.0)
-    result.params[edge] = (Estimate.undetermined(why, lower=top) if spring == 1 else
-                           Estimate.undetermined(why, upper=bottom))
-    other = result.params["x_gap" if spring == 1 else "x_upper"]
-    lower = (other.value if other.identifiable else
-             other.upper_bound if spring == 1 else other.lower_bound)
-    span = top - lower if spring == 1 else lower - bottom
-    result.params["l"] = Estimate.undetermined(
-        f"l = x_upper - x_gap needs both edges, and {edge} is undetermined",
-        lower=max(span, 0.0))
-    result.notes.append(f"{k}: {why}")
 
 
 def fit_dataset(ds, **kwargs) -> FitResult:

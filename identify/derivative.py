@@ -31,6 +31,8 @@ _D4 = math.sqrt(70.0)
 #: at x = -1.05 m, window 7 at dt = 1e-3 s), so noise-free data are never taken for
 #: noiseless ones and a filtered stick's rounding is not taken for motion.
 ROUNDING = 8.0 * 2.220446049250313e-16
+#: A measured force whose noise is below this fraction of its rms is taken as exact.
+EXACT_FORCE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -59,6 +61,16 @@ def noise_level(signal: np.ndarray) -> float:
     if d4.size == 0:
         return 0.0
     return float(median_abs_deviation(d4, scale="normal") / _D4)
+
+
+def force_noise(f: np.ndarray | None, harmonic=None) -> float:
+    """The noise of a measured force [N] (``noise_level``): 0 without one, for a file's
+    harmonic forcing, and for samples whose noise lies below ``EXACT_FORCE`` of their
+    rms (a force known exactly, sampled)."""
+    if f is None or harmonic is not None:
+        return 0.0
+    level = noise_level(f)
+    return level if level > EXACT_FORCE * math.sqrt(float(np.mean(f * f))) else 0.0
 
 
 @functools.lru_cache(maxsize=256)

@@ -65,14 +65,15 @@ def bootstrap(result: FitResult, best: Variant, problem: Problem, n_boot: int,
 
 def bootstrap_output_error(result: FitResult, fitted: oe.OutputErrorFit, signals,
                             problem: Problem, n_boot: int, seed: int) -> None:
-    """Parametric bootstrap of the output error: the fitted model's x from its fitted
-    states plus white noise at the residual's level, refitted from the estimate."""
+    """Parametric bootstrap of the output error: the fitted model's x and a (each
+    stretch from its fitted state) plus white noise at the residual's level, refitted
+    from the estimate."""
     rng = np.random.default_rng(seed)
     windows = [r.window for r in problem.records]
     paths = []
     used = [r.used for r in problem.records]
-    for sig, state, r, u in zip(signals, fitted.states, fitted.residuals, used):
-        x, a = oe.simulate(fitted.values, oe.Record(sig, *state), *state)
+    for i, (sig, r, u) in enumerate(zip(signals, fitted.residuals, used)):
+        x, a = oe.fitted_record(fitted, sig, i)
         sd_a = float(np.std(sig.a[u] - a[u])) if u.any() else 0.0
         paths.append((sig, x, a, float(np.sqrt(np.mean(r * r))), sd_a))
     names = list(oe.edge_covariance(fitted))

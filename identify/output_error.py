@@ -13,7 +13,9 @@ Jacobian of that residual, are the right size.
 The residual holds every sample of x and the samples of a that the equation error
 used (away from velocity zeros, where friction makes a jump and a jump crossing a
 sample would make the residual jump with the parameters), each signal weighted by its
-noise.
+noise.  A record driven by a measured, noisy force is cut into stretches of a few
+periods, each simulated from its own fitted state (multiple shooting): the force's
+noise then moves the simulation only within a stretch, not over the whole record.
 
 ``sweep`` keeps the paper's gap [0, l]: each run is made in x - x_gap and shifted back.
 """
@@ -31,7 +33,7 @@ from sweep.model import Params
 from sweep.motion.simulation import run_kernel
 
 from .data import Signals
-from .derivative import MIN_WINDOW, choose_window, noise_level
+from .derivative import MIN_WINDOW, choose_window, force_noise, noise_level
 
 #: Parameters the output error can adjust, in the order of its vector.
 ORDER = ("k1", "k2", "c", "ffmax", "f_bias", "m", "x_gap", "l", "x_upper")
@@ -48,6 +50,10 @@ DIFF_STEP = 1e-7
 START = 0.1
 #: Noisy copies of a measured force drawn for its share of the covariance.
 FORCE_DRAWS = 32
+#: A record under a measured noisy force is shot in stretches of about this many periods
+#: of its motion, and of at least MIN_STRETCH samples.
+STRETCH_PERIODS = 3.0
+MIN_STRETCH = 400
 _EXACT = METHODS["exact"][0]
 
 
@@ -75,6 +81,10 @@ class Record:
     def n(self) -> int:
         return len(self.sig.x)
 
+    def stage_length(self, stage: float) -> int:
+        """The samples of the residual on a fraction ``stage`` of the record."""
+        return max(int(stage * self.n), min(self.n, 16))
+
 
 @dataclass
 class OutputErrorFit:
@@ -85,6 +95,7 @@ class OutputErrorFit:
     stderr: dict[str, float]
     covariance: np.ndarray
     names: list[str]
+    #: Each record's initial state (x0 [m], v0 [m/s]).
     states: list[tuple[float, float]]
     rms_x: float
     rms_x_start: float
@@ -92,7 +103,11 @@ class OutputErrorFit:
     evaluations: int
     accepted: bool
     why: str = ""
+    #: Each record's simulated minus measured x [m].
     residuals: list[np.ndarray] = field(default_factory=list, repr=False)
+    #: The stretches shot: (record index, its samples, the stretch's initial state).
+    stretches: list[tuple[int, slice, tuple[float, float]]] = field(default_factory=list,
+                                                                     repr=False)
     #: Sum of squares of the residual weighted by the measured noise, and its length:
     #: the likelihood that decides which terms the model holds.
     chi2: float = math.nan
@@ -173,37 +188,49 @@ class _Vector:
 def fit(signals: list[Signals], start: dict[str, float], free: list[str],
         windows: list[int], used_a: list[np.ndarray] | None = None) -> OutputErrorFit:
     """Adjust the parameters ``free`` (names of ``ORDER``; the edges as x_gap and l when
-    both springs are in play) and each record's initial state, from ``start`` (every
-    value of ``ORDER`` but l), so that the simulated x, and a on the samples
-    ``used_a`` of each record (none: x alone), match the records'."""
+    both springs are in play) and each stretch's initial state (``stretches``), from
+    ``start`` (every value of ``ORDER`` but l), so that the simulated x, and a on the
+    samples ``used_a`` of each record (none: x alone), match the records'."""
     used_a = used_a or [None] * len(signals)
-    records = [Record(s, *initial_state(s, w), u, *measured_noise(s, start["m"]))
-               for s, w, u in zip(signals, windows, used_a)]
-    for rec in records:
+    pieces, records = [], []
+    for i, (sig, window, used) in enumerate(zip(signals, windows, used_a)):
+        noise_x, noise_a = measured_noise(sig, start["m"])
         # noise-free records: weights on the scale of the signal's own rounding
-        rec.noise_x = max(rec.noise_x, 1e-12 * float(np.max(np.abs(rec.sig.x))), 1e-300)
-        rec.noise_a = max(rec.noise_a, 1e-12 * float(np.max(np.abs(rec.sig.a))), 1e-300)
+        noise_x = max(noise_x, 1e-12 * float(np.max(np.abs(sig.x))), 1e-300)
+        noise_a = max(noise_a, 1e-12 * float(np.max(np.abs(sig.a))), 1e-300)
+        for part in stretches(sig):
+            piece = _piece(sig, part)
+            records.append(Record(piece, *initial_state(piece, window),
+                                  None if used is None else used[part], noise_x, noise_a))
+            pieces.append((i, part))
     fixed = {n: v for n, v in start.items() if n not in free}
     vec = _Vector(free, fixed, len(records))
     values0 = dict(start) | {"l": start["x_upper"] - start["x_gap"]}
     lower, upper = vec.bounds()
+
     def residual(p, stage=1.0, on=records):
         d, out = vec.values(p), []
         for rec, (x0, v0) in zip(on, vec.states(p)):
-            n = max(int(stage * rec.n), min(rec.n, 16))
+            n = rec.stage_length(stage)
             out.append(rec.residual(*simulate(d, rec, x0, v0, n), n))
         return np.concatenate(out)
 
     # the states alone on a short start, then everything on growing stretches
     p = np.clip(vec.pack(values0, [(r.x0, r.v0) for r in records]), lower, upper)
     k = len(free)
-    states = optimize.least_squares(lambda s: residual(np.r_[p[:k], s], START), p[k:],
-                                    x_scale="jac", diff_step=DIFF_STEP)
+
+    def of_states(s):
+        return residual(np.r_[p[:k], s], START)
+
+    fun, jac = _jacobian(of_states, 0, _rows(records, START))
+    states = optimize.least_squares(fun, p[k:], x_scale="jac", jac=jac)
     p[k:] = states.x
     x_errors = _x_errors(records, residual(p))
-    res = optimize.least_squares(residual, p, bounds=(lower, upper), x_scale="jac",
-                                 diff_step=DIFF_STEP, max_nfev=200)
-    p, r, evaluations = res.x, res.fun, states.nfev + res.nfev
+    fun, jac = _jacobian(residual, k, _rows(records, 1.0), upper)
+    res = optimize.least_squares(fun, p, bounds=(lower, upper), x_scale="jac", jac=jac,
+                                 max_nfev=200)
+    p, r = res.x, res.fun
+    evaluations = states.nfev + res.nfev + states.njev * 2 + res.njev * (k + 2)
     cov = _covariance(res.jac, r, p.size) + _force_noise_covariance(
         records, lambda on: residual(p, on=on) - r, res.jac, vec.values(p)["m"])
     sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
@@ -219,10 +246,86 @@ def fit(signals: list[Signals], start: dict[str, float], free: list[str],
                    f"{signal} shows apart from the model (at most {TRACKING:g} follows the "
                    "data)")
             break
-    return OutputErrorFit(values, stderr, cov[:k, :k], list(free), vec.states(p), rms,
+    shot = [(i, part, state) for (i, part), state in zip(pieces, vec.states(p))]
+    firsts = [next(state for j, part, state in shot if j == i) for i in range(len(signals))]
+    by_record = [np.concatenate([e for (j, _), e in zip(pieces, errors) if j == i])
+                 for i in range(len(signals))]
+    return OutputErrorFit(values, stderr, cov[:k, :k], list(free), firsts, rms,
                           _rms(np.concatenate(x_errors)), noise_x, int(evaluations),
-                          accepted, why, errors, float(r @ r), int(r.size))
+                          accepted, why, by_record, shot, float(r @ r), int(r.size))
 
+
+def stretches(sig: Signals) -> list[slice]:
+    """The stretches of a record shot each from its own state: the whole record, unless
+    a measured force carries noise (then about ``STRETCH_PERIODS`` periods of the motion's
+    dominant frequency each, at least ``MIN_STRETCH`` samples)."""
+    n = len(sig.x)
+    if not force_noise(sig.f, sig.harmonic):
+        return [slice(0, n)]
+    spectrum = np.abs(np.fft.rfft(sig.x - np.mean(sig.x)))
+    peak = max(int(np.argmax(spectrum[1:])) + 1, 1)
+    period = n * sig.dt / peak
+    size = max(int(STRETCH_PERIODS * period / sig.dt), MIN_STRETCH)
+    edges = np.linspace(0, n, max(n // size, 1) + 1).round().astype(int)
+    return [slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
+
+
+def fitted_record(fit: OutputErrorFit, sig: Signals, index: int):
+    """The fitted model's x [m] and a [m/s^2] over record ``index`` (its signals
+    ``sig``), each stretch simulated from its fitted state."""
+    parts = [simulate(fit.values, Record(_piece(sig, part), *state), *state)
+             for i, part, state in fit.stretches if i == index]
+    return np.concatenate([x for x, _ in parts]), np.concatenate([a for _, a in parts])
+
+
+def _rows(records: list[Record], stage: float) -> list[slice]:
+    """Each record's rows in the stacked residual on a fraction ``stage`` of it."""
+    return [slice(of_x.start, (of_a or of_x).stop)
+            for _, of_x, of_a in _layout(records, stage)]
+
+
+def _piece(sig: Signals, part: slice) -> Signals:
+    if part == slice(0, len(sig.x)):
+        return sig
+    cut = {name: getattr(sig, name)[part] for name in ("t", "x", "a", "v", "f")
+           if getattr(sig, name) is not None}
+    return replace(sig, **cut)
+
+
+def _jacobian(residual, n_params: int, rows: list[slice], upper=None):
+    """``residual`` remembering its last value, and its forward-difference Jacobian at
+    p, whose vector holds ``n_params`` parameters then each stretch's (x0, v0), the
+    stretch's residual in ``rows``: a column per parameter, and one evaluation for the
+    x0 (and one for the v0) of every stretch at once, since a stretch's state moves only
+    its own rows."""
+    last = {}
+
+    def at(p):
+        # least_squares asks for the residual at p just before its Jacobian there
+        if last.get("p") is None or not np.array_equal(last["p"], p):
+            last["p"], last["r"] = p.copy(), residual(p)
+        return last["r"]
+
+    def jac(p, *_):
+        r0 = at(p)
+        J = np.zeros((r0.size, p.size))
+        h = DIFF_STEP * np.where(p >= 0.0, 1.0, -1.0) * np.maximum(1.0, np.abs(p))
+        if upper is not None:
+            h = np.where(p + h > upper, -h, h)
+        for j in range(n_params):
+            step = p.copy()
+            step[j] += h[j]
+            J[:, j] = (residual(step) - r0) / (step[j] - p[j])
+        for s in (0, 1):
+            step = p.copy()
+            cols = n_params + 2 * np.arange(len(rows)) + s
+            step[cols] += h[cols]
+            dr = residual(step) - r0
+            for col, of in zip(cols, rows):
+                J[of, col] = dr[of] / (step[col] - p[col])
+        return J
+
+    return at, jac
 
 def _force_noise_covariance(records, change, J, m) -> np.ndarray:
     """The estimate's covariance from the noise of a measured force.
@@ -233,8 +336,7 @@ def _force_noise_covariance(records, change, J, m) -> np.ndarray:
     estimated level, each residual change mapped onto the parameters by the linear
     least squares of J (one Gauss-Newton step).  The direct term f/m in a is white and
     is already in the weight of a, so it is taken out."""
-    levels = [0.0 if rec.sig.f is None or rec.sig.harmonic else noise_level(rec.sig.f)
-              for rec in records]
+    levels = [force_noise(rec.sig.f, rec.sig.harmonic) for rec in records]
     if not any(levels):
         return np.zeros((J.shape[1], J.shape[1]))
     rng = np.random.default_rng(0)
@@ -257,9 +359,7 @@ def measured_noise(sig: Signals, m: float) -> tuple[float, float]:
     """The noise of x [m] and of the a residual [m/s^2] measured apart from any model
     (fourth differences, ``identify.derivative.noise_level``); a measured force's noise,
     divided by the mass m [kg], adds to that of a (the simulation's a holds f / m)."""
-    noise_a = noise_level(sig.a)
-    if sig.f is not None and not sig.harmonic:
-        noise_a = math.hypot(noise_a, noise_level(sig.f) / m)
+    noise_a = math.hypot(noise_level(sig.a), force_noise(sig.f, sig.harmonic) / m)
     return noise_level(sig.x), noise_a
 
 
@@ -274,16 +374,18 @@ def _x_errors(records, r) -> list[np.ndarray]:
     return [r[of_x] * rec.noise_x for rec, of_x, _ in _layout(records)]
 
 
-def _layout(records):
-    """(record, slice of its x, slice of its a or None) in the stacked residual, which
-    holds each record's x then its a at the samples used, record after record."""
+def _layout(records, stage: float = 1.0):
+    """(record, slice of its x, slice of its a or None) in the stacked residual on a
+    fraction ``stage`` of each record, which holds each record's x then its a at the
+    samples used, record after record."""
     i = 0
     for rec in records:
-        of_x = slice(i, i + rec.n)
-        i += rec.n
+        n = rec.stage_length(stage)
+        of_x = slice(i, i + n)
+        i += n
         of_a = None
         if rec.used_a is not None:
-            k = int(rec.used_a.sum())
+            k = int(rec.used_a[:n].sum())
             of_a, i = slice(i, i + k), i + k
         yield rec, of_x, of_a
 

@@ -11,7 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .data import Signals, check_signals
-from .derivative import estimate_velocity, noise_level
+from .derivative import estimate_velocity, force_noise, noise_level
 from .design import Design, global_columns
 
 
@@ -66,7 +66,7 @@ def prepare(sig: Signals, window: int | None = None) -> Prepared:
         x_smooth, noise_x = sig.x, noise_level(sig.x)
     slow = (v == 0.0) | (np.abs(v) <= 3.0 * noise_v)
     f = np.zeros(n) if sig.f is None else sig.f
-    noise_f = 0.0 if sig.f is None or sig.harmonic else noise_level(sig.f)
+    noise_f = force_noise(sig.f, sig.harmonic)
     # x itself is used raw: smoothing it by the velocity filter biases it at the kinks
     return Prepared(sig.t, sig.x, v, sig.a, f, ~slow & ~excluded, slow, velocity, window,
                     noise_x, noise_v, noise_f, x_smooth, sig.f is not None)

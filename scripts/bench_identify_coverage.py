@@ -1,15 +1,17 @@
 """How often the default 95 % intervals of ``identify.fit`` hold the truth, how far the
-estimates lean, and what a fit costs, on six scenes over many noise draws.
+estimates lean, and what a fit costs, on the scenes of ``tests/coverage_scenes.py``
+over many noise draws.
 
-    python scripts/bench_identify_coverage.py [--draws 100] [--jobs 2]
+    python scripts/bench_identify_coverage.py [--draws 100] [--jobs 2] [--scenes f,g]
 
 Each scene's noise-free record comes from an independent solver (``baselines.
 scipy_driven``: scipy's DOP853 restarted at every event, rtol 1e-12); every draw adds
 Gaussian noise of 1 % of each signal's RMS to x and a (and to v when v is given, and
-to a measured force), from its own seed.  v is either estimated from x or given.
+to a force measured rather than known), from its own seed.  v is either estimated from x or given.
 Printed per scene and parameter: coverage of the 95 % interval, mean error over the
 spread of the estimates (|value| <= 0.3 means no lean that matters), mean relative
-error, and the time per fit.
+error, the time per fit, and the spread and the reported standard error against the
+Cramer-Rao bound of the exact model at the truth (``cramer_rao``).
 """
 
 from __future__ import annotations
@@ -24,7 +26,50 @@ import numpy as np
 
 # the scenes and the independent baselines are the tests' own
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from coverage_scenes import NAMES, SCENES, noisy_fit, record, truth  # noqa: E402
+from coverage_scenes import LEVEL, NAMES, SCENES, noisy_fit, record, truth  # noqa: E402
+
+from identify import output_error as oe  # noqa: E402
+from identify.data import Signals  # noqa: E402
+
+
+def cramer_rao(key: str, names: list[str]) -> dict[str, float]:
+    """Standard deviations of the Cramer-Rao bound at the truth for the parameters
+    ``names`` (l from x_gap and x_upper): the exact model's sensitivities, by central
+    differences, of x and a at every sample (but a at the start) to those parameters and
+    to the initial state, each signal weighted by its true noise (LEVEL of its rms).  The force is taken
+    as known: with a force measured with noise the bound is higher, and this one is a
+    floor under it."""
+    scene = SCENES[key]
+    rec = record(scene)
+    true = truth(scene)
+    values = {n: true[n] for n in ("k1", "k2", "c", "ffmax", "m", "x_gap", "x_upper")}
+    values["f_bias"] = 0.0
+    sig = Signals(rec["t"], rec["x"], rec["a"], f=rec["f"])
+    noise_x, noise_a = (LEVEL * float(np.sqrt(np.mean(s * s))) for s in (rec["x"], rec["a"]))
+    free = [n for n in names if n != "l"]
+
+    def model(theta):
+        x0, v0 = theta[-2:]
+        x, a = oe.simulate(values | dict(zip(free, theta[:-2])), oe.Record(sig, x0, v0), x0,
+                           v0)
+        # a at t = 0 is left out: from rest it sits on friction's jump, which v0 moves
+        return np.concatenate([x / noise_x, a[1:] / noise_a])
+
+    theta = np.array([values[n] for n in free] + [scene.x0 + scene.gap, 0.0])
+    columns = []
+    for j in range(theta.size):
+        h = 1e-6 * max(abs(theta[j]), 1.0)
+        up, down = theta.copy(), theta.copy()
+        up[j] += h
+        down[j] -= h
+        columns.append((model(up) - model(down)) / (2.0 * h))
+    J = np.array(columns).T
+    cov = np.linalg.inv(J.T @ J)
+    sd = {n: float(np.sqrt(cov[i, i])) for i, n in enumerate(free)}
+    if "l" in names:
+        i, j = free.index("x_gap"), free.index("x_upper")
+        sd["l"] = float(np.sqrt(cov[i, i] + cov[j, j] - 2.0 * cov[i, j]))
+    return sd
 
 def coverage(key: str, draws: int, v_given: bool) -> dict:
     """Coverage, lean and cost of one scene over ``draws`` noise draws."""
@@ -42,16 +87,22 @@ def coverage(key: str, draws: int, v_given: bool) -> dict:
             if est is None or not est.identifiable or est.fixed:
                 continue
             lo, hi = est.ci95
-            rows[name].append((est.value - true[name], lo <= true[name] <= hi))
+            rows[name].append((est.value - true[name], lo <= true[name] <= hi, est.stderr))
     seconds = (time.perf_counter() - start) / draws
     table = {}
     for name, pairs in rows.items():
         if len(pairs) < draws:
             continue
-        err = np.array([e for e, _ in pairs])
-        table[name] = {"coverage": float(np.mean([ok for _, ok in pairs])),
+        err = np.array([e for e, _, _ in pairs])
+        table[name] = {"coverage": float(np.mean([ok for _, ok, _ in pairs])),
                        "lean": float(err.mean() / err.std(ddof=1)),
-                       "mean_rel": float(err.mean() / abs(true[name]))}
+                       "mean_rel": float(err.mean() / abs(true[name])),
+                       "spread": float(err.std(ddof=1)),
+                       "stderr": float(np.mean([sd for *_, sd in pairs]))}
+    # the bound holds x and a only: against it, the rows with v estimated
+    bound = {} if v_given else cramer_rao(key, list(table))
+    for name, sd in bound.items():
+        table[name]["crb"] = sd
     return {"scene": key, "v_given": v_given, "draws": draws, "seconds": seconds,
             "output_error": estimators.count("output error"), "table": table}
 
@@ -85,6 +136,15 @@ def main() -> None:
         if not r["v_given"]:
             print(f"  {r['scene']}: " + ", ".join(
                 f"{n} {e['mean_rel']:+.1e}" for n, e in r["table"].items()))
+    print("\nprecision against the Cramer-Rao bound at the truth, v estimated: spread of "
+          "the estimates / bound (mean reported standard error / bound); * the force "
+          "measured with noise, the bound taken with it known (a floor)")
+    for r in results:
+        if not r["v_given"]:
+            star = "*" if SCENES[r["scene"]].force_measured else ""
+            print(f"  {r['scene']}{star}: " + ", ".join(
+                f"{n} {e['spread'] / e['crb']:.2f} ({e['stderr'] / e['crb']:.2f})"
+                for n, e in r["table"].items() if "crb" in e))
     fallbacks = [f"{r['scene']} ({'given' if r['v_given'] else 'est.'}): "
                  f"{r['draws'] - r['output_error']}" for r in results
                  if r["output_error"] < r["draws"]]

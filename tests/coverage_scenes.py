@@ -12,6 +12,8 @@ import identify
 from baselines import scipy_driven
 
 DT = 1e-3
+#: The noise of a draw in ``noisy_fit``, as a fraction of each signal's rms.
+LEVEL = 0.01
 NAMES = ("k1", "k2", "c", "ffmax", "x_gap", "x_upper", "l", "m")
 
 
@@ -29,6 +31,8 @@ class Scene:
     t_end: float
     force: str = "none"
     fit_m: bool = False
+    #: The force is measured with noise (1 % of its rms, as x and a) rather than known.
+    force_measured: bool = False
 
 
 SCENES = {
@@ -36,13 +40,17 @@ SCENES = {
     "b": Scene("forced, harmonic 6 cos 3t", (1.0, 9.0, 4.0, 1.0, 0.1, 0.2), -0.3, 0.3,
                20.0, "harmonic"),
     "b2": Scene("forced, multisine (force noisy)", (1.0, 9.0, 4.0, 1.0, 0.1, 0.2), -0.3,
-                0.3, 20.0, "multisine"),
+                0.3, 20.0, "multisine", force_measured=True),
     "c": Scene("one swing in spring 1", (1.5, 12.0, 3.0, 3.0, 0.08, 0.25), -0.25, 3.3,
                15.0),
     "d": Scene("offset: gap 2 m from x = 0", (0.8, 7.0, 15.0, 0.5, 0.15, 0.12), 2.0, 2.0,
                25.0),
     "e": Scene("forced, multisine, m fitted", (1.0, 9.0, 4.0, 1.0, 0.1, 0.2), -0.3, 0.3,
-               20.0, "multisine", fit_m=True),
+               20.0, "multisine", fit_m=True, force_measured=True),
+    "f": Scene("forced, harmonic 6 cos 3t (force noisy)", (1.0, 12.0, 4.0, 1.0, 0.1, 0.2),
+               -0.3, 0.3, 20.0, "harmonic", force_measured=True),
+    "g": Scene("forced, 0.08 m into a soft spring", (2.0, 9.0, 2.0, 1.1, 0.1, 0.3), 0.0,
+               0.4, 20.0, "harmonic"),
 }
 
 
@@ -83,11 +91,11 @@ def noisy_fit(scene: Scene, rec: dict, seed: int, v_given: bool, **kwargs):
     rng = np.random.default_rng(seed)
 
     def noisy(s):
-        return s + 0.01 * _rms(s) * rng.standard_normal(s.size)
+        return s + LEVEL * _rms(s) * rng.standard_normal(s.size)
 
     x, a, v = noisy(rec["x"]), noisy(rec["a"]), noisy(rec["v"])
     f = rec["f"]
-    if f is not None and scene.force == "multisine":
+    if scene.force_measured:
         f = noisy(f)
     return identify.fit(rec["t"], x, a, v if v_given else None, m=scene.p[0], f=f,
                         fit_m=scene.fit_m, **kwargs)

@@ -7,7 +7,8 @@ A 95 % interval holds the truth in a fraction of 100 draws that is binomial abou
 chance of 0.2 % if the level is right), each scene's parameters pooled in [0.90, 0.98].
 The mean error over the spread of the estimates must be within 0.3 (a lean the
 intervals would hide), the mean relative error within 0.2 % (springs and edges) and
-1 % (c and ffmax).  The forced scenes, slower, are in the benchmark's table.
+1 % (c and ffmax).  Two forced scenes run 40 draws each; the other forced scenes, slower,
+are in the benchmark's table (``scripts/bench_identify_coverage.py``).
 """
 
 import numpy as np
@@ -83,3 +84,55 @@ def test_random_free_scenes_cover_with_terms_chosen_by_the_final_estimate(level)
             worst.append((z, seed, name))
     assert 0.90 <= hits / total <= 0.995, (hits, total)
     assert max(worst)[0] < 4.0, sorted(worst)[-3:]
+
+
+FORCED_DRAWS = 40
+
+
+@pytest.fixture(scope="module")
+def forced_records():
+    return {key: record(SCENES[key]) for key in ("f", "g")}
+
+
+@pytest.mark.parametrize("key", ["f", "g"])
+def test_forced_records_cover_and_are_as_precise_as_the_equation_error(forced_records, key):
+    """Two forced records of 20 s, v estimated, 40 noise draws each: a harmonic drive
+    whose force is measured with 1 % noise (f: shot in stretches, each from its own
+    state), and a record that enters a soft spring only 0.08 m deep under an exact drive
+    (g: a spring the equation error's reach rule leaves out, decided again by the
+    output error).  The intervals pooled cover at about their level, no parameter below
+    0.85 (three binomial standard deviations at 40 draws), no estimate leans, every
+    bound stated holds, and on f the output error is at least as precise as the
+    equation error beside it (fitted in one piece it was 70 to 300 times less)."""
+    scene, rec = SCENES[key], forced_records[key]
+    true = truth(scene)
+    hits, errors = {n: 0 for n in NAMES}, {n: [] for n in NAMES}
+    for seed in range(FORCED_DRAWS):
+        result = noisy_fit(scene, rec, 2000 + seed, False)
+        assert result.estimator == "output error", result.notes
+        for name in NAMES:
+            est = result.params.get(name)
+            if est is None or est.fixed:
+                continue
+            if not est.identifiable:  # a bound the data give must hold
+                assert not (est.lower_bound > true[name] or est.upper_bound < true[name]), (
+                    seed, name, est)
+                continue
+            lo, hi = est.ci95
+            errors[name].append(est.value - true[name])
+            hits[name] += lo <= true[name] <= hi
+        if key == "f":
+            for name in ("k1", "k2", "c"):
+                assert result[name].stderr <= 1.5 * result.equation_error[name].stderr, name
+        f_bias = result["f_bias"]
+        assert f_bias.fixed or f_bias.ci95[0] <= 0.0 <= f_bias.ci95[1], (seed, f_bias)
+    determined = [n for n in NAMES if errors[n]]
+    expected = {"k2", "c", "ffmax", "x_gap"} if key == "g" else set(NAMES) - {"m"}
+    assert set(determined) == expected
+    for name in determined:
+        err = np.asarray(errors[name])
+        assert len(err) == FORCED_DRAWS, name
+        assert hits[name] / FORCED_DRAWS >= 0.85, (name, hits[name])
+        assert abs(err.mean()) <= 0.3 * err.std(ddof=1), (name, err.mean(), err.std())
+    pooled = sum(hits[n] for n in determined) / (FORCED_DRAWS * len(determined))
+    assert 0.90 <= pooled <= 0.99, (pooled, hits)

@@ -37,12 +37,17 @@ def test_held_blocks_nest_and_deliver_the_first_signal_when_the_outermost_ends()
 def test_a_held_interrupt_in_a_session_ends_as_keyboard_interrupt():
     """With Python's own SIGINT handler (a notebook, a script) the held interrupt is the
     KeyboardInterrupt it always was, raised when the block ends."""
-    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    # set here: a process started in the background of a shell inherits SIGINT ignored
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
     done = []
-    with pytest.raises(KeyboardInterrupt):
-        with signals_held():
-            os.kill(os.getpid(), signal.SIGINT)
-            done.append(True)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            with signals_held():
+                os.kill(os.getpid(), signal.SIGINT)
+                done.append(True)
+        assert signal.getsignal(signal.SIGINT) is signal.default_int_handler
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert done == [True]
 
 
@@ -103,3 +108,28 @@ def test_a_command_ended_by_a_signal_gives_the_shells_status(sig, capsys):
 
     assert run_command("demo", work) == 128 + sig
     assert capsys.readouterr().err.strip() == "demo: interrupted"
+
+
+def test_an_interrupt_a_library_turned_into_its_own_error_ends_the_command(capsys):
+    """A KeyboardInterrupt raised while a class is built (pandas' dataclasses as it
+    imports) comes out as a RuntimeError: still one line and 130; the same error
+    without a signal is the error it is."""
+    from dataclasses import dataclass, field
+
+    class Interrupting:
+        def __set_name__(self, owner, name):
+            os.kill(os.getpid(), signal.SIGINT)
+
+    def work():
+        @dataclass
+        class Handles:
+            created: Interrupting = field(default=Interrupting())
+
+    assert run_command("demo", work) == SIGNAL_STATUS[signal.SIGINT]
+    assert capsys.readouterr().err.strip() == "demo: interrupted"
+
+    def failing():
+        raise RuntimeError("not an interrupt")
+
+    with pytest.raises(RuntimeError, match="not an interrupt"):
+        run_command("demo", failing)

@@ -118,18 +118,28 @@ def run_command(prog: str, work: Callable[[], None]) -> int:
     try:
         work()
         raise_if_interrupted()
-    except ValueError as err:
+    except KeyboardInterrupt:
+        return _ended_by_signal(prog)
+    except Exception as err:
+        # a library may turn the interrupt into an error of its own: a KeyboardInterrupt
+        # raised in a dataclass's __set_name__ while pandas imports is a RuntimeError
+        if interrupted():
+            return _ended_by_signal(prog)
+        if not isinstance(err, ValueError):
+            raise
         print(f"{prog}: error: {err}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print(f"{prog}: interrupted", file=sys.stderr)
-        return SIGNAL_STATUS.get(_received, SIGNAL_STATUS[signal.SIGINT])
     finally:
         _received = None  # a later call in the same session starts uninterrupted
         sys.unraisablehook = hook
         for sig, handler in handlers.items():
             signal.signal(sig, handler)
     return 0
+
+
+def _ended_by_signal(prog: str) -> int:
+    print(f"{prog}: interrupted", file=sys.stderr)
+    return SIGNAL_STATUS.get(_received, SIGNAL_STATUS[signal.SIGINT])
 
 
 def exit_with(status: int) -> None:
