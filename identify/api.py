@@ -90,8 +90,9 @@ def fit(t, x, a, v=None, m: float = 1.0, *, f=None, fit_m: bool = False,
         Refine by output error (default): simulate the model from fitted initial
         states and match the measured x (``identify.output_error``), which no noise in
         a regressor can lean.  Its estimates replace the equation error's when its
-        residuals in x and a are at most 1.3 times the noise each signal shows apart
-        from the model; otherwise a note says why not.
+        residuals in x and a are at most min(1.3, 1.03 + 5 / sqrt(n)) times the noise
+        each signal shows apart from the model (n its samples); otherwise a note says
+        why not and ``follows_data`` is False.
 
     Returns
     -------

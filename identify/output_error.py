@@ -39,10 +39,15 @@ from .derivative import MIN_WINDOW, choose_window, force_noise, noise_level
 ORDER = ("k1", "k2", "c", "ffmax", "f_bias", "m", "x_gap", "l", "x_upper")
 #: Parameters that are >= 0.
 NON_NEGATIVE = ("k1", "k2", "c", "ffmax", "m", "l")
-#: The fit is kept when the rms of its residual in x and in a is at most this multiple
-#: of the noise each signal shows apart from the model (above it the model does not
-#: follow the record, and Wald intervals would mean nothing).
+#: The fit is kept when the rms of its residual in x and in a is at most
+#: min(TRACKING, 1 + TRACKING_SLACK + TRACKING_Z / sqrt(n)) times the noise each signal
+#: shows apart from the model, n the samples of that signal in the residual (above it the
+#: model does not follow the record, and Wald intervals would mean nothing).  Good fits
+#: lie within about 1 % of 1 at 2e4 samples, the spread falling as 1/sqrt(n); a wrong
+#: minimum of a long record can follow x to 1.1 times its noise.
 TRACKING = 1.3
+TRACKING_SLACK = 0.03
+TRACKING_Z = 5.0
 #: Relative step of the difference Jacobian: the exact stepper is smooth to rounding.
 DIFF_STEP = 1e-7
 #: Fraction of each record on which the initial states are fitted first, the
@@ -112,6 +117,12 @@ class OutputErrorFit:
     #: the likelihood that decides which terms the model holds.
     chi2: float = math.nan
     n_residuals: int = 0
+    #: The weighted residual's Jacobian at the fit (parameters, then each stretch's
+    #: state) and the stretches as simulated: what ``score`` linearises about.
+    jacobian: np.ndarray | None = field(default=None, repr=False)
+    records: list[Record] = field(default_factory=list, repr=False)
+    #: The residual changes drawn from a measured force's noise (None without one).
+    force_changes: np.ndarray | None = field(default=None, repr=False)
 
 
 def simulate(values: dict[str, float], record: Record, x0: float, v0: float,
@@ -209,11 +220,7 @@ def fit(signals: list[Signals], start: dict[str, float], free: list[str],
     lower, upper = vec.bounds()
 
     def residual(p, stage=1.0, on=records):
-        d, out = vec.values(p), []
-        for rec, (x0, v0) in zip(on, vec.states(p)):
-            n = rec.stage_length(stage)
-            out.append(rec.residual(*simulate(d, rec, x0, v0, n), n))
-        return np.concatenate(out)
+        return _stacked(on, vec.values(p), vec.states(p), stage)
 
     # the states alone on a short start, then everything on growing stretches
     p = np.clip(vec.pack(values0, [(r.x0, r.v0) for r in records]), lower, upper)
@@ -231,20 +238,24 @@ def fit(signals: list[Signals], start: dict[str, float], free: list[str],
                                  max_nfev=200)
     p, r = res.x, res.fun
     evaluations = states.nfev + res.nfev + states.njev * 2 + res.njev * (k + 2)
-    cov = _covariance(res.jac, r, p.size) + _force_noise_covariance(
-        records, lambda on: residual(p, on=on) - r, res.jac, vec.values(p)["m"])
+    changes = _force_noise_changes(records, lambda on: residual(p, on=on) - r,
+                                   vec.values(p)["m"])
+    cov = _covariance(res.jac, r, p.size) + force_share(res.jac, changes)
     sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
     values = vec.values(p)
     stderr = dict(zip(free, sd[:k]))
     errors = _x_errors(records, r)
     rms, noise_x = _rms(np.concatenate(errors)), _rms(np.array([rec.noise_x for rec in records]))
     accepted, why = True, ""
-    for signal, ratio in (("x", rms / noise_x), ("a", _rms_of_a(records, r))):
-        if not ratio <= TRACKING:
+    n_x = sum(rec.n for rec in records)
+    n_a = sum(int(rec.used_a.sum()) for rec in records if rec.used_a is not None)
+    for signal, ratio, n in (("x", rms / noise_x, n_x), ("a", _rms_of_a(records, r), n_a)):
+        limit = tracking_limit(n)
+        if not ratio <= limit:
             accepted = False
             why = (f"the simulated model follows {signal} to {ratio:.3g} times the noise "
-                   f"{signal} shows apart from the model (at most {TRACKING:g} follows the "
-                   "data)")
+                   f"{signal} shows apart from the model (at most {limit:.3g} follows the "
+                   f"data at {n} samples)")
             break
     shot = [(i, part, state) for (i, part), state in zip(pieces, vec.states(p))]
     firsts = [next(state for j, part, state in shot if j == i) for i in range(len(signals))]
@@ -252,7 +263,46 @@ def fit(signals: list[Signals], start: dict[str, float], free: list[str],
                  for i in range(len(signals))]
     return OutputErrorFit(values, stderr, cov[:k, :k], list(free), firsts, rms,
                           _rms(np.concatenate(x_errors)), noise_x, int(evaluations),
-                          accepted, why, by_record, shot, float(r @ r), int(r.size))
+                          accepted, why, by_record, shot, float(r @ r), int(r.size),
+                          res.jac, records, changes)
+
+
+def _stacked(records: list[Record], values: dict[str, float], states, stage: float = 1.0):
+    """The weighted residual of every stretch, each simulated from its state, on a
+    fraction ``stage`` of each."""
+    out = []
+    for rec, (x0, v0) in zip(records, states):
+        n = rec.stage_length(stage)
+        out.append(rec.residual(*simulate(values, rec, x0, v0, n), n))
+    return np.concatenate(out)
+
+
+def score(fit: OutputErrorFit, name: str, step: float, signed: bool = False):
+    """What adding the term ``name`` (held at 0 in ``fit``) would do, linearised: one
+    Gauss-Newton step from the fit with the term's column by a forward difference of
+    ``step``.  Returns the fall of the chi-square, taken no larger than the term's
+    squared Wald statistic (its variance with a measured force's share), and the step of
+    each adjusted parameter (both zero when the term, unless ``signed``, would go below
+    0)."""
+    states = [state for *_, state in fit.stretches]
+    r0 = _stacked(fit.records, fit.values, states)
+    column = (_stacked(fit.records, fit.values | {name: step}, states) - r0) / step
+    J = np.column_stack([fit.jacobian, column])
+    scale = np.linalg.norm(J, axis=0)
+    scale[scale == 0.0] = 1.0
+    delta = np.linalg.lstsq(J / scale, -r0, rcond=None)[0] / scale
+    if not signed and delta[-1] <= 0.0:
+        return 0.0, dict.fromkeys(fit.names, 0.0)
+    after = r0 + J @ delta
+    variance = (_covariance(J, after, J.shape[1]) + force_share(J, fit.force_changes))[-1, -1]
+    fall = min(float(r0 @ r0 - after @ after), delta[-1] ** 2 / max(variance, 1e-300))
+    return fall, dict(zip(fit.names, delta))
+
+
+def tracking_limit(n: int) -> float:
+    """The largest ratio of a residual's rms to the measured noise that still follows
+    the data, for n samples of the signal (``TRACKING``)."""
+    return min(TRACKING, 1.0 + TRACKING_SLACK + TRACKING_Z / math.sqrt(max(n, 1)))
 
 
 def stretches(sig: Signals) -> list[slice]:
@@ -262,10 +312,11 @@ def stretches(sig: Signals) -> list[slice]:
     n = len(sig.x)
     if not force_noise(sig.f, sig.harmonic):
         return [slice(0, n)]
+    # periods in the record: the spectrum's peak above its lowest bins, where the drift
+    # of the centre of an asymmetric, decaying motion lies
     spectrum = np.abs(np.fft.rfft(sig.x - np.mean(sig.x)))
-    peak = max(int(np.argmax(spectrum[1:])) + 1, 1)
-    period = n * sig.dt / peak
-    size = max(int(STRETCH_PERIODS * period / sig.dt), MIN_STRETCH)
+    periods = int(np.argmax(spectrum[3:])) + 3 if spectrum.size > 4 else 1
+    size = max(int(n * STRETCH_PERIODS / periods), MIN_STRETCH)
     edges = np.linspace(0, n, max(n // size, 1) + 1).round().astype(int)
     return [slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
 
@@ -327,18 +378,28 @@ def _jacobian(residual, n_params: int, rows: list[slice], upper=None):
 
     return at, jac
 
-def _force_noise_covariance(records, change, J, m) -> np.ndarray:
-    """The estimate's covariance from the noise of a measured force.
+def force_share(J: np.ndarray, changes: np.ndarray | None) -> np.ndarray:
+    """The covariance the force's noise adds: each drawn residual change (a row of
+    ``changes``) mapped onto the parameters by the linear least squares of J."""
+    if changes is None:
+        return np.zeros((J.shape[1], J.shape[1]))
+    # every draw's step from one factorisation of J
+    steps = np.linalg.lstsq(J, changes.T, rcond=None)[0].T
+    return steps.T @ steps / len(changes)
+
+
+def _force_noise_changes(records, change, m) -> np.ndarray | None:
+    """The residual changes that a measured force's noise makes (None without it).
 
     The simulation is driven by the measured force, so its noise moves the simulated x
     as a slow, correlated error that the white-noise covariance does not hold.  Its
     share is drawn: ``FORCE_DRAWS`` copies of the force with white noise at its
-    estimated level, each residual change mapped onto the parameters by the linear
-    least squares of J (one Gauss-Newton step).  The direct term f/m in a is white and
-    is already in the weight of a, so it is taken out."""
+    estimated level, each one's change of the residual a row (``force_share`` maps them
+    onto the parameters).  The direct term f/m in a is white and is already in the
+    weight of a, so it is taken out."""
     levels = [force_noise(rec.sig.f, rec.sig.harmonic) for rec in records]
     if not any(levels):
-        return np.zeros((J.shape[1], J.shape[1]))
+        return None
     rng = np.random.default_rng(0)
     changes = []
     for _ in range(FORCE_DRAWS):
@@ -350,9 +411,7 @@ def _force_noise_covariance(records, change, J, m) -> np.ndarray:
             if of_a is not None:
                 dr[of_a] -= e[rec.used_a] / m / rec.noise_a
         changes.append(dr)
-    # every draw's step from one factorisation of J
-    steps = np.linalg.lstsq(J, np.array(changes).T, rcond=None)[0].T
-    return steps.T @ steps / FORCE_DRAWS
+    return np.array(changes)
 
 
 def measured_noise(sig: Signals, m: float) -> tuple[float, float]:

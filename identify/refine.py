@@ -56,6 +56,7 @@ def refine(result: FitResult, problem: Problem, signals) -> oe.OutputErrorFit | 
     for i, (x0, v0) in enumerate(fitted.states):
         suffix = "" if len(fitted.states) == 1 else f"_{i}"
         result.output_error |= {f"x0{suffix}": x0, f"v0{suffix}": v0}
+    result.follows_data, result.why_not_following = fitted.accepted, fitted.why
     if not fitted.accepted:
         result.notes.append(f"output error not used ({fitted.why}): the estimates are "
                             "the equation error's")
@@ -104,19 +105,26 @@ def _terms_by_output_error(result: FitResult, problem: Problem, signals,
                            fitted: oe.OutputErrorFit):
     """Each of c, ffmax and f_bias that the equation error left out is tried in the
     output error, the final criterion: it is kept where BIC on the output error's
-    likelihood (its residual weighted by the measured noise; the gain taken no larger than
-    the term's squared Wald statistic, whose covariance holds a measured force's noise)
-    favours it, or where leaving
-    it out would move another parameter by more than ``MOVED`` of that parameter's
-    standard errors (the smaller model's intervals would then not hold the truth: a
-    small damping left out pulls the friction).  Returns the final fit and the equation
-    error's estimates of the terms it adds."""
+    likelihood (its residual weighted by the measured noise; the gain taken no larger
+    than the term's squared Wald statistic, whose covariance holds a measured force's
+    noise) favours it, or where leaving it out would move another parameter by more
+    than ``MOVED`` of that parameter's standard errors (the smaller model's intervals
+    would then not hold the truth: a small damping left out pulls the friction).  A term
+    whose linearised step (``output_error.score``) gains less than half the price and
+    moves nothing by half of ``MOVED`` is not refitted.  Returns the final fit and the
+    equation error's estimates of the terms it adds."""
     labels = {"c": "viscous damping", "ffmax": "dry friction", "f_bias": "a constant force"}
     price = math.log(max(fitted.n_residuals, 2))
     held = {}
     for name, label in labels.items():
         est = result.params.get(name)
         if est is None or not est.fixed:
+            continue
+        # a refit only where the linearised step from this fit leaves the question open
+        fall, steps = oe.score(fitted, name, _small_start(name, problem),
+                               signed=name == "f_bias")
+        if fall < price / 2.0 and all(abs(steps[k]) < MOVED / 2.0 * fitted.stderr[k]
+                                      for k in fitted.names):
             continue
         # from the output error's own estimate: only the new term has far to go
         start = {n: v for n, v in fitted.values.items() if n != "l"}

@@ -99,6 +99,11 @@ class FitResult:
     equation_error: dict[str, Estimate] | None = None
     #: How the output error went: rms of x, the noise of x, initial states.
     output_error: dict[str, float] | None = None
+    #: Whether the fitted model, simulated, follows the records to their measured noise
+    #: (None where that was not tried: noise-free records, ``output_error=False``), and
+    #: why not.
+    follows_data: bool | None = None
+    why_not_following: str = ""
     #: Where the mass came from (the caller, a flag, a file's attribute).
     m_source: str = "given"
     #: Each record's shift into the first one's sensor frame [m] (0 in one frame).
@@ -132,6 +137,9 @@ class FitResult:
         if "m" in self.params:
             out["m_estimate"] = self.params["m"].to_dict()
         out["estimator"] = self.estimator
+        out["follows_data"] = self.follows_data
+        if self.follows_data is False:
+            out["why_not_following"] = self.why_not_following
         if any(self.offsets):
             out["offsets"] = [float(d) for d in self.offsets]
         if self.output_error is not None:
@@ -154,10 +162,13 @@ class FitResult:
         interval = (f", stderr {mass.stderr:.3g}, 95 % interval [{mass.ci95[0]:.6g}, "
                     f"{mass.ci95[1]:.6g}]" if mass is not None else "")
         rule = "-" * (66 + 16 * (beside is not None))
-        lines = [f"mass m = {self.m:.6g} kg ({self.m_source}{interval})",
+        lines = ([f"NOT FITTED: {self.why_not_following}; the estimates below are the "
+                  "equation error's, and their intervals do not hold"]
+                 if self.follows_data is False else [])
+        lines += [f"mass m = {self.m:.6g} kg ({self.m_source}{interval})",
                  f"{'parameter':<10}{self.estimator:>16}{'stderr':>12}   "
                  f"{'95 % interval':<28}" + (f"{'equation error':>16}" if beside else ""),
-                 rule]
+                  rule]
         for name, unit in PARAMETERS.items():
             est = self.params.get(name)
             if est is None:

@@ -3,7 +3,7 @@ parameter errors at each noise level; a forced record with its measured force; t
 records fitted together; and (``--coverage N``) how often the bootstrap intervals of a
 forced record hold the truth over N noise draws.
 
-    python scripts/bench_identify.py [--boot 30] [--coverage 200]
+    python scripts/bench_identify.py [--boot 30] [--coverage 200] [--aims]
 
 Data: the asymmetric case k1 = 9, k2 = 2 N/m, gap from -0.4 to 0.7 m, c = 0.1 N s/m,
 ffmax = 0.3 N, m = 2 kg, simulated by ``sweep.simulate`` at dt = 1e-3 s (so 1e4, 1e5 and
@@ -156,15 +156,69 @@ def coverage_run(draws, boot):
           "intervals)")
 
 
+#: The stages of a default fit, as cProfile names their functions: (label, module file,
+#: function).
+STAGES = (("records checked", "checks.py", "check_units"),
+          ("equation error", "equation_error.py", "point_fit"),
+          ("output error (all of it)", "refine.py", "refine"),
+          ("  force-noise draws", "output_error.py", "_force_noise_changes"),
+          ("  terms decided", "refine.py", "_terms_by_output_error"),
+          ("    by the linear screen", "output_error.py", "score"))
+
+
+def speed_aims():
+    """The aims: a forced record of 4e4 samples with a noisy measured force in 2 s, a
+    free record of 1e5 samples in 1 s, intervals included; the time of each stage."""
+    import cProfile
+    import pstats
+
+    print("\n## the speed aims (default fit, Wald intervals; median of three draws)\n")
+    print("| record | aim | median | " + " | ".join(s[0].strip() for s in STAGES) + " |")
+    print("|---" * (3 + len(STAGES)) + "|")
+    cases = {
+        "forced, 40,000 samples, force measured": (
+            2.0, lambda seed: forced_record(FORCED, 40_000, lambda t: 6.0 * np.cos(3.0 * t),
+                                            seed=seed), 1.0),
+        "free, 100,000 samples": (
+            1.0, lambda seed: dict(zip(("t", "x", "a"), data(100_000, 0.01, seed))), PARAMS.m),
+    }
+    for label, (aim, make, m) in cases.items():
+        times, shares = [], []
+        for seed in range(3):
+            rec = make(seed)
+            args = (rec["t"], rec["x"], rec["a"])
+            _, seconds = _timed(lambda: identify.fit(*args, m=m, f=rec.get("f")))
+            times.append(seconds)
+            # the shares from a second, profiled fit of the same record
+            prof = cProfile.Profile()
+            t0 = time.perf_counter()
+            prof.runcall(identify.fit, *args, m=m, f=rec.get("f"))
+            total = time.perf_counter() - t0
+            stats = pstats.Stats(prof).stats
+            shares.append([sum(v[3] for k, v in stats.items()
+                               if k[0].endswith(f"identify/{where}") and k[2] == func)
+                           / total for _, where, func in STAGES])
+        share = np.median(np.array(shares), axis=0)
+        print(f"| {label} | {aim:.0f} s | {np.median(times):.2f} s | "
+              + " | ".join(f"{100 * x:.0f} %" for x in share) + " |")
+    print("\nmedian: the fit alone; shares: of a second fit of each record under cProfile "
+          "(which slows Python calls), each indented stage a part of the one above it")
+
+
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--boot", type=int, default=30)
     parser.add_argument("--coverage", type=int, default=0, metavar="N",
                         help="also run N noise draws of a forced record for coverage")
+    parser.add_argument("--aims", action="store_true",
+                        help="only the speed aims, with the time of each stage")
     args = parser.parse_args(argv)
     print(f"# bench_identify: {machine()}")
     print(f"# truth: {TRUTH}, m = {PARAMS.m} kg; v estimated from x")
     identify.fit(*data(2000, 0.01), m=PARAMS.m, intervals="wald")  # compile
+    if args.aims:
+        speed_aims()
+        return
     print("\n| samples | noise | equation error | default fit | bootstrap "
           f"({args.boot} refits) | " + " | ".join(f"error {k}" for k in TRUTH) + " |")
     print("|---" * (5 + len(TRUTH)) + "|")

@@ -26,7 +26,7 @@ import numpy as np
 
 # the scenes and the independent baselines are the tests' own
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from coverage_scenes import LEVEL, NAMES, SCENES, noisy_fit, record, truth  # noqa: E402
+from coverage_scenes import NAMES, SCENES, noisy_fit, record, truth  # noqa: E402
 
 from identify import output_error as oe  # noqa: E402
 from identify.data import Signals  # noqa: E402
@@ -36,16 +36,17 @@ def cramer_rao(key: str, names: list[str]) -> dict[str, float]:
     """Standard deviations of the Cramer-Rao bound at the truth for the parameters
     ``names`` (l from x_gap and x_upper): the exact model's sensitivities, by central
     differences, of x and a at every sample (but a at the start) to those parameters and
-    to the initial state, each signal weighted by its true noise (LEVEL of its rms).  The force is taken
-    as known: with a force measured with noise the bound is higher, and this one is a
-    floor under it."""
+    to the initial state, each signal weighted by its true noise (the scene's level).
+    The force is taken as known: with a force measured with noise the bound is higher,
+    and this one is a floor under it."""
     scene = SCENES[key]
     rec = record(scene)
     true = truth(scene)
     values = {n: true[n] for n in ("k1", "k2", "c", "ffmax", "m", "x_gap", "x_upper")}
     values["f_bias"] = 0.0
     sig = Signals(rec["t"], rec["x"], rec["a"], f=rec["f"])
-    noise_x, noise_a = (LEVEL * float(np.sqrt(np.mean(s * s))) for s in (rec["x"], rec["a"]))
+    noise_x, noise_a = (scene.level * float(np.sqrt(np.mean(s * s)))
+                        for s in (rec["x"], rec["a"]))
     free = [n for n in names if n != "l"]
 
     def model(theta):
@@ -96,7 +97,8 @@ def coverage(key: str, draws: int, v_given: bool) -> dict:
         err = np.array([e for e, _, _ in pairs])
         table[name] = {"coverage": float(np.mean([ok for _, ok, _ in pairs])),
                        "lean": float(err.mean() / err.std(ddof=1)),
-                       "mean_rel": float(err.mean() / abs(true[name])),
+                       # an edge at 0 relative to the gap's width
+                       "mean_rel": float(err.mean() / (abs(true[name]) or true["l"])),
                        "spread": float(err.std(ddof=1)),
                        "stderr": float(np.mean([sd for *_, sd in pairs]))}
     # the bound holds x and a only: against it, the rows with v estimated
@@ -118,7 +120,7 @@ def main() -> None:
     with ProcessPoolExecutor(args.jobs) as pool:
         results = list(pool.map(coverage, *zip(*tasks)))
     print(f"coverage of the default 95 % intervals (Wald of the output error), "
-          f"{args.draws} draws, 1 % noise")
+          f"{args.draws} draws, 1 % noise unless the scene says otherwise")
     print("| scene | v | s/fit | " + " | ".join(n for n in NAMES) + " |")
     print("|---|---|---|" + "---|" * len(NAMES))
     for r in results:

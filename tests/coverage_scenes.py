@@ -12,7 +12,8 @@ import identify
 from baselines import scipy_driven
 
 DT = 1e-3
-#: The noise of a draw in ``noisy_fit``, as a fraction of each signal's rms.
+#: The noise of a draw in ``noisy_fit`` unless a scene says otherwise, as a fraction of
+#: each signal's rms.
 LEVEL = 0.01
 NAMES = ("k1", "k2", "c", "ffmax", "x_gap", "x_upper", "l", "m")
 
@@ -31,8 +32,10 @@ class Scene:
     t_end: float
     force: str = "none"
     fit_m: bool = False
-    #: The force is measured with noise (1 % of its rms, as x and a) rather than known.
+    #: The force is measured with noise (as x and a) rather than known.
     force_measured: bool = False
+    #: The noise of every signal, as a fraction of its rms.
+    level: float = LEVEL
 
 
 SCENES = {
@@ -51,6 +54,8 @@ SCENES = {
                -0.3, 0.3, 20.0, "harmonic", force_measured=True),
     "g": Scene("forced, 0.08 m into a soft spring", (2.0, 9.0, 2.0, 1.1, 0.1, 0.3), 0.0,
                0.4, 20.0, "harmonic"),
+    "h": Scene("free, small c beside friction, 5 % noise", (1.0, 10.0, 6.0, 0.6, 0.03, 0.15),
+               0.2, 2.0, 20.0, level=0.05),
 }
 
 
@@ -91,7 +96,7 @@ def noisy_fit(scene: Scene, rec: dict, seed: int, v_given: bool, **kwargs):
     rng = np.random.default_rng(seed)
 
     def noisy(s):
-        return s + LEVEL * _rms(s) * rng.standard_normal(s.size)
+        return s + scene.level * _rms(s) * rng.standard_normal(s.size)
 
     x, a, v = noisy(rec["x"]), noisy(rec["a"]), noisy(rec["v"])
     f = rec["f"]

@@ -208,6 +208,22 @@ def test_output_error_follows_x_to_its_noise():
     for name in ("k1", "k2", "l", "x_gap"):
         est = result[name]
         assert abs(est.value - truth(p, gap)[name]) < 4 * est.stderr, name
+    assert result.follows_data is True and "NOT FITTED" not in result.table()
+
+
+def test_a_model_that_cannot_follow_the_record_is_not_called_fitted():
+    """A forced run given without its force: no parameter set of the free model makes
+    the simulation follow x, and the result says so in its first line and in its JSON
+    rather than reporting the equation error's estimates as a fit."""
+    p = Params(m=1.0, k1=9.0, k2=4.0, l=1.0, c=0.1, ffmax=0.2, f0=6.0, omega=3.0)
+    ds = simulate(p, 0.3, 0.0, t_end=10.0, dt=1e-3)
+    xn, an = noisy(ds.x.values - 0.3, ds.a.values, seed=3)
+    result = identify.fit(ds.t.values, xn, an, m=1.0)
+    assert result.follows_data is False and result.estimator == "equation error"
+    assert "times the noise" in result.why_not_following
+    first = result.table().splitlines()[0]
+    assert first.startswith("NOT FITTED: the simulated model follows x to ")
+    assert json.loads(result.to_json())["follows_data"] is False
 
 
 # ----------------------------------------------------------------- bad input
