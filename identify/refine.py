@@ -45,6 +45,7 @@ def refine(result: FitResult, problem: Problem, signals) -> oe.OutputErrorFit | 
                 result.params, result.notes = kept
         held = {}
         if fitted.accepted:
+            fitted = _terms_dropped_by_output_error(result, signals, problem, fitted)
             fitted, held = _terms_by_output_error(result, problem, signals, fitted)
     except (ValueError, np.linalg.LinAlgError) as err:
         result.notes.append(f"output error not used ({err}): the estimates are the "
@@ -101,6 +102,49 @@ def _disagreements(before: dict[str, Estimate], after: dict[str, Estimate],
     return notes
 
 
+LABELS = {"c": "viscous damping", "ffmax": "dry friction", "f_bias": "a constant force"}
+
+
+def _terms_dropped_by_output_error(result: FitResult, signals, problem: Problem,
+                                   fitted: oe.OutputErrorFit) -> oe.OutputErrorFit:
+    """Each of c, ffmax and f_bias that the equation error kept, judged on the output
+    error's criterion: left out where its squared Wald statistic (the covariance with a
+    measured force's share) is below BIC's price ln n and leaving it out moves no other
+    estimate by more than ``MOVED`` of the standard errors the smaller model would have
+    (linearised); the fit is then redone without it and kept where it follows the data."""
+    price = math.log(max(fitted.n_residuals, 2))
+    for name in [n for n in LABELS if n in fitted.names]:
+        i, cov = fitted.names.index(name), fitted.covariance
+        value, var = fitted.values[name], cov[i, i]
+        if not (var > 0.0 and value * value / var < price):
+            continue
+        moved = [k for j, k in enumerate(fitted.names) if j != i and abs(
+            cov[j, i] / var * value) > MOVED * math.sqrt(max(cov[j, j] - cov[j, i] ** 2 / var,
+                                                           1e-300))]
+        if moved:
+            continue
+        start = {n: v for n, v in fitted.values.items() if n != "l"} | {name: 0.0}
+        try:
+            without = oe.fit(signals, start, [n for n in fitted.names if n != name],
+                             [r.window for r in problem.records],
+                             [r.used for r in problem.records])
+        except (ValueError, np.linalg.LinAlgError):
+            continue
+        if not without.accepted:
+            continue
+        z2 = value * value / var
+        result.params[name] = Estimate.fixed_at(0.0, "not supported by the output error")
+        result.model_selection[name] = {"supported": False, "delta_bic": z2 - price,
+                                        "decided_by": "output error"}
+        result.notes = [n for n in result.notes if not n.startswith(f"{LABELS[name]} is")]
+        result.notes.append(
+            f"{LABELS[name]} is not supported by the output error (BIC on its likelihood "
+            f"lower without it by {price - z2:.3g}), though the equation error kept it: "
+            "left out")
+        fitted = without
+    return fitted
+
+
 def _terms_by_output_error(result: FitResult, problem: Problem, signals,
                            fitted: oe.OutputErrorFit):
     """Each of c, ffmax and f_bias that the equation error left out is tried in the
@@ -113,10 +157,9 @@ def _terms_by_output_error(result: FitResult, problem: Problem, signals,
     whose linearised step (``output_error.score``) gains less than half the price and
     moves nothing by half of ``MOVED`` is not refitted.  Returns the final fit and the
     equation error's estimates of the terms it adds."""
-    labels = {"c": "viscous damping", "ffmax": "dry friction", "f_bias": "a constant force"}
     price = math.log(max(fitted.n_residuals, 2))
     held = {}
-    for name, label in labels.items():
+    for name, label in LABELS.items():
         est = result.params.get(name)
         if est is None or not est.fixed:
             continue

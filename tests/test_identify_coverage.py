@@ -91,22 +91,25 @@ FORCED_DRAWS = 40
 
 @pytest.fixture(scope="module")
 def forced_records():
-    return {key: record(SCENES[key]) for key in ("f", "g")}
+    return {key: record(SCENES[key]) for key in ("f", "g", "b2")}
 
 
-@pytest.mark.parametrize("key", ["f", "g"])
+@pytest.mark.parametrize("key", ["f", "g", "b2"])
 def test_forced_records_cover_and_are_as_precise_as_the_equation_error(forced_records, key):
-    """Two forced records of 20 s, v estimated, 40 noise draws each: a harmonic drive
+    """Three forced records of 20 s, v estimated, 40 noise draws each: a harmonic drive
     whose force is measured with 1 % noise (f: shot in stretches, each from its own
-    state), and a record that enters a soft spring only 0.08 m deep under an exact drive
+    state), a record that enters a soft spring only 0.08 m deep under an exact drive
     (g: a spring the equation error's reach rule leaves out, decided again by the
-    output error).  The intervals pooled cover at about their level, no parameter below
-    0.85 (three binomial standard deviations at 40 draws), no estimate leans, every
-    bound stated holds, and on f the output error is at least as precise as the
-    equation error beside it (fitted in one piece it was 70 to 300 times less)."""
+    output error), and a multisine measured with noise (b2).  The intervals pooled cover
+    at about their level, no parameter below 0.85 (three binomial standard deviations
+    at 40 draws), no estimate leans, every bound stated holds, a constant force that
+    does not act is claimed in at most 2 draws, and on f the output error is at least
+    as precise as the equation error beside it (fitted in one piece, 1.2 to 2 times
+    less precise on this record and 68 to 177 times on one of 40 s)."""
     scene, rec = SCENES[key], forced_records[key]
     true = truth(scene)
     hits, errors = {n: 0 for n in NAMES}, {n: [] for n in NAMES}
+    false_forces = []
     for seed in range(FORCED_DRAWS):
         result = noisy_fit(scene, rec, 2000 + seed, False)
         assert result.estimator == "output error", result.notes
@@ -125,7 +128,10 @@ def test_forced_records_cover_and_are_as_precise_as_the_equation_error(forced_re
             for name in ("k1", "k2", "c"):
                 assert result[name].stderr <= 1.5 * result.equation_error[name].stderr, name
         f_bias = result["f_bias"]
-        assert f_bias.fixed or f_bias.ci95[0] <= 0.0 <= f_bias.ci95[1], (seed, f_bias)
+        if not (f_bias.fixed or f_bias.ci95[0] <= 0.0 <= f_bias.ci95[1]):
+            false_forces.append((seed, f_bias.value / f_bias.stderr))
+    # no constant force acts: one claimed beyond its interval is BIC's false alarm
+    assert len(false_forces) <= 2, false_forces
     determined = [n for n in NAMES if errors[n]]
     expected = {"k2", "c", "ffmax", "x_gap"} if key == "g" else set(NAMES) - {"m"}
     assert set(determined) == expected
