@@ -105,6 +105,19 @@ def _disagreements(before: dict[str, Estimate], after: dict[str, Estimate],
 LABELS = {"c": "viscous damping", "ffmax": "dry friction", "f_bias": "a constant force"}
 
 
+def _refit(signals, problem: Problem, fitted: oe.OutputErrorFit, free: list[str],
+           changed: dict[str, float]) -> oe.OutputErrorFit | None:
+    """The output error again from ``fitted``'s estimate with the values ``changed`` and
+    the names ``free`` adjusted; None where it fails or does not follow the data."""
+    start = {n: v for n, v in fitted.values.items() if n != "l"} | changed
+    try:
+        again = oe.fit(signals, start, free, [r.window for r in problem.records],
+                       [r.used for r in problem.records])
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    return again if again.accepted else None
+
+
 def _terms_dropped_by_output_error(result: FitResult, signals, problem: Problem,
                                    fitted: oe.OutputErrorFit) -> oe.OutputErrorFit:
     """Each of c, ffmax and f_bias that the equation error kept, judged on the output
@@ -123,14 +136,9 @@ def _terms_dropped_by_output_error(result: FitResult, signals, problem: Problem,
                                                            1e-300))]
         if moved:
             continue
-        start = {n: v for n, v in fitted.values.items() if n != "l"} | {name: 0.0}
-        try:
-            without = oe.fit(signals, start, [n for n in fitted.names if n != name],
-                             [r.window for r in problem.records],
-                             [r.used for r in problem.records])
-        except (ValueError, np.linalg.LinAlgError):
-            continue
-        if not without.accepted:
+        without = _refit(signals, problem, fitted, [n for n in fitted.names if n != name],
+                         {name: 0.0})
+        if without is None:
             continue
         z2 = value * value / var
         result.params[name] = Estimate.fixed_at(0.0, "not supported by the output error")
@@ -170,15 +178,9 @@ def _terms_by_output_error(result: FitResult, problem: Problem, signals,
                                       for k in fitted.names):
             continue
         # from the output error's own estimate: only the new term has far to go
-        start = {n: v for n, v in fitted.values.items() if n != "l"}
-        start[name] = _small_start(name, problem)
-        try:
-            with_it = oe.fit(signals, start, [*fitted.names, name],
-                             [r.window for r in problem.records],
-                             [r.used for r in problem.records])
-        except (ValueError, np.linalg.LinAlgError):
-            continue
-        if not with_it.accepted:
+        with_it = _refit(signals, problem, fitted, [*fitted.names, name],
+                         {name: _small_start(name, problem)})
+        if with_it is None:
             continue
         # a measured noisy force drives errors the white weights of chi2 do not hold:
         # the gain is taken no larger than the term's Wald statistic, which does
