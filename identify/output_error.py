@@ -118,8 +118,10 @@ class OutputErrorFit:
     chi2: float = math.nan
     n_residuals: int = 0
     #: The weighted residual's Jacobian at the fit (parameters, then each stretch's
-    #: state) and the stretches as simulated: what ``score`` linearises about.
+    #: state), the residual itself and the stretches as simulated: what ``score``
+    #: linearises about.
     jacobian: np.ndarray | None = field(default=None, repr=False)
+    weighted_residual: np.ndarray | None = field(default=None, repr=False)
     records: list[Record] = field(default_factory=list, repr=False)
     #: The residual changes drawn from a measured force's noise (None without one).
     force_changes: np.ndarray | None = field(default=None, repr=False)
@@ -264,7 +266,7 @@ def fit(signals: list[Signals], start: dict[str, float], free: list[str],
     return OutputErrorFit(values, stderr, cov[:k, :k], list(free), firsts, rms,
                           _rms(np.concatenate(x_errors)), noise_x, int(evaluations),
                           accepted, why, by_record, shot, float(r @ r), int(r.size),
-                          res.jac, records, changes)
+                          res.jac, r, records, changes)
 
 
 def _stacked(records: list[Record], values: dict[str, float], states, stage: float = 1.0):
@@ -285,7 +287,7 @@ def score(fit: OutputErrorFit, name: str, step: float, signed: bool = False):
     each adjusted parameter (both zero when the term, unless ``signed``, would go below
     0)."""
     states = [state for *_, state in fit.stretches]
-    r0 = _stacked(fit.records, fit.values, states)
+    r0 = fit.weighted_residual
     column = (_stacked(fit.records, fit.values | {name: step}, states) - r0) / step
     J = np.column_stack([fit.jacobian, column])
     scale = np.linalg.norm(J, axis=0)

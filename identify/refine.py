@@ -105,17 +105,30 @@ def _disagreements(before: dict[str, Estimate], after: dict[str, Estimate],
 LABELS = {"c": "viscous damping", "ffmax": "dry friction", "f_bias": "a constant force"}
 
 
+def _fit(signals, problem: Problem, start: dict[str, float],
+         free: list[str]) -> oe.OutputErrorFit:
+    """The output error from ``start`` with the names ``free`` adjusted, each record with
+    its velocity filter's window and the samples of a the equation error used."""
+    return oe.fit(signals, start, free, [r.window for r in problem.records],
+                  [r.used for r in problem.records])
+
+
+def _fit_if_it_follows(signals, problem: Problem, start: dict[str, float],
+                       free: list[str]) -> oe.OutputErrorFit | None:
+    """``_fit``, or None where it fails or does not follow the data."""
+    try:
+        again = _fit(signals, problem, start, free)
+    except (ValueError, np.linalg.LinAlgError):
+        return None
+    return again if again.accepted else None
+
+
 def _refit(signals, problem: Problem, fitted: oe.OutputErrorFit, free: list[str],
            changed: dict[str, float]) -> oe.OutputErrorFit | None:
     """The output error again from ``fitted``'s estimate with the values ``changed`` and
     the names ``free`` adjusted; None where it fails or does not follow the data."""
     start = {n: v for n, v in fitted.values.items() if n != "l"} | changed
-    try:
-        again = oe.fit(signals, start, free, [r.window for r in problem.records],
-                       [r.used for r in problem.records])
-    except (ValueError, np.linalg.LinAlgError):
-        return None
-    return again if again.accepted else None
+    return _fit_if_it_follows(signals, problem, start, free)
 
 
 def _terms_dropped_by_output_error(result: FitResult, signals, problem: Problem,
@@ -240,14 +253,9 @@ def _springs_by_output_error(result: FitResult, problem: Problem, signals,
         variant = fit_variant(design, Variant(springs, terms + (False,), problem.fit_m),
                               grid)
         start, free = _start_of(variant, result)
-        try:
-            trial = oe.fit(signals, start, free, [r.window for r in problem.records],
-                           [r.used for r in problem.records])
-        except (ValueError, np.linalg.LinAlgError):
-            continue
-        bic = trial.chi2 + price * len(free)
-        if trial.accepted and bic < best_bic:
-            best, best_springs, best_bic = trial, springs, bic
+        trial = _fit_if_it_follows(signals, problem, start, free)
+        if trial is not None and trial.chi2 + price * len(free) < best_bic:
+            best, best_springs, best_bic = trial, springs, trial.chi2 + price * len(free)
     if best is None:
         return fitted
     for spring, (k, edge) in zip((1, 2), (("k1", "x_upper"), ("k2", "x_gap"))):
@@ -313,9 +321,7 @@ def _weak_springs(result: FitResult, problem: Problem, fitted: oe.OutputErrorFit
 
 
 def _fit_output_error(result: FitResult, problem: Problem, signals) -> oe.OutputErrorFit:
-    start, free = oe.start_from(result)
-    return oe.fit(signals, start, free, [r.window for r in problem.records],
-                  [r.used for r in problem.records])
+    return _fit(signals, problem, *oe.start_from(result))
 
 
 def _drop_spring(result: FitResult, problem: Problem, spring: int) -> None:
