@@ -6,7 +6,8 @@ run to its periodic steady state), :func:`frequency_response` (forced steady sta
 omega swept up and down), :func:`periodic_orbit` (a forced periodic orbit by shooting,
 with its Floquet multipliers), :func:`continuation` (a branch of such orbits through
 folds, with its special points), :func:`bifurcation_curve` (a special point of a branch
-followed in a second parameter), :data:`METHODS` (the steppers), ``sweep.plot``
+followed in a second parameter), :func:`lyapunov` (both Lyapunov exponents of a forced
+run from the exact tangent map), :data:`METHODS` (the steppers), ``sweep.plot``
 (pictures from Datasets) and ``sweep.io`` (reading and writing files).
 
 The folders are the layers (``docs/design.md``, "Layers"): ``model`` and ``_kernels``
@@ -26,7 +27,8 @@ _EXPORTS = {
     "METHODS": "motion.checks", "Params": "model", "frequency_response": "forced.response",
     "period_map": "batch.period_map", "run": "batch.runner", "simulate": "motion.simulation",
     "steady_state": "forced.response", "periodic_orbit": "forced.orbits",
-    "continuation": "forced.branches", "bifurcation_curve": "forced.bifurcation", "plot": None,
+    "continuation": "forced.branches", "bifurcation_curve": "forced.bifurcation",
+    "lyapunov": "forced.lyapunov", "plot": None,
     "io": None,
 }
 

@@ -163,6 +163,8 @@ FILE_VARIABLES: dict[str, dict[str, tuple[str, str]]] = {
         "poincare_x": ("m", "stroboscopic x at t = n 2 pi / omega (Poincare section), "
                             "oldest first"),
         "poincare_v": ("m/s", "stroboscopic v at t = n 2 pi / omega"),
+        "largest_lyapunov": ("1/s", "largest Lyapunov exponent over the periods run on "
+                                    "from the steady state (> 0: chaos)"),
         "direction": ("1", "direction of the continuation along the continued axis "
                            "(global attribute continued)"),
     },
@@ -188,6 +190,17 @@ FILE_VARIABLES: dict[str, dict[str, tuple[str, str]]] = {
         "curve_kind": ("", "the kind of each curve: " + ", ".join(CURVE_KINDS)),
         "curve": ("1", "curve index"),
     },
+    "lyapunov": {
+        "lyapunov": ("1/s", "Lyapunov exponent, largest first (-inf: the tangent space "
+                            "collapsed in a stick)"),
+        "lyapunov_stderr": ("1/s", "standard error of the exponent: the largest of the "
+                                   "spread of its blocks, the range of its running sum "
+                                   "and the difference of the run's halves (0 for an "
+                                   "exact -inf)"),
+        "stick_periods": ("1", "forcing periods of the run with a stick in them"),
+        "x_end": ("m", "x at the end of the run (forcing phase 0)"),
+        "v_end": ("m/s", "v at the end of the run (forcing phase 0)"),
+    },
     "sweep": {
         "map_period": ("s", "period at a given amplitude, pooled over x0"),
         "map_amplitude": ("m", "amplitude (x_max - following x_min) / 2"),
@@ -195,7 +208,8 @@ FILE_VARIABLES: dict[str, dict[str, tuple[str, str]]] = {
 }
 
 #: File kinds (global attribute ``kind``) this package writes.
-FILE_KINDS: tuple[str, ...] = ("simulation", "sweep", "response", "branch", "curve")
+FILE_KINDS: tuple[str, ...] = ("simulation", "sweep", "response", "branch", "curve",
+                               "lyapunov")
 
 #: The time axis of every history: plain seconds from the start of the run, named ``t``
 #: (as in a CSV header and scipy's ``solve_ivp``), so that ``xarray.open_dataset`` reads
@@ -212,6 +226,7 @@ INDEX_DIMS: dict[str, str] = {
     "case": "case",
     "strobe": "stroboscopic sample index",
     "multiplier": "Floquet multiplier index (largest modulus first)",
+    "exponent": "Lyapunov exponent index (largest first)",
 }
 
 
@@ -253,6 +268,10 @@ RUN_DEFAULTS = {"x0": 3.0, "v0": 0.0, "t_end": 30.0, "dt": 1e-3, "method": "exac
 DEFAULT_MAX_CYCLES = 100
 #: Where each chain of a frequency response starts by default.
 RESPONSE_START = {"x0": 0.0, "v0": 0.0}
+#: Defaults of Lyapunov exponents (``sweep.lyapunov``): periods averaged, periods run
+#: before, blocks of the standard error; and the periods of the largest exponent at each
+#: step of a response given ``sweep response --lyapunov`` without a number.
+LYAPUNOV_DEFAULTS = {"periods": 1000, "transient": 200, "blocks": 20, "response": 200}
 #: Defaults of the ``[run]`` keys of a frequency response.
 RESPONSE_DEFAULTS = {"transient": 20, "tolerance": 1e-8, "max_periods": 2000,
                      "max_order": 8, "poincare": 32}

@@ -28,7 +28,8 @@ FILES = {
     "streamed sweep": "streamed",
     "response": lambda: sweep.frequency_response(
         {"omega": np.linspace(1.0, 3.0, 6), "l": [0.0, 0.5]},
-        {"c": 0.2, "ffmax": 0.1, "f0": 1.0}, poincare=4),
+        {"c": 0.2, "ffmax": 0.1, "f0": 1.0}, poincare=4, lyapunov=10),
+    "lyapunov": lambda: sweep.lyapunov(FORCED, periods=40, transient=10),
     "periodic orbit": lambda: sweep.periodic_orbit(FORCED, poincare=4),
     "branch": lambda: sweep.continuation({"c": 0.2, "ffmax": 0.1, "f0": 1.0, "l": 0.5}, 1.5,
                                          2.5, step=0.1, axes={"k2": [4.0, 8.0]}),

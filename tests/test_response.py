@@ -117,7 +117,7 @@ def test_a_subharmonic_orbit_is_kept_and_confirmed_by_scipy():
 def test_results_do_not_depend_on_threads(clearance_sweep):
     omega = clearance_sweep.omega.values[::4]
     kwargs = dict(params=dict(k1=4, k2=4, c=0.2, ffmax=0.1, f0=1.0), transient=10,
-                  tolerance=1e-10)
+                  tolerance=1e-10, lyapunov=20)
     one = frequency_response({"omega": omega, "l": [0.0, 0.5]}, threads=1, **kwargs)
     two = frequency_response({"omega": omega, "l": [0.0, 0.5]}, threads=2, **kwargs)
     xr.testing.assert_identical(one, two)

@@ -63,9 +63,9 @@ def test_a_frequency_response_on_dask_equals_the_local_one(client):
 
     axes = {"omega": np.linspace(1.0, 3.0, 7), "l": [0.0, 0.5, 1.0]}
     params = dict(c=0.2, ffmax=0.1, f0=1.0)
-    local = frequency_response(axes, params, transient=5, max_periods=200)
+    local = frequency_response(axes, params, transient=5, max_periods=200, lyapunov=20)
     seen = []
-    remote = frequency_response(axes, params, transient=5, max_periods=200,
+    remote = frequency_response(axes, params, transient=5, max_periods=200, lyapunov=20,
                                 scheduler=client, chunk=2,
                                 progress=lambda done, total: seen.append((done, total)))
     xr.testing.assert_identical(local, remote)

@@ -17,6 +17,7 @@ from .drive import LOG_KIND, LOG_T, LOG_V, LOG_X, integrate
 from .events import EXACT, RELEASE, START_STICK, STICK, TURN, event_bound
 from .record import FORCED_VIBRATION, TimeGrid, model_of, with_forcing
 from .sampled import no_force
+from .tangent import largest_exponent
 
 #: Outputs of one steady state: positions in ``sweep._names.STEADY_OUTPUTS``.
 AMPLITUDE = tuple(STEADY_OUTPUTS).index("amplitude")
@@ -209,19 +210,30 @@ def _step_model(model, f0, omega):
 
 
 @njit(cache=True, parallel=True)
-def continue_chains(cases, steps, state, settings, out, strobe):
+def continue_chains(cases, steps, state, settings, out, strobe, lyapunov):
     """Continuation steps of every chain: the steady states at (steps[0, j] = omega
     [rad/s], steps[1, j] = f0 [N]), j = 0, 1, ... in turn, each started from the last,
     for each row of ``cases`` (columns ``sweep._names.CASE_COLUMNS``; NaN in ``steps``
     takes the row's value), from the states ``state`` (shape (2, chains): x, v), which
     are updated to the states reached.  ``settings`` as in ``steady_state``.
-    out[j, i] and strobe[j, i] receive step j of chain i.  Chains are spread over the
-    threads whole, so a slow step in one chain does not hold the others up."""
+    out[j, i] and strobe[j, i] receive step j of chain i.  ``lyapunov`` is (n, tangent,
+    largest): with n > 0, largest[j, i] receives the largest Lyapunov exponent [1/s]
+    over n periods run on from step j's state (the chain goes on from that state, not
+    from the end of these periods), its unit tangent vector carried along the chain in
+    ``tangent`` (shape (2, chains)).  Chains are spread over the threads whole, so a
+    slow step in one chain does not hold the others up."""
+    n_tangent, tangent, largest = lyapunov
     for i in prange(cases.shape[0]):
         model = model_of(cases[i])
         x, v = state[0, i], state[1, i]
+        q = tangent[:, i].copy()
+        logs = np.empty((2, n_tangent))
         for j in range(steps.shape[1]):
-            x, v, _ = steady_state(_step_model(model, steps[1, j], steps[0, j]), x, v,
-                                   settings, out[j, i], strobe[j, i])
+            step = _step_model(model, steps[1, j], steps[0, j])
+            x, v, _ = steady_state(step, x, v, settings, out[j, i], strobe[j, i])
+            if n_tangent > 0:
+                largest[j, i] = largest_exponent(step, x, v, q, logs)
         state[0, i] = x
         state[1, i] = v
+        tangent[0, i] = q[0]
+        tangent[1, i] = q[1]

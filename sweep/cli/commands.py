@@ -116,7 +116,8 @@ def _response(args: argparse.Namespace) -> None:
     kwargs = _definition_kwargs(args, "response", {
         "x0": args.x0, "v0": args.v0, "transient": args.transient,
         "tolerance": args.tolerance, "max_periods": args.max_periods,
-        "max_order": args.max_order, "poincare": args.poincare, "threads": args.threads})
+        "max_order": args.max_order, "poincare": args.poincare, "lyapunov": args.lyapunov,
+        "threads": args.threads})
     _omega_axis(args, kwargs)
     ds = frequency_response(**kwargs)
     raise_if_interrupted()

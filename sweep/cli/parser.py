@@ -8,8 +8,9 @@ import argparse
 from collections.abc import Callable, Mapping
 
 from .._names import (
-    COMPRESSION_NAMES, DEFAULT_COMPRESSION, DEFAULT_MAX_CYCLES, DISTRIBUTION, METHOD_NAMES,
-    PARAMETER_DEFAULTS, PARAMETERS, RESPONSE_DEFAULTS, RESPONSE_START, RUN_DEFAULTS,
+    COMPRESSION_NAMES, DEFAULT_COMPRESSION, DEFAULT_MAX_CYCLES, DISTRIBUTION,
+    LYAPUNOV_DEFAULTS, METHOD_NAMES, PARAMETER_DEFAULTS, PARAMETERS, RESPONSE_DEFAULTS,
+    RESPONSE_START, RUN_DEFAULTS,
 )
 from .._version import __version__
 from ..io.terminal import OneLineParser as _Parser
@@ -173,6 +174,11 @@ def _response_parser(commands, handler) -> None:
         ("--max-order", int, "N", "[run] max_order: longest response period sought"),
         ("--poincare", int, "N", "[run] poincare: stroboscopic samples kept per step"),
     ])
+    sresp.add_argument("--lyapunov", type=int, nargs="?", const=LYAPUNOV_DEFAULTS["response"],
+                       metavar="N", help="overrides [run] lyapunov: the largest Lyapunov "
+                                         "exponent at each step, over N forcing periods "
+                                         f"(alone: {LYAPUNOV_DEFAULTS['response']}; 0: "
+                                         "none)")
     for end, kind, help_text in (("start", float, "first omega [rad/s]"),
                                  ("stop", float, "last omega [rad/s]"),
                                  ("num", int, "number of frequencies")):
@@ -257,6 +263,10 @@ def _plot_parser(commands, handler) -> None:
                             "nearest) of a swept parameter the picture does not show; "
                             "repeatable (the others are taken at their first value, and the "
                             "title says so)")
+    splot.add_argument("--colour-by", choices=["lyapunov"],
+                       help="with --kind bifurcation: colour each point by the largest "
+                            "Lyapunov exponent of its step (a response run with "
+                            "--lyapunov)")
     splot.add_argument("--surface", action="store_true",
                        help="with --kind 3d or trajectories: draw the force surface too")
     splot.add_argument("--frames", type=int, default=120, metavar="N",

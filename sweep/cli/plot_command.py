@@ -66,7 +66,7 @@ PLOTTERS = {
     "resonance": lambda plot, ds, args, sel, over: plot.resonance_curves(
         ds, along=args.along, sel=sel),
     "bifurcation": lambda plot, ds, args, sel, over: plot.bifurcation(
-        ds, against=args.against, along=args.along, sel=sel),
+        ds, against=args.against, along=args.along, sel=sel, colour_by=args.colour_by),
     "branch": lambda plot, ds, args, sel, over: plot.branch(
         ds, over=over, along=args.along, sel=sel),
     "multipliers": lambda plot, ds, args, sel, over: plot.multipliers(ds, sel=sel),

@@ -45,6 +45,7 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
                        max_periods: int = RESPONSE_DEFAULTS["max_periods"],
                        max_order: int = RESPONSE_DEFAULTS["max_order"],
                        poincare: int = RESPONSE_DEFAULTS["poincare"],
+                       lyapunov: int = 0,
                        threads: int | None = None,
                        progress: Progress | None = None,
                        scheduler: Any = None, chunk: int = 1) -> xr.Dataset:
@@ -76,6 +77,11 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
         Largest response period sought, in forcing periods (subharmonics up to it).
     poincare : int
         Stroboscopic samples kept per step (the bifurcation diagram's points).
+    lyapunov : int
+        With n > 0, the largest Lyapunov exponent at each step, from the exact tangent
+        map over n forcing periods run on from the steady state reached (``lyapunov``);
+        the tangent vector is carried along the chain, and the chain goes on from the
+        steady state, so every other output is the same as without it.
     threads : int, optional
         Threads of the parallel kernel (all cores by default); results do not depend
         on it.
@@ -94,7 +100,9 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
         ``x_min``, ``penetration_1``, ``penetration_2`` [m], ``period_ratio``,
         ``stick_fraction``, ``turns_per_period``, ``periods_run`` [1]; ``poincare_x``
         [m] and ``poincare_v`` [m/s] with an extra dimension ``strobe`` (oldest first;
-        the p points of an orbit of order p, repeated).  Global attribute
+        the p points of an orbit of order p, repeated); with ``lyapunov``,
+        ``largest_lyapunov`` [1/s] (> 0: chaos; a settled orbit has ln |mu| / (p T) of
+        its largest Floquet multiplier mu).  Global attribute
         ``kind = "response"``; attribute ``continued`` names the continued axis.
     """
     lead = next(iter(axes), None) if isinstance(axes, Mapping) else None
@@ -106,6 +114,7 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
     params = fixed_params(params, axes)
     settings, poincare = _check_settings(transient, tolerance, max_periods, max_order,
                                          poincare)
+    lyapunov = whole_number("lyapunov", lyapunov, 0, "forcing periods of the exponent")
     fixed = params.as_dict() | {"x0": finite_float("x0", x0, "m"),
                                 "v0": finite_float("v0", v0, "m/s"), lead: values[-1]}
     others = {k: v for k, v in axes.items() if k != lead}
@@ -128,7 +137,8 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
     steps[CONTINUED.index(lead)] = values
     if scheduler is None:
         before_kernels(continue_chains)
-        results = _continuation(cases, steps, settings, poincare, threads, progress)
+        results = _continuation(cases, steps, settings, poincare, lyapunov, threads,
+                                progress)
     else:
         from ..batch.distributed import map_blocks
 
@@ -138,13 +148,13 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
             if progress is not None:
                 progress(done * per_chain, total * per_chain)
 
-        parts = map_blocks(_continuation, cases, (steps, settings, poincare),
+        parts = map_blocks(_continuation, cases, (steps, settings, poincare, lyapunov),
                            scheduler, chunk=whole_number("chunk", chunk, 1),
                            progress=chains_done)
         results = tuple(np.concatenate([part[j] for part in parts], axis=2)
-                        for j in range(2))
+                        for j in range(3))
     return _dataset(results, lead, values, checked, fixed,
-                    settings._asdict() | {"continued": lead})
+                    settings._asdict() | {"continued": lead, "lyapunov": lyapunov})
 
 
 def _check_settings(transient, tolerance, max_periods, max_order,
@@ -252,13 +262,16 @@ def _continued_axis(name: str, values) -> np.ndarray:
     return arr
 
 
-def _continuation(cases, steps, settings, poincare, threads=None, progress=None):
-    """Every chain (row of ``cases``) through the steps up and then down: (out, strobe)
-    of shapes (step, direction, chain, ...)."""
+def _continuation(cases, steps, settings, poincare, lyapunov, threads=None, progress=None):
+    """Every chain (row of ``cases``) through the steps up and then down: (out, strobe,
+    largest exponent) of shapes (step, direction, chain, ...)."""
     n_chains, n_steps = cases.shape[0], steps.shape[1]
     out = np.full((n_steps, 2, n_chains, len(STEADY_OUTPUTS)), np.nan)
     strobe = np.full((n_steps, 2, n_chains, 2, poincare), np.nan)
+    largest = np.full((n_steps, 2, n_chains), np.nan)
     state = np.ascontiguousarray(cases[:, [X0, V0]].T)
+    tangent = np.zeros((2, n_chains))
+    tangent[0] = 1.0
     with _threads(None if threads is None else whole_number("threads", threads, 1)):
         done, total = 0, 2 * n_steps * n_chains
         for d in range(2):
@@ -266,18 +279,21 @@ def _continuation(cases, steps, settings, poincare, threads=None, progress=None)
             for block in np.array_split(order, max(1, round(n_steps / STEPS_PER_BLOCK))):
                 block_out = np.full((block.size, n_chains, len(STEADY_OUTPUTS)), np.nan)
                 block_strobe = np.full((block.size, n_chains, 2, poincare), np.nan)
+                block_largest = np.full((block.size, n_chains), np.nan)
                 continue_chains(cases, np.ascontiguousarray(steps[:, block]), state,
-                                settings, block_out, block_strobe)
+                                settings, block_out, block_strobe,
+                                (lyapunov, tangent, block_largest))
                 out[block, d] = block_out
                 strobe[block, d] = block_strobe
+                largest[block, d] = block_largest
                 done += block.size * n_chains
                 if progress is not None:
                     progress(done, total)
-    return out, strobe
+    return out, strobe, largest
 
 
 def _dataset(results, lead, values, others, fixed, settings) -> xr.Dataset:
-    out, strobe = results
+    out, strobe, largest = results
     other_shape = [len(v) for v in others.values()]
     dims = [lead, *others, "direction"]
 
@@ -291,6 +307,9 @@ def _dataset(results, lead, values, others, fixed, settings) -> xr.Dataset:
             for j, name in enumerate(STEADY_OUTPUTS)}
     data["poincare_x"] = ((*dims, "strobe"), points[..., 0, :], attrs("poincare_x", "response"))
     data["poincare_v"] = ((*dims, "strobe"), points[..., 1, :], attrs("poincare_v", "response"))
+    if settings["lyapunov"] > 0:
+        data["largest_lyapunov"] = (dims, arrange(largest), attrs("largest_lyapunov",
+                                                                   "response"))
     coords: dict[str, Any] = {lead: axis_coord(lead, values)}
     coords |= {name: axis_coord(name, v) for name, v in others.items()}
     coords["direction"] = ("direction", np.array(DIRECTIONS, dtype=object),

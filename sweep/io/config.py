@@ -30,7 +30,7 @@ TABLES = ("params", "sweep", "cases", "run", "continuation", "curve")
 RUN_KEYS = {"t_end": float, "dt": float, "method": str, "max_cycles": int, "threads": int,
             "compression": str}
 RESPONSE_RUN_KEYS = {"transient": int, "tolerance": float, "max_periods": int,
-                     "max_order": int, "poincare": int, "threads": int}
+                     "max_order": int, "poincare": int, "lyapunov": int, "threads": int}
 CONTINUE_RUN_KEYS = {"tolerance": float, "threads": int}
 #: Keys of the ``[continuation]`` table of ``sweep continue``.
 CONTINUATION_KEYS = {"parameter": str, "start": float, "stop": float, "step": float,

@@ -28,6 +28,8 @@ TITLES = {
     "curve": "curves of special points (folds, period doublings, grazings, ends of "
              "families) of forced periodic orbits of an oscillator with clearance, viscous "
              "damping and dry friction, in two parameters",
+    "lyapunov": "Lyapunov exponents of a forced run of an oscillator with clearance, "
+                "viscous damping and dry friction, from the exact tangent map",
 }
 assert tuple(TITLES) == FILE_KINDS
 

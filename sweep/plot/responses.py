@@ -62,13 +62,22 @@ def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None,
 
 def bifurcation(ds: xr.Dataset, ax=None, *, against: str | None = None,
                 along: str | None = None, direction: str | None = None,
-                sel: Mapping[str, float] | None = None):
+                sel: Mapping[str, float] | None = None, colour_by: str | None = None):
     """The stroboscopic samples of x (x at t = n 2 pi / omega after the transient)
     against ``against`` (by default the continued axis, omega or f0; or another swept
     input): one point per period-1 orbit, p points for a subharmonic of order p, a
     cloud where no steady state was found.  Both directions are drawn unless
-    ``direction`` picks one; with ``along``, one colour per value of that input.
-    ``sel`` as in ``period_amplitude``."""
+    ``direction`` picks one; with ``along``, one colour per value of that input;
+    with ``colour_by="lyapunov"`` (a response run with ``lyapunov``), each point
+    coloured by the largest Lyapunov exponent of its step (red: chaos).  ``sel`` as in
+    ``period_amplitude``."""
+    if colour_by not in (None, "lyapunov"):
+        raise ValueError(f"colour_by must be None or 'lyapunov', got {colour_by!r}")
+    if colour_by and "largest_lyapunov" not in ds:
+        raise ValueError("this response has no Lyapunov exponents: run sweep response "
+                         "with --lyapunov (or frequency_response(..., lyapunov=200))")
+    if colour_by and along is not None:
+        raise ValueError("colour by the Lyapunov exponent or along a parameter, not both")
     ax = new_axes(ax)
     lead = ds.poincare_x.dims[0]
     swept = [d for d in ds.poincare_x.dims if d not in ("direction", "strobe")]
@@ -81,7 +90,10 @@ def bifurcation(ds: xr.Dataset, ax=None, *, against: str | None = None,
         raise ValueError(f"along and against are both {along!r}")
     sub, notes = slice_of(ds.poincare_x, [against, along, "direction", "strobe"], sel)
     directions = ("up", "down") if direction is None else (direction,)
-    if along is None:
+    if colour_by:
+        exponent, _ = slice_of(ds.largest_lyapunov, [against, "direction"], sel)
+        _coloured_by_exponent(ax, sub, exponent, against, directions)
+    elif along is None:
         for name, colour in zip(directions, ("tab:blue", "tab:red")):
             _strobe_points(ax, sub.sel(direction=name), against, colour, name)
             ax.plot([], [], STROBE_MARKERS[name], ms=5, color=colour, mfc="none",
@@ -112,6 +124,26 @@ def bifurcation(ds: xr.Dataset, ax=None, *, against: str | None = None,
 #: Markers of the stroboscopic samples by direction: open, so that where the two
 #: directions agree both show.
 STROBE_MARKERS = {"up": "^", "down": "v"}
+
+
+def _coloured_by_exponent(ax, points, exponent, against, directions):
+    """The stroboscopic samples coloured by the largest exponent of their step, on a
+    scale centred at 0 (blue: settled, red: chaos), with a colour bar."""
+    from matplotlib.colors import TwoSlopeNorm
+
+    finite = exponent.values[np.isfinite(exponent.values)]
+    reach = float(np.abs(finite).max()) if finite.size and np.any(finite) else 1.0
+    norm = TwoSlopeNorm(0.0, -reach, reach)
+    drawn = None
+    for name in directions:
+        pts = points.sel(direction=name).transpose(against, "strobe")
+        xs = np.repeat(pts[against].values, pts.sizes["strobe"])
+        lam = np.repeat(exponent.sel(direction=name).transpose(against).values,
+                        pts.sizes["strobe"])
+        drawn = ax.scatter(xs, pts.values.ravel(), c=lam, cmap="coolwarm", norm=norm,
+                           marker=STROBE_MARKERS[name], s=12, linewidths=0.4, label=name)
+    ax.legend(fontsize=8, title="direction")
+    ax.figure.colorbar(drawn, ax=ax, label="largest Lyapunov exponent [1/s]")
 
 
 def _strobe_points(ax, points, against, colour, direction):
