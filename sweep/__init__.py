@@ -7,7 +7,8 @@ omega swept up and down), :func:`periodic_orbit` (a forced periodic orbit by sho
 with its Floquet multipliers), :func:`continuation` (a branch of such orbits through
 folds, with its special points), :func:`bifurcation_curve` (a special point of a branch
 followed in a second parameter), :func:`lyapunov` (both Lyapunov exponents of a forced
-run from the exact tangent map), :data:`METHODS` (the steppers), ``sweep.plot``
+run from the exact tangent map), :func:`basins` (the attractor each start settles on,
+and the basin fractions), :data:`METHODS` (the steppers), ``sweep.plot``
 (pictures from Datasets) and ``sweep.io`` (reading and writing files).
 
 The folders are the layers (``docs/design.md``, "Layers"): ``model`` and ``_kernels``
@@ -28,7 +29,7 @@ _EXPORTS = {
     "period_map": "batch.period_map", "run": "batch.runner", "simulate": "motion.simulation",
     "steady_state": "forced.response", "periodic_orbit": "forced.orbits",
     "continuation": "forced.branches", "bifurcation_curve": "forced.bifurcation",
-    "lyapunov": "forced.lyapunov", "plot": None,
+    "lyapunov": "forced.lyapunov", "basins": "forced.basins", "plot": None,
     "io": None,
 }
 

@@ -190,6 +190,34 @@ FILE_VARIABLES: dict[str, dict[str, tuple[str, str]]] = {
         "curve_kind": ("", "the kind of each curve: " + ", ".join(CURVE_KINDS)),
         "curve": ("1", "curve index"),
     },
+    "basins": {
+        "basin": ("1", "label of the attractor the run from (x0, v0) settled on, whose "
+                       "basin holds the start (-1: no orbit of order <= max_order "
+                       "repeated within max_periods)"),
+        "attractor_kind": ("", "kind of attractor: orbit (touches a spring), family (never "
+                               "does; its members are one attractor whatever their "
+                               "shift), rest (stuck for good)"),
+        "attractor_order": ("1", "period of the attractor in forcing periods"),
+        "attractor_amplitude": ("m", "amplitude (max - min) / 2 of x on the attractor"),
+        "attractor_poincare_x": ("m", "stroboscopic x of the attractor's orbit, solved by "
+                                      "shooting (NaN past its order)"),
+        "attractor_poincare_v": ("m/s", "stroboscopic v of the attractor's orbit"),
+        "attractor_orbit_x": ("m", "x along the attractor's orbit over its period from "
+                                   "forcing phase 0 (NaN after)"),
+        "attractor_orbit_v": ("m/s", "v along the attractor's orbit"),
+        "attractor_impacts_1": ("1", "1 when the attractor enters spring 1 (x > l)"),
+        "attractor_impacts_2": ("1", "1 when the attractor enters spring 2 (x < 0)"),
+        "attractor_stable": ("1", "1: both Floquet multipliers inside the unit circle (a "
+                                  "family's 1 aside); 0: not; -1: shooting did not "
+                                  "converge"),
+        "attractor_lyapunov": ("1/s", "largest Lyapunov exponent, ln |mu| / (p T) of the "
+                                      "largest Floquet multiplier"),
+        "basin_fraction": ("1", "share of the starts that settle on the attractor"),
+        "basin_fraction_stderr": ("1", "binomial standard error of the basin fraction, "
+                                       "sqrt(f (1 - f) / n)"),
+        "unresolved_fraction": ("1", "share of the starts that settled on no orbit of "
+                                     "order <= max_order"),
+    },
     "lyapunov": {
         "lyapunov": ("1/s", "Lyapunov exponent, largest first (-inf: the tangent space "
                             "collapsed in a stick)"),
@@ -209,7 +237,7 @@ FILE_VARIABLES: dict[str, dict[str, tuple[str, str]]] = {
 
 #: File kinds (global attribute ``kind``) this package writes.
 FILE_KINDS: tuple[str, ...] = ("simulation", "sweep", "response", "branch", "curve",
-                               "lyapunov")
+                               "lyapunov", "basins")
 
 #: The time axis of every history: plain seconds from the start of the run, named ``t``
 #: (as in a CSV header and scipy's ``solve_ivp``), so that ``xarray.open_dataset`` reads
@@ -227,6 +255,8 @@ INDEX_DIMS: dict[str, str] = {
     "strobe": "stroboscopic sample index",
     "multiplier": "Floquet multiplier index (largest modulus first)",
     "exponent": "Lyapunov exponent index (largest first)",
+    "attractor": "attractor label",
+    "orbit_sample": "sample along an attractor's orbit",
 }
 
 
@@ -272,6 +302,10 @@ RESPONSE_START = {"x0": 0.0, "v0": 0.0}
 #: before, blocks of the standard error; and the periods of the largest exponent at each
 #: step of a response given ``sweep response --lyapunov`` without a number.
 LYAPUNOV_DEFAULTS = {"periods": 1000, "transient": 200, "blocks": 20, "response": 200}
+#: Defaults of basins of attraction (``sweep.basins``) beyond those of a response: how
+#: close (relative to the amplitude) two runs' stroboscopic points must be to be one
+#: attractor.
+BASINS_DEFAULTS = {"group_tolerance": 1e-4}
 #: Defaults of the ``[run]`` keys of a frequency response.
 RESPONSE_DEFAULTS = {"transient": 20, "tolerance": 1e-8, "max_periods": 2000,
                      "max_order": 8, "poincare": 32}

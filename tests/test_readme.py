@@ -78,9 +78,11 @@ def _part(name):
 
 
 #: What each part leaves behind, among others.
-MADE = {"the sweep API": ("case_c.png", "grid.png", "big.nc", "branch.png", "curves.png"),
+MADE = {"the sweep API": ("case_c.png", "grid.png", "big.nc", "branch.png", "curves.png",
+                          "basins.png"),
         "the sweep commands": ("run.nc", "b.nc", "c.nc", "map.nc", "frf.nc", "history.png",
-                               "anim.gif", "resonance.png", "bifurcation.png", "branch.nc"),
+                               "anim.gif", "resonance.png", "bifurcation.png", "branch.nc",
+                               "chaos.png", "basins.png"),
         "identification": ("data.csv", "forced.csv", "fit.json", "fit.png", "joint.json")}
 
 

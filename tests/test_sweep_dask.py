@@ -78,6 +78,20 @@ def test_a_frequency_response_on_dask_equals_the_local_one(client):
 
 
 @pytest.mark.slow
+def test_basins_on_dask_equal_the_local_ones(client):
+    from sweep import basins
+
+    params = dict(k2=8.0, l=0.5, c=0.2, ffmax=0.1, f0=1.0, omega=2.1)
+    starts = {"x0": np.linspace(-2.0, 2.5, 9), "v0": np.linspace(-4.0, 4.0, 7)}
+    local = basins(params, starts)
+    seen = []
+    remote = basins(params, starts, scheduler=client, chunk=10,
+                    progress=lambda done, total: seen.append((done, total)))
+    xr.testing.assert_identical(local, remote)
+    assert seen[-1] == (63, 63)
+
+
+@pytest.mark.slow
 def test_sweep_response_runs_on_a_local_cluster(tmp_path):
     from sweep.cli import main
     from sweep.io import read_netcdf

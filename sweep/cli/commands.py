@@ -59,18 +59,23 @@ def _simulate(args: argparse.Namespace) -> None:
 
 
 def _definition_kwargs(args: argparse.Namespace, kind: str, overrides: dict) -> dict:
-    """The API's keyword arguments: the TOML file's, then the command line's overrides."""
+    """The API's keyword arguments: the TOML file's, then the command line's overrides (a
+    flag for a parameter the file sweeps leaves that axis with the flag's value alone)."""
     from ..io import config
 
     kwargs = config.load(args.config, kind).run_kwargs()
     params = dict(kwargs.pop("params"))
+    axes = kwargs.get("axes", {})
     for name in PARAMETERS:
         if getattr(args, name, None) is not None:
-            params[name] = getattr(args, name)
+            if name in axes:  # a swept parameter given a value: that value alone
+                axes[name] = [getattr(args, name)]
+            else:
+                params[name] = getattr(args, name)
     kwargs["params"] = params
     kwargs |= {k: v for k, v in overrides.items() if v is not None}
-    kwargs["progress"] = _progress_bar(args, kind, "cases" if kind == "map" else
-                                       "steady states")
+    units = {"map": "cases", "basins": "starts"}
+    kwargs["progress"] = _progress_bar(args, kind, units.get(kind, "steady states"))
     if args.scheduler or args.local_cluster:
         kwargs["scheduler"] = args.scheduler or "local"
         kwargs.pop("threads", None)
@@ -125,6 +130,27 @@ def _response(args: argparse.Namespace) -> None:
     found = int(np.isfinite(ds.period_ratio.values).sum())
     print(f"wrote {args.output}: {dict(ds.sizes)}, steady state found for {found} of "
           f"{ds.period_ratio.size} steady states sought", file=sys.stderr)
+
+
+def _basins(args: argparse.Namespace) -> None:
+    _notice_compiling("basins")
+    from ..forced.basins import basins
+    from ..io.netcdf import write_netcdf
+
+    kwargs = _definition_kwargs(args, "basins", {
+        "transient": args.transient, "tolerance": args.tolerance,
+        "max_periods": args.max_periods, "max_order": args.max_order,
+        "group_tolerance": args.group_tolerance, "threads": args.threads})
+    kwargs["starts"] = kwargs.pop("axes")
+    ds = basins(**kwargs)
+    raise_if_interrupted()
+    write_netcdf(ds, args.output)
+    found = ", ".join(f"{kind} of order {order}: {100 * f:.1f} %" for kind, order, f in
+                      zip(ds.attractor_kind.values, ds.attractor_order.values,
+                          ds.basin_fraction.values))
+    print(f"wrote {args.output}: {ds.sizes['attractor']} attractors ({found}), "
+          f"{100 * float(ds.unresolved_fraction):.1f} % of {ds.basin.size} starts "
+          "unresolved", file=sys.stderr)
 
 
 def _omega_axis(args: argparse.Namespace, kwargs: dict) -> None:
@@ -251,6 +277,7 @@ def command() -> None:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``sweep`` console command; returns the exit status."""
     parser = build_parser({"simulate": _simulate, "map": _map, "response": _response,
+                           "basins": _basins,
                            "continue": _continue, "plot": plot_file})
     args = parser.parse_args(join_negative_values(sys.argv[1:] if argv is None else argv))
     if args.command is None:

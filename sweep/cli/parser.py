@@ -22,6 +22,7 @@ PLOT_KINDS = {
     "response": ("resonance", "bifurcation"),
     "branch": ("branch", "multipliers"),
     "curve": ("curves",),
+    "basins": ("basins",),
 }
 
 _RESPONSE_X0 = RESPONSE_START["x0"]
@@ -44,6 +45,16 @@ def _add_overrides(parser: argparse.ArgumentParser, flags) -> None:
     """Flags that override a key of the TOML file: (flag, type, metavar, the key)."""
     for flag, kind, metavar, key in flags:
         parser.add_argument(flag, type=kind, metavar=metavar, help=f"overrides {key}")
+
+
+#: The flags of a steady-state search (``sweep response`` at each step, ``sweep basins``
+#: from each start).
+STEADY_OVERRIDES = [
+    ("--transient", int, "N", "[run] transient: forcing periods run before the test"),
+    ("--tolerance", float, "TOL", "[run] tolerance of the steady-state test"),
+    ("--max-periods", int, "N", "[run] max_periods: forcing periods run at most"),
+    ("--max-order", int, "N", "[run] max_order: longest period sought"),
+]
 
 
 def _add_run_flags(parser: argparse.ArgumentParser) -> None:
@@ -72,7 +83,7 @@ def build_parser(handlers: Mapping[str, Callable[[argparse.Namespace], None]]
                         version=f"%(prog)s {__version__} ({DISTRIBUTION})")
     commands = parser.add_subparsers(dest="command", metavar="COMMAND",
                                      parser_class=_Parser)
-    for name in ("simulate", "map", "response", "continue", "plot"):
+    for name in ("simulate", "map", "response", "basins", "continue", "plot"):
         _SUB_PARSERS[name](commands, handlers[name])
     return parser
 
@@ -168,10 +179,7 @@ def _response_parser(commands, handler) -> None:
         ("--x0", float, "VALUE", f"[params] x0 [m] (start of each chain, default "
                                  f"{_RESPONSE_X0})"),
         ("--v0", float, "VALUE", "[params] v0 [m/s]"),
-        ("--transient", int, "N", "[run] transient: forcing periods discarded per step"),
-        ("--tolerance", float, "TOL", "[run] tolerance of the steady-state test"),
-        ("--max-periods", int, "N", "[run] max_periods per step"),
-        ("--max-order", int, "N", "[run] max_order: longest response period sought"),
+        *STEADY_OVERRIDES,
         ("--poincare", int, "N", "[run] poincare: stroboscopic samples kept per step"),
     ])
     sresp.add_argument("--lyapunov", type=int, nargs="?", const=LYAPUNOV_DEFAULTS["response"],
@@ -228,6 +236,31 @@ def _continue_parser(commands, handler) -> None:
     scont.set_defaults(handler=handler)
 
 
+def _basins_parser(commands, handler) -> None:
+    """``sweep basins``: the attractors of a forced oscillator and their basins."""
+    sbas = commands.add_parser(
+        "basins", help="basins of attraction of a forced oscillator to netCDF",
+        description="Run every start of a grid of (x0, v0) at forcing phase 0 to its "
+                    "periodic steady state, group the runs into attractors, solve each "
+                    "attractor as a periodic orbit by shooting (Floquet multipliers, "
+                    "stability, its largest Lyapunov exponent) and write the basin map and "
+                    "each attractor's basin fraction to netCDF.  The TOML file has the "
+                    "oscillator and its forcing in [params] and exactly x0 and v0 in "
+                    "[sweep]; with no file, a built-in example (three coexisting "
+                    "attractors inside a jump region).")
+    sbas.add_argument("config", nargs="?", metavar="CONFIG.toml",
+                      help="basins definition ([params] with f0 and omega, [sweep] with x0 "
+                           "and v0, [run])")
+    _add_model_flags(sbas, with_defaults=False)
+    _add_overrides(sbas, [
+        *STEADY_OVERRIDES,
+        ("--group-tolerance", float, "TOL", "[run] group_tolerance: how close two runs' "
+                                            "stroboscopic points are to be one attractor"),
+    ])
+    _add_run_flags(sbas)
+    sbas.set_defaults(handler=handler)
+
+
 def _plot_parser(commands, handler) -> None:
     """``sweep plot``: pictures of a file."""
     splot = commands.add_parser(
@@ -276,5 +309,6 @@ def _plot_parser(commands, handler) -> None:
 
 #: The sub-parser of each sub-command.
 _SUB_PARSERS = {"simulate": _simulate_parser, "map": _map_parser,
-                "response": _response_parser, "continue": _continue_parser,
+                "response": _response_parser, "basins": _basins_parser,
+                "continue": _continue_parser,
                 "plot": _plot_parser}

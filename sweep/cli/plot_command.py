@@ -71,6 +71,7 @@ PLOTTERS = {
         ds, over=over, along=args.along, sel=sel),
     "multipliers": lambda plot, ds, args, sel, over: plot.multipliers(ds, sel=sel),
     "curves": lambda plot, ds, args, sel, over: plot.curves(ds, over=over),
+    "basins": lambda plot, ds, args, sel, over: plot.basin_map(ds),
 }
 assert set(PLOTTERS) | {"animation"} == {kind for kinds in PLOT_KINDS.values()
                                           for kind in kinds}

@@ -112,7 +112,7 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
                                         else "none"))
     values = _continued_axis(lead, axes[lead])
     params = fixed_params(params, axes)
-    settings, poincare = _check_settings(transient, tolerance, max_periods, max_order,
+    settings, poincare = check_settings(transient, tolerance, max_periods, max_order,
                                          poincare)
     lyapunov = whole_number("lyapunov", lyapunov, 0, "forcing periods of the exponent")
     fixed = params.as_dict() | {"x0": finite_float("x0", x0, "m"),
@@ -157,7 +157,7 @@ def frequency_response(axes: Mapping[str, Sequence[float]],
                     settings._asdict() | {"continued": lead, "lyapunov": lyapunov})
 
 
-def _check_settings(transient, tolerance, max_periods, max_order,
+def check_settings(transient, tolerance, max_periods, max_order,
                     poincare) -> tuple[SteadySettings, int]:
     """The checked settings of a steady-state search, and the number of Poincare
     points kept."""
@@ -209,7 +209,7 @@ def steady_state(params: Params, x0: float = 0.0, v0: float = 0.0, *, dt: float 
         raise ValueError(f"a steady state needs forcing: f0 must be > 0 [N], got {params.f0}")
     x0 = finite_float("x0", x0, "m")
     v0 = finite_float("v0", v0, "m/s")
-    settings, poincare = _check_settings(transient, tolerance, max_periods, max_order,
+    settings, poincare = check_settings(transient, tolerance, max_periods, max_order,
                                          poincare)
     out = np.full(len(STEADY_OUTPUTS), np.nan)
     strobe = np.full((2, poincare), np.nan)

@@ -32,6 +32,8 @@ RUN_KEYS = {"t_end": float, "dt": float, "method": str, "max_cycles": int, "thre
 RESPONSE_RUN_KEYS = {"transient": int, "tolerance": float, "max_periods": int,
                      "max_order": int, "poincare": int, "lyapunov": int, "threads": int}
 CONTINUE_RUN_KEYS = {"tolerance": float, "threads": int}
+BASINS_RUN_KEYS = {"transient": int, "tolerance": float, "max_periods": int,
+                   "max_order": int, "group_tolerance": float, "threads": int}
 #: Keys of the ``[continuation]`` table of ``sweep continue``.
 CONTINUATION_KEYS = {"parameter": str, "start": float, "stop": float, "step": float,
                      "max_points": int, "order": int, "from_file": str, "from_point": int}
@@ -39,7 +41,7 @@ CONTINUATION_KEYS = {"parameter": str, "start": float, "stop": float, "step": fl
 #: (``point``, or every point of a ``kind``) followed in a second parameter.
 CURVE_KEYS = {"from_file": str, "point": int, "kind": str, "parameter": str,
               "start": float, "stop": float, "step": float, "max_points": int}
-KINDS = ("map", "response", "continue")
+KINDS = ("map", "response", "continue", "basins")
 
 
 @dataclass
@@ -127,13 +129,38 @@ tolerance = 1e-12
 """
 
 
+#: The built-in basins of ``sweep basins`` with no file: a clearance of 0.5 m between
+#: springs of 4 and 8 N/m, forced at omega = 2.05 rad/s inside its jump region (folds at
+#: 1.918 and 2.180 rad/s), where a large orbit that enters both springs, a family in the
+#: gap and a period-2 orbit coexist.
+DEFAULT_BASINS_TOML = """
+[params]
+k1 = 4.0
+k2 = 8.0
+l = 0.5
+c = 0.2
+ffmax = 0.1
+f0 = 1.0
+omega = 2.05
+
+[sweep]
+x0 = {start = -2.0, stop = 2.5, num = 61}
+v0 = {start = -4.0, stop = 4.0, num = 61}
+
+[run]
+transient = 20
+tolerance = 1e-8
+max_periods = 2000
+"""
+
+
 def load(path: str | Path | None, kind: str = "map") -> SweepDefinition:
     """Read a sweep file (the built-in default of ``kind`` when ``path`` is None)."""
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
     if path is None:
         default = {"map": DEFAULT_TOML, "response": DEFAULT_RESPONSE_TOML,
-                   "continue": DEFAULT_CONTINUE_TOML}[kind]
+                   "continue": DEFAULT_CONTINUE_TOML, "basins": DEFAULT_BASINS_TOML}[kind]
         return parse(default, "the built-in default", kind)
     path = Path(path)
     try:
@@ -144,7 +171,7 @@ def load(path: str | Path | None, kind: str = "map") -> SweepDefinition:
 
 
 def parse(text: str, where: str = "<string>", kind: str = "map") -> SweepDefinition:
-    """Parse and check a sweep definition of ``kind`` ("map" or "response"); ValueError
+    """Parse and check a sweep definition of ``kind`` (``KINDS``); ValueError
     names what is wrong."""
     try:
         doc = tomllib.loads(text)
@@ -165,7 +192,12 @@ def parse(text: str, where: str = "<string>", kind: str = "map") -> SweepDefinit
         raise ValueError(f"{where}: give exactly one of [sweep] (a grid) or [cases] "
                          "(a list of cases)")
     definition = SweepDefinition(mode="zip" if "cases" in doc else "grid", kind=kind)
-    run_keys = RUN_KEYS if kind == "map" else RESPONSE_RUN_KEYS
+    run_keys = {"map": RUN_KEYS, "response": RESPONSE_RUN_KEYS,
+                "basins": BASINS_RUN_KEYS}[kind]
+    if kind == "basins" and ("cases" in doc or list(doc["sweep"]) not in (["x0", "v0"],
+                                                                          ["v0", "x0"])):
+        raise ValueError(f"{where}: the [sweep] of basins holds exactly x0 and v0, the "
+                         "starts (the oscillator and its forcing go in [params])")
     if kind == "response":
         if "cases" in doc:
             raise ValueError(f"{where}: a frequency response takes [sweep], not [cases]")

@@ -30,6 +30,8 @@ TITLES = {
              "damping and dry friction, in two parameters",
     "lyapunov": "Lyapunov exponents of a forced run of an oscillator with clearance, "
                 "viscous damping and dry friction, from the exact tangent map",
+    "basins": "basins of attraction of the forced motion of an oscillator with clearance, "
+              "viscous damping and dry friction: the attractor each start settles on",
 }
 assert tuple(TITLES) == FILE_KINDS
 

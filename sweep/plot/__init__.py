@@ -7,7 +7,8 @@ picture needs.
 - sweep files (``sweeps``): ``period_amplitude``, ``period_image``;
 - frequency-response files (``responses``): ``resonance_curves``, ``bifurcation``;
 - branch files (``branches``): ``branch``, ``multipliers``;
-- curve files (``loci``): ``curves``.
+- curve files (``loci``): ``curves``;
+- basins files (``basins``): ``basin_map``.
 
 What every picture shares (a new Axes, the slice shown, colours, titles) is in
 ``axes``.  Each name is imported on first use, so that importing this package does not
@@ -22,7 +23,7 @@ _EXPORTS = {
     "trajectory_3d": "histories", "x_a_with_energy": "histories", "spectrum": "histories",
     "animate": "histories", "period_amplitude": "sweeps", "period_image": "sweeps",
     "resonance_curves": "responses", "bifurcation": "responses", "branch": "branches",
-    "multipliers": "branches", "curves": "loci",
+    "multipliers": "branches", "curves": "loci", "basin_map": "basins",
 }
 
 __all__ = list(_EXPORTS)

@@ -44,8 +44,9 @@ def slice_of(obj, keep, sel):
     for name in rest:
         if name in ("cycle", "strobe", "direction", "case"):
             continue
-        notes.append(f"{name} = {float(obj[name][0]):.4g} {_unit(name)} (first of "
-                     f"{obj.sizes[name]}; --sel {name}=VALUE picks another)")
+        notes.append(f"{name} = {float(obj[name][0]):.4g} {_unit(name)}" + (
+            f" (first of {obj.sizes[name]}; --sel {name}=VALUE picks another)"
+            if obj.sizes[name] > 1 else ""))
         obj = obj.isel({name: 0})
     return obj, notes
 

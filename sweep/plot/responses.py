@@ -128,12 +128,15 @@ STROBE_MARKERS = {"up": "^", "down": "v"}
 
 def _coloured_by_exponent(ax, points, exponent, against, directions):
     """The stroboscopic samples coloured by the largest exponent of their step, on a
-    scale centred at 0 (blue: settled, red: chaos), with a colour bar."""
+    scale centred at 0 (blue: settled, red: chaos), each side to its extreme, with a
+    colour bar."""
     from matplotlib.colors import TwoSlopeNorm
 
     finite = exponent.values[np.isfinite(exponent.values)]
-    reach = float(np.abs(finite).max()) if finite.size and np.any(finite) else 1.0
-    norm = TwoSlopeNorm(0.0, -reach, reach)
+    low = float(finite.min()) if finite.size else -1.0
+    high = float(finite.max()) if finite.size else 1.0
+    # each side of 0 on its own scale, so that the chaos of a few steps shows in full red
+    norm = TwoSlopeNorm(0.0, min(low, -1e-12), max(high, 1e-12))
     drawn = None
     for name in directions:
         pts = points.sel(direction=name).transpose(against, "strobe")

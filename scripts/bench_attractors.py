@@ -1,7 +1,7 @@
-"""Speed and accuracy of the Lyapunov exponents beside the stroboscopic map they are made of.
+"""Speed of the Lyapunov exponents and of the basins beside what they are made of.
 
-    python scripts/bench_lyapunov.py [--periods 1000 4000] [--repeats 5]
-                                     [--figure docs/bench-lyapunov.png]
+    python scripts/bench_attractors.py [--periods 1000 4000] [--repeats 5]
+                                       [--grids 21 61] [--figure docs/bench-attractors.png]
 
 For each scene (a linear oscillator, a clearance with friction, a bilinear oscillator
 against a hard stop in its chaotic window, a clearance that sticks every period) and each
@@ -12,7 +12,13 @@ one call of the stroboscopic map with its Jacobian over the same periods
 per period, and the accuracy: the error of the exponents where a closed form gives them
 (the linear oscillator: -c / 2m) and of their sum against Liouville's formula without
 friction (-c / m), with the standard error reported beside them.  A second table times
-``frequency_response`` with and without ``lyapunov=n`` on the hard-stop oscillator.
+``frequency_response`` with and without ``lyapunov=n`` on the hard-stop oscillator.  A
+third times ``sweep.basins`` on square grids of starts (the default ``sweep basins``
+oscillator, and the hard-stop one at omega = 2.0 rad/s) against the sweep kernel
+(``sweep.run`` of the same starts for the mean number of periods the basins ran, its
+cycle metrics in memory), as forcing periods simulated per second, with the share of the
+basins' time spent running the starts (the rest: grouping, shooting each attractor,
+sampling its orbit, the Dataset).
 """
 
 from __future__ import annotations
@@ -28,7 +34,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_simulate import machine  # noqa: E402
-from sweep import Params, frequency_response, lyapunov  # noqa: E402
+from sweep import Params, basins, frequency_response, lyapunov, run  # noqa: E402
+from sweep.forced.basins import _settle  # noqa: E402
+from sweep.forced.response import check_settings  # noqa: E402
+from sweep.io.config import load  # noqa: E402
 from sweep._kernels.monodromy import strobe_map  # noqa: E402
 from sweep.motion.checks import model_record  # noqa: E402
 
@@ -88,6 +97,39 @@ def response_rows(repeats, n_exponent):
     return rows
 
 
+def basins_rows(grids, repeats):
+    default = load(None, "basins").run_kwargs()["params"]
+    scenes = {"sweep basins default": Params(**default),
+              "hard stop, omega 2.0": Params(**(SCENES["hard stop, chaotic"].as_dict()
+                                                | {"omega": 2.0}))}
+    rows = []
+    for name, p in scenes.items():
+        period = 2.0 * math.pi / p.omega
+        for num in grids:
+            starts = {"x0": np.linspace(-2.0, 2.5, num), "v0": np.linspace(-4.0, 4.0, num)}
+            ds = basins(p, starts)
+            t_all = median_time(lambda: basins(p, starts), repeats)
+            cases = _cases(p, starts)
+            settings, _ = check_settings(20, 1e-8, 2000, 8, 0)
+            t_run = median_time(lambda: _settle(cases, settings), repeats)
+            periods = float(ds.periods_run.sum())
+            mean = max(1, round(periods / ds.basin.size))
+            sweep_kwargs = dict(t_end=mean * period, method="exact", max_cycles=20 * mean)
+            t_sweep = median_time(lambda: run(starts, p, **sweep_kwargs), repeats)
+            rate_basins = periods / t_all
+            rate_sweep = ds.basin.size * mean / t_sweep
+            rows.append((name, num * num, ds.sizes["attractor"], mean, t_all, t_run / t_all,
+                         rate_basins, rate_sweep, rate_basins / rate_sweep))
+    return rows
+
+
+def _cases(p, starts):
+    from sweep.batch.cases import case_table, check_axes
+
+    fixed = p.as_dict() | {"x0": 0.0, "v0": 0.0}
+    return case_table(fixed, check_axes(starts, fixed, "grid"), "grid")
+
+
 def figure(rows, path):
     import matplotlib
 
@@ -118,7 +160,8 @@ def main(argv=None):
     parser.add_argument("--periods", type=int, nargs="+", default=[1000, 4000])
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--response-periods", type=int, nargs="+", default=[100, 400])
-    parser.add_argument("--figure", default=str(ROOT / "docs" / "bench-lyapunov.png"))
+    parser.add_argument("--grids", type=int, nargs="+", default=[21, 61])
+    parser.add_argument("--figure", default=str(ROOT / "docs" / "bench-attractors.png"))
     args = parser.parse_args(argv)
     print(f"machine: {machine()}")
     print(f"date: {time.strftime('%Y-%m-%d')}; median of {args.repeats} after compilation; "
@@ -137,6 +180,14 @@ def main(argv=None):
     print("|---|---|---|")
     for name, t, ratio in response_rows(max(1, args.repeats // 2), args.response_periods):
         print(f"| {name} | {t:.3f} | {ratio:.2f} |")
+    print("\nbasins against the sweep kernel (periods simulated per second, all threads):")
+    print("| scene | starts | attractors | mean periods | basins [s] | share running | "
+          "basins periods/s | sweep periods/s | ratio |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for (name, n, found, mean, t_all, share, rb, rs, ratio) in basins_rows(
+            args.grids, max(1, args.repeats // 2)):
+        print(f"| {name} | {n} | {found} | {mean} | {t_all:.3f} | {share:.2f} | {rb:.3g} | "
+              f"{rs:.3g} | {ratio:.2f} |")
     if args.figure:
         figure(rows, args.figure)
         print(f"\nwrote {args.figure}")

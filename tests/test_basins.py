@@ -1,0 +1,174 @@
+"""Basins of attraction: against the closed form of the linear oscillator, the stable
+points of a branch found by continuation, scipy runs restarted at every event, and the
+properties every attractor must have on seeded random scenes."""
+
+import math
+
+import numpy as np
+import pytest
+
+import sweep
+from baselines import scipy_forced
+from sweep._kernels.monodromy import strobe_map
+from sweep.cli.commands import main
+from sweep.motion.checks import model_record
+
+#: Springs of 4 and 8 N/m about a clearance of 0.5 m, with friction: inside the jump
+#: region at omega = 2.1 rad/s a large orbit that enters both springs and a family in
+#: the gap are both stable.
+BISTABLE = dict(m=1.0, k1=4.0, k2=8.0, l=0.5, c=0.2, ffmax=0.1, f0=1.0)
+OMEGA = 2.1
+GRID = {"x0": np.linspace(-2.0, 2.5, 25), "v0": np.linspace(-4.0, 4.0, 25)}
+
+
+@pytest.fixture(scope="module")
+def bistable():
+    return sweep.basins(dict(BISTABLE, omega=OMEGA), GRID)
+
+
+def _points(ds, i):
+    order = int(ds.attractor_order[i])
+    return np.array([ds.attractor_poincare_x.values[i, :order],
+                     ds.attractor_poincare_v.values[i, :order]])
+
+
+def test_a_linear_forced_oscillator_has_one_attractor_with_the_whole_plane():
+    m, k, c, f0, w = 1.3, 5.0, 0.4, 0.8, 1.7
+    ds = sweep.basins(dict(m=m, k1=k, k2=k, l=0.0, c=c, ffmax=0.0, f0=f0, omega=w),
+                      {"x0": np.linspace(-3, 3, 9), "v0": np.linspace(-5, 5, 7)})
+    assert ds.sizes["attractor"] == 1 and np.all(ds.basin.values == 0)
+    assert float(ds.basin_fraction[0]) == 1.0 and float(ds.basin_fraction_stderr[0]) == 0.0
+    # x = X cos(w t - phi) at phase 0: x = X cos(phi), v = X w sin(phi)
+    amplitude = f0 / math.hypot(k - m * w * w, c * w)
+    phi = math.atan2(c * w, k - m * w * w)
+    assert float(ds.attractor_amplitude[0]) == pytest.approx(amplitude, rel=1e-9)
+    assert _points(ds, 0)[:, 0] == pytest.approx(
+        [amplitude * math.cos(phi), amplitude * w * math.sin(phi)], abs=1e-9)
+    assert float(ds.attractor_lyapunov[0]) == pytest.approx(-c / (2 * m), rel=1e-9)
+    assert ds.attractor_kind.item() == "orbit" and int(ds.attractor_stable[0]) == 1
+
+
+def test_the_attractors_are_the_stable_orbits_of_the_branch(bistable):
+    """The branch of orbits by continuation crosses omega = 2.1 rad/s on stable segments
+    exactly as many times as there are attractors, and the orbit solved from each such
+    crossing is an attractor's orbit to 1e-8."""
+    branch = sweep.continuation(BISTABLE, 4.0, 0.5, step=0.0175)
+    omega, stable = branch.omega.values, branch.stable.values == 1
+    crossings = [i for i in range(omega.size - 1)
+                 if (omega[i] - OMEGA) * (omega[i + 1] - OMEGA) <= 0 and stable[i]
+                 and stable[i + 1]]
+    assert bistable.sizes["attractor"] == len(crossings) == 2
+    matched = set()
+    for i in crossings:
+        guess = (float(branch.orbit_x0[i]), float(branch.orbit_v0[i]))
+        orbit = sweep.periodic_orbit(sweep.Params(**BISTABLE, omega=OMEGA), guess)
+        z = np.array([float(orbit.orbit_x0), float(orbit.orbit_v0)])
+        distance = [np.abs(_points(bistable, j)[:, 0] - z).max()
+                    for j in range(bistable.sizes["attractor"])]
+        assert min(distance) < 1e-8
+        matched.add(int(np.argmin(distance)))
+    assert matched == {0, 1}
+    assert sorted(bistable.attractor_kind.values) == ["family", "orbit"]
+    assert np.all(bistable.attractor_stable.values == 1)
+    assert float(bistable.basin_fraction.sum()) == pytest.approx(1.0, abs=1e-12)
+
+
+@pytest.mark.slow
+def test_starts_from_each_basin_end_on_their_attractor_under_scipy(bistable):
+    """Three starts drawn at random from each basin, run by scipy restarted at every
+    event for 150 forcing periods, end on the labelled orbit (a family: on one of its
+    members, the same velocity at phase 0 and x within the family's shifts)."""
+    rng = np.random.default_rng(7)
+    period = 2.0 * math.pi / OMEGA
+    labels = bistable.basin.values
+    for a in range(bistable.sizes["attractor"]):
+        cells = np.argwhere(labels == a)
+        for i, j in cells[rng.choice(len(cells), 3, replace=False)]:
+            z = (float(bistable.x0[i]), float(bistable.v0[j]))
+            for _ in range(150):
+                z = scipy_forced(**BISTABLE, omega=OMEGA, x0=z[0], v0=z[1], t_end=period)[1]
+            x, v = _points(bistable, a)[:, 0]
+            scale = float(bistable.attractor_amplitude[a])
+            if bistable.attractor_kind.values[a] == "family":
+                shift = BISTABLE["l"] - 2.0 * scale
+                assert abs(z[1] - v) < 1e-6 * scale * OMEGA
+                assert abs(z[0] - x) <= 0.5 * shift + 1e-9
+            else:
+                assert np.abs(np.array(z) - (x, v)).max() < 1e-6 * scale * OMEGA
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_every_attractor_is_a_distinct_stable_orbit_on_random_scenes(seed):
+    """Asymmetric springs, a gap, friction on or off, a random frequency: each attractor
+    is a fixed point of its stroboscopic map to 1e-9 of its amplitude, stable, with a
+    negative exponent (0 for a family), no two are one orbit, and the fractions add up."""
+    rng = np.random.default_rng(400 + seed)
+    f0 = rng.uniform(0.5, 2.0)
+    p = sweep.Params(m=rng.uniform(0.5, 2.0), k1=rng.uniform(1, 10), k2=rng.uniform(1, 10),
+                     l=rng.uniform(0.0, 1.0), c=rng.uniform(0.1, 0.5),
+                     ffmax=rng.choice([0.0, rng.uniform(0.02, 0.3) * f0]), f0=f0,
+                     omega=rng.uniform(0.5, 4.0))
+    ds = sweep.basins(p, {"x0": np.linspace(-2, 2, 11), "v0": np.linspace(-3, 3, 11)})
+    model = model_record(p)
+    for a in range(ds.sizes["attractor"]):
+        z, order = _points(ds, a)[:, 0], int(ds.attractor_order[a])
+        image = strobe_map(model, z[0], z[1], order)
+        scale = max(float(ds.attractor_amplitude[a]), 1e-12)
+        assert abs(image.x - z[0]) <= 1e-9 * scale and abs(image.v - z[1]) <= 1e-9 * scale * p.omega
+        assert int(ds.attractor_stable[a]) == 1
+        family = ds.attractor_kind.values[a] != "orbit"
+        assert (float(ds.attractor_lyapunov[a]) == 0.0) if family else \
+            float(ds.attractor_lyapunov[a]) < 0.0
+        for b in range(a):
+            if int(ds.attractor_order[b]) == order:
+                other = _points(ds, b)
+                assert not any(np.abs(np.roll(other, r, axis=1) - _points(ds, a)).max()
+                               < 1e-6 * scale for r in range(order))
+    total = float(ds.basin_fraction.sum() + ds.unresolved_fraction)
+    assert total == pytest.approx(1.0, abs=1e-12)
+    assert np.array_equal(np.unique(ds.basin.values[ds.basin.values >= 0]),
+                          np.arange(ds.sizes["attractor"]))
+
+
+BASINS_TOML = """
+[params]
+k1 = 4.0
+k2 = 8.0
+l = 0.5
+c = 0.2
+ffmax = 0.1
+f0 = 1.0
+omega = 2.1
+[sweep]
+x0 = {start = -2.0, stop = 2.5, num = 12}
+v0 = {start = -4.0, stop = 4.0, num = 10}
+"""
+
+
+def test_sweep_basins_writes_its_file_and_its_picture(tmp_path, capsys):
+    config, out, png = tmp_path / "b.toml", tmp_path / "b.nc", tmp_path / "b.png"
+    config.write_text(BASINS_TOML)
+    assert main(["basins", str(config), "-o", str(out), "--quiet"]) == 0
+    assert "2 attractors (orbit of order 1" in capsys.readouterr().err
+    with sweep.io.open_file(out) as ds:
+        assert ds.attrs["kind"] == "basins" and ds.basin.dims == ("x0", "v0")
+        assert ds.basin.shape == (12, 10) and ds.sizes["attractor"] == 2
+    assert main(["plot", str(out), "-o", str(png)]) == 0
+    assert png.stat().st_size > 20_000
+    capsys.readouterr()
+    config.write_text(BASINS_TOML.replace("[sweep]", "[sweep]\nl = [0.5]"))
+    assert main(["basins", str(config), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "holds exactly x0 and v0" in err and len(err.splitlines()) == 1
+
+
+def test_bad_basins_input_is_refused():
+    forced = dict(BISTABLE, omega=OMEGA)
+    with pytest.raises(ValueError, match="exactly x0 .* and v0"):
+        sweep.basins(forced, {"x0": [0.0]})
+    with pytest.raises(ValueError, match="basins need forcing"):
+        sweep.basins(dict(forced, f0=0.0), GRID)
+    with pytest.raises(ValueError, match="group_tolerance must be in"):
+        sweep.basins(forced, GRID, group_tolerance=0.0)
+    with pytest.raises(ValueError, match="v0"):
+        sweep.basins(forced, {"x0": [0.0], "v0": [math.nan]})
