@@ -35,7 +35,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_simulate import machine  # noqa: E402
 from sweep import Params, basins, frequency_response, lyapunov, run  # noqa: E402
-from sweep.forced.basins import _settle  # noqa: E402
+from sweep.forced.basins import settle  # noqa: E402
 from sweep.forced.response import check_settings  # noqa: E402
 from sweep.io.config import load  # noqa: E402
 from sweep._kernels.monodromy import strobe_map  # noqa: E402
@@ -111,7 +111,7 @@ def basins_rows(grids, repeats):
             t_all = median_time(lambda: basins(p, starts), repeats)
             cases = _cases(p, starts)
             settings, _ = check_settings(20, 1e-8, 2000, 8, 0)
-            t_run = median_time(lambda: _settle(cases, settings), repeats)
+            t_run = median_time(lambda: settle(cases, settings), repeats)
             periods = float(ds.periods_run.sum())
             mean = max(1, round(periods / ds.basin.size))
             sweep_kwargs = dict(t_end=mean * period, method="exact", max_cycles=20 * mean)

@@ -8,7 +8,8 @@ with its Floquet multipliers), :func:`continuation` (a branch of such orbits thr
 folds, with its special points), :func:`bifurcation_curve` (a special point of a branch
 followed in a second parameter), :func:`lyapunov` (both Lyapunov exponents of a forced
 run from the exact tangent map), :func:`basins` (the attractor each start settles on,
-and the basin fractions), :data:`METHODS` (the steppers), ``sweep.plot``
+and the basin fractions), :func:`attractor_map` (coexisting attractors and chaos over
+two parameters), :data:`METHODS` (the steppers), ``sweep.plot``
 (pictures from Datasets) and ``sweep.io`` (reading and writing files).
 
 The folders are the layers (``docs/design.md``, "Layers"): ``model`` and ``_kernels``
@@ -29,7 +30,8 @@ _EXPORTS = {
     "period_map": "batch.period_map", "run": "batch.runner", "simulate": "motion.simulation",
     "steady_state": "forced.response", "periodic_orbit": "forced.orbits",
     "continuation": "forced.branches", "bifurcation_curve": "forced.bifurcation",
-    "lyapunov": "forced.lyapunov", "basins": "forced.basins", "plot": None,
+    "lyapunov": "forced.lyapunov", "basins": "forced.basins",
+    "attractor_map": "forced.attractor_map", "plot": None,
     "io": None,
 }
 

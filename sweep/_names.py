@@ -148,6 +148,8 @@ CURVE_ENDS: dict[str, str] = {
     "corrector": "the corrector failed at the smallest step",
 }
 
+#: The share of starts of a basins or attractors file that settled on nothing.
+_UNRESOLVED = ("1", "share of the starts that settled on no orbit of order <= max_order")
 #: Variables of a kind of file beyond the tables above: kind -> name -> (units, long
 #: name); units "" for a text variable (it gets none).
 FILE_VARIABLES: dict[str, dict[str, tuple[str, str]]] = {
@@ -215,8 +217,19 @@ FILE_VARIABLES: dict[str, dict[str, tuple[str, str]]] = {
         "basin_fraction": ("1", "share of the starts that settle on the attractor"),
         "basin_fraction_stderr": ("1", "binomial standard error of the basin fraction, "
                                        "sqrt(f (1 - f) / n)"),
-        "unresolved_fraction": ("1", "share of the starts that settled on no orbit of "
-                                     "order <= max_order"),
+        "unresolved_fraction": _UNRESOLVED,
+    },
+    "attractors": {
+        "attractors": ("1", "attractors found from the starts of the cell (a lower bound: a "
+                            "small basin may hold none of them)"),
+        "orbits_of_order_1": ("1", "attractors of one forcing period among them"),
+        "largest_lyapunov": ("1/s", "largest Lyapunov exponent of the cell's attractors and "
+                                    "of its starts that settled on no orbit (> 0: chaos)"),
+        "unresolved_fraction": _UNRESOLVED,
+        "amplitude_max": ("m", "largest amplitude among the cell's attractors"),
+        "amplitude_min": ("m", "smallest amplitude among the cell's attractors"),
+        "highest_order": ("1", "highest period among the cell's attractors, in forcing "
+                               "periods"),
     },
     "lyapunov": {
         "lyapunov": ("1/s", "Lyapunov exponent, largest first (-inf: the tangent space "
@@ -237,7 +250,7 @@ FILE_VARIABLES: dict[str, dict[str, tuple[str, str]]] = {
 
 #: File kinds (global attribute ``kind``) this package writes.
 FILE_KINDS: tuple[str, ...] = ("simulation", "sweep", "response", "branch", "curve",
-                               "lyapunov", "basins")
+                               "lyapunov", "basins", "attractors")
 
 #: The time axis of every history: plain seconds from the start of the run, named ``t``
 #: (as in a CSV header and scipy's ``solve_ivp``), so that ``xarray.open_dataset`` reads

@@ -172,3 +172,70 @@ def test_bad_basins_input_is_refused():
         sweep.basins(forced, GRID, group_tolerance=0.0)
     with pytest.raises(ValueError, match="v0"):
         sweep.basins(forced, {"x0": [0.0], "v0": [math.nan]})
+
+
+def test_a_map_of_attractors_counts_two_motions_between_the_fold_curves():
+    """Over (omega, f0) the number of coexisting orbits of one forcing period changes
+    where ``bifurcation_curve`` puts the folds of the branch: two between the curve's
+    arms (below the cusp), one outside, for every cell farther than 0.07 rad/s from an
+    arm; where every start settled, the largest exponent is that of the attractors
+    (negative, or 0 for the family in the gap)."""
+    branch = sweep.continuation(BISTABLE, 4.0, 0.5, step=0.0175)
+    fold = next(i for i, s in enumerate(branch.special.values)
+                if "fold" in s and float(branch.omega[i]) > 2.0)
+    curve = sweep.bifurcation_curve(branch, fold, "f0", 0.3, 2.0)
+    cusp = int(np.argmax(curve.f0.values))
+    arms = [(curve.f0.values[:cusp + 1], curve.omega.values[:cusp + 1]),
+            (curve.f0.values[cusp:][::-1], curve.omega.values[cusp:][::-1])]
+    omega, f0 = np.linspace(1.6, 2.5, 19), np.array([0.6, 0.9, 1.2, 1.5, 1.8])
+    params = {k: v for k, v in BISTABLE.items() if k != "f0"}
+    ds = sweep.attractor_map(params, {"omega": omega, "f0": f0},
+                             {"x0": [-1.5, -0.5, 0.0, 0.25, 0.5, 1.0, 2.0],
+                              "v0": [-3.0, -1.0, 0.0, 1.0, 3.0]})
+    assert ds.orbits_of_order_1.dims == ("omega", "f0")
+    checked = 0
+    for j, force in enumerate(f0):
+        if force < curve.f0.values[cusp]:
+            low, high = sorted(np.interp(force, f, w) for f, w in arms)
+        else:
+            low = high = math.inf  # above the cusp: no jump
+        for i, w in enumerate(omega):
+            count = int(ds.orbits_of_order_1[i, j])
+            if low + 0.07 < w < high - 0.07:
+                assert count == 2, (w, force)
+                checked += 1
+            elif w < low - 0.07 or w > high + 0.07:
+                assert count == 1, (w, force)
+                checked += 1
+    assert checked >= 70
+    settled = ds.unresolved_fraction.values == 0.0
+    assert np.all(ds.largest_lyapunov.values[settled] <= 0.0)
+    # where some starts settle on nothing the exponent says why: at omega = 2.45 rad/s,
+    # f0 = 1.5 N a chaotic motion (an exponent near 0.05 1/s) coexists with the family
+    assert float(ds.largest_lyapunov.sel(omega=2.45, f0=1.5)) > 0.02
+
+
+def test_a_map_of_attractors_is_a_file_and_a_picture_with_its_fold_curve(tmp_path):
+    from sweep.io import write_netcdf
+
+    branch = sweep.continuation(BISTABLE, 4.0, 0.5, step=0.0175)
+    fold = next(i for i, s in enumerate(branch.special.values)
+                if "fold" in s and float(branch.omega[i]) > 2.0)
+    write_netcdf(sweep.bifurcation_curve(branch, fold, "f0", 0.5, 1.2), tmp_path / "c.nc")
+    params = {k: v for k, v in BISTABLE.items() if k != "f0"}
+    ds = sweep.attractor_map(params, {"omega": np.linspace(1.8, 2.3, 6), "f0": [0.8, 1.0]},
+                             {"x0": [-1.0, 0.25, 1.0], "v0": [0.0, 3.0]})
+    write_netcdf(ds, tmp_path / "m.nc")
+    with sweep.io.open_file(tmp_path / "m.nc") as back:
+        assert back.attrs["kind"] == "attractors" and back.attrs["starts_per_cell"] == 6
+        np.testing.assert_array_equal(back.attractors.values, ds.attractors.values)
+    png = tmp_path / "m.png"
+    assert main(["plot", str(tmp_path / "m.nc"), "--over", str(tmp_path / "c.nc"),
+                 "-o", str(png)]) == 0
+    assert png.stat().st_size > 20_000
+    with pytest.raises(ValueError, match="exactly x0"):
+        sweep.attractor_map(params, {"omega": [2.0], "f0": [1.0]}, {"x0": [0.0]})
+    with pytest.raises(ValueError, match="not x0 or v0"):
+        sweep.attractor_map(params, {"x0": [2.0]}, {"x0": [0.0], "v0": [0.0]})
+    with pytest.raises(ValueError, match="needs forcing"):
+        sweep.attractor_map(params, {"omega": [2.0], "f0": [0.0]}, {"x0": [0.0], "v0": [0.0]})

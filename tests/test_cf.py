@@ -33,6 +33,9 @@ FILES = {
     "basins": lambda: sweep.basins({"k2": 8.0, "l": 0.5, "c": 0.2, "ffmax": 0.1, "f0": 1.0,
                                     "omega": 2.1},
                                    {"x0": np.linspace(-2, 2, 5), "v0": [-1.0, 0.0, 1.0]}),
+    "attractors": lambda: sweep.attractor_map(
+        {"k2": 8.0, "l": 0.5, "c": 0.2, "ffmax": 0.1}, {"omega": [2.0, 2.1], "f0": [0.8, 1.0]},
+        {"x0": [-1.0, 0.25], "v0": [0.0, 2.0]}),
     "periodic orbit": lambda: sweep.periodic_orbit(FORCED, poincare=4),
     "branch": lambda: sweep.continuation({"c": 0.2, "ffmax": 0.1, "f0": 1.0, "l": 0.5}, 1.5,
                                          2.5, step=0.1, axes={"k2": [4.0, 8.0]}),

@@ -16,9 +16,11 @@ plane onto a line (v is pinned while stuck): its r22 is 0 exactly.
 
 import math
 
-from numba import njit
+import numpy as np
+from numba import njit, prange
 
 from .monodromy import strobe_map
+from .record import model_of
 
 
 @njit(cache=True)
@@ -38,6 +40,16 @@ def largest_exponent(model, x, v, q, logs):
     if not ok:
         return math.nan
     return logs[0].sum() * model.omega / (2.0 * math.pi * logs.shape[1])
+
+
+@njit(cache=True, parallel=True)
+def largest_exponents(cases, state, periods, out):
+    """out[i] = the largest exponent [1/s] over ``periods`` forcing periods from the state
+    state[:, i] of the model of cases[i] (rows in ``sweep._names.CASE_COLUMNS``)."""
+    for i in prange(cases.shape[0]):
+        q = np.array([1.0, 0.0])
+        out[i] = largest_exponent(model_of(cases[i]), state[0, i], state[1, i], q,
+                                  np.empty((2, periods)))
 
 
 @njit(cache=True, nogil=True)

@@ -23,6 +23,7 @@ PLOT_KINDS = {
     "branch": ("branch", "multipliers"),
     "curve": ("curves",),
     "basins": ("basins",),
+    "attractors": ("attractors",),
 }
 
 _RESPONSE_X0 = RESPONSE_START["x0"]

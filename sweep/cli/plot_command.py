@@ -29,8 +29,9 @@ def plot_file(args: argparse.Namespace) -> None:
                          f"allowed: {', '.join(allowed) or 'none yet'}")
     over = None
     if args.over is not None:
-        if file_kind not in ("branch", "curve"):
-            raise ValueError("--over applies to a branch or curve file (sweep continue)")
+        if file_kind not in ("branch", "curve", "attractors"):
+            raise ValueError("--over applies to a branch or curve file (sweep continue) or "
+                             "to a map of attractors (a curve file over it)")
         with read_netcdf(args.over) as over:
             over.load()
     if kind == "map-image" and "case" in ds.dims:
@@ -72,6 +73,7 @@ PLOTTERS = {
     "multipliers": lambda plot, ds, args, sel, over: plot.multipliers(ds, sel=sel),
     "curves": lambda plot, ds, args, sel, over: plot.curves(ds, over=over),
     "basins": lambda plot, ds, args, sel, over: plot.basin_map(ds),
+    "attractors": lambda plot, ds, args, sel, over: plot.attractor_count(ds, over=over),
 }
 assert set(PLOTTERS) | {"animation"} == {kind for kinds in PLOT_KINDS.values()
                                           for kind in kinds}

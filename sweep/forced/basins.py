@@ -107,49 +107,63 @@ def basins(params: Params | Mapping[str, float], starts: Mapping[str, Sequence[f
     checked = check_axes(starts, fixed, "grid")
     cases = case_table(fixed, checked, "grid")
     chunk = whole_number("chunk", chunk, 1)
-    if scheduler is None:
-        before_kernels(continue_chains)
-        out, strobe = _settle(cases, settings, threads, progress, chunk)
-    else:
-        from ..batch.distributed import map_blocks
-
-        parts = map_blocks(_settle, cases, (settings,), scheduler, chunk=chunk,
-                           progress=progress)
-        out, strobe = (np.concatenate([part[j] for part in parts]) for j in range(2))
-    order = np.nan_to_num(out[:, PERIOD_RATIO]).astype(np.int64)
-    settled = Settled(order, strobe, out[:, X_MAX], out[:, X_MIN], out[:, AMPLITUDE])
+    out, strobe, _ = settle(cases, settings, threads, progress, scheduler, chunk)
+    settled = settled_of(out, strobe)
     labels = group(settled, params.l, params.omega, group_tolerance)
-    found = _solved(params, settled, labels, settings)
+    found = solved(params, settled, labels, settings, curves=True)
     return _dataset(params, checked, labels, out[:, PERIODS_RUN], found,
                     settings._asdict() | {"group_tolerance": group_tolerance})
 
 
+def settle(cases, settings, threads=None, progress=None, scheduler=None,
+           chunk=STARTS_PER_BLOCK):
+    """Every start (row of ``cases``) run to its steady state, locally or on Dask: the
+    outputs (n, ``STEADY_OUTPUTS``), the stroboscopic points (n, 2, max_order) and the
+    states reached (2, n)."""
+    if scheduler is None:
+        before_kernels(continue_chains)
+        return _settle(cases, settings, threads, progress, chunk)
+    from ..batch.distributed import map_blocks
+
+    parts = map_blocks(_settle, cases, (settings,), scheduler, chunk=chunk,
+                       progress=progress)
+    return tuple(np.concatenate([part[j] for part in parts], axis=-1 if j == 2 else 0)
+                 for j in range(3))
+
+
 def _settle(cases, settings, threads=None, progress=None, chunk=STARTS_PER_BLOCK):
-    """Every start (row of ``cases``) run to its steady state: the outputs (n,
-    ``STEADY_OUTPUTS``) and the stroboscopic points (n, 2, max_order)."""
     n = cases.shape[0]
     out = np.full((n, len(STEADY_OUTPUTS)), np.nan)
     strobe = np.full((n, 2, settings.max_order), np.nan)
+    state = np.ascontiguousarray(cases[:, [X0, V0]].T)
     steps = np.full((2, 1), np.nan)  # one step, at the case's own forcing
-    no_exponent = (0, np.zeros((2, 0)), np.zeros((1, 0)))
     with _threads(None if threads is None else whole_number("threads", threads, 1)):
         for first in range(0, n, chunk):
             rows = cases[first:first + chunk]
-            state = np.ascontiguousarray(rows[:, [X0, V0]].T)
+            block_state = np.ascontiguousarray(state[:, first:first + rows.shape[0]])
             block_out = np.full((1, rows.shape[0], len(STEADY_OUTPUTS)), np.nan)
             block_strobe = np.full((1, rows.shape[0], 2, settings.max_order), np.nan)
-            continue_chains(rows, steps, state, settings, block_out, block_strobe,
-                            (0, np.zeros((2, rows.shape[0])), no_exponent[2]))
+            continue_chains(rows, steps, block_state, settings, block_out, block_strobe,
+                            (0, np.zeros((2, rows.shape[0])), np.zeros((1, 0))))
             out[first:first + rows.shape[0]] = block_out[0]
             strobe[first:first + rows.shape[0]] = block_strobe[0]
+            state[:, first:first + rows.shape[0]] = block_state
             if progress is not None:
                 progress(first + rows.shape[0], n)
-    return out, strobe
+    return out, strobe, state
 
 
-def _solved(params: Params, settled: Settled, labels: np.ndarray, settings) -> list[dict]:
+def settled_of(out: np.ndarray, strobe: np.ndarray) -> Settled:
+    """The ``Settled`` record of the outputs and points of ``settle``."""
+    order = np.nan_to_num(out[:, PERIOD_RATIO]).astype(np.int64)
+    return Settled(order, strobe, out[:, X_MAX], out[:, X_MIN], out[:, AMPLITUDE])
+
+
+def solved(params: Params, settled: Settled, labels: np.ndarray, settings,
+           curves: bool) -> list[dict]:
     """Each attractor solved by shooting from its first run's state, the attractors
-    that converge to one orbit merged (``labels`` relabelled in place, 0, 1, ...)."""
+    that converge to one orbit merged (``labels`` relabelled in place, 0, 1, ...); with
+    ``curves``, each one's orbit sampled too."""
     model = model_record(params)
     kinds = kinds_of(settled, params.l)
     found: list[dict] = []
@@ -157,7 +171,7 @@ def _solved(params: Params, settled: Settled, labels: np.ndarray, settings) -> l
         members = np.flatnonzero(labels == label)
         first = members[0]
         kind, order = KINDS[kinds[first]], int(settled.order[first])
-        attractor = _attractor(model, params, settled, first, kind, order, settings)
+        attractor = _attractor(model, params, settled, first, kind, order, settings, curves)
         twin = next((i for i, other in enumerate(found) if _same(other, attractor,
                                                                  params.omega)), None)
         if twin is None:
@@ -168,7 +182,7 @@ def _solved(params: Params, settled: Settled, labels: np.ndarray, settings) -> l
     return found
 
 
-def _attractor(model, params, settled, run, kind, order, settings) -> dict:
+def _attractor(model, params, settled, run, kind, order, settings, curves) -> dict:
     """One attractor from the state of run ``run``: shooting's orbit and multipliers (a
     run at rest as it is)."""
     x, v = settled.points[run, 0, 0], settled.points[run, 1, 0]
@@ -191,10 +205,11 @@ def _attractor(model, params, settled, run, kind, order, settings) -> dict:
     points = np.full((2, settings.max_order), np.nan)
     points[:, :order] = strobe
     curve = np.full((2, settings.max_order * ORBIT_SAMPLES + 1), np.nan)
-    period = 2.0 * math.pi / params.omega
-    run_of = simulate(params, x, v, t_end=order * period, dt=period / ORBIT_SAMPLES)
-    curve[0, :run_of.sizes[TIME]] = run_of.x.values
-    curve[1, :run_of.sizes[TIME]] = run_of.v.values
+    if curves:
+        period = 2.0 * math.pi / params.omega
+        run_of = simulate(params, x, v, t_end=order * period, dt=period / ORBIT_SAMPLES)
+        curve[0, :run_of.sizes[TIME]] = run_of.x.values
+        curve[1, :run_of.sizes[TIME]] = run_of.v.values
     return {"kind": kind, "order": order, "amplitude": out[AMPLITUDE], "points": points,
             "x_max": out[X_MAX], "x_min": out[X_MIN], "stable": stable,
             "lyapunov": exponent, "curve": curve}

@@ -32,6 +32,9 @@ TITLES = {
                 "viscous damping and dry friction, from the exact tangent map",
     "basins": "basins of attraction of the forced motion of an oscillator with clearance, "
               "viscous damping and dry friction: the attractor each start settles on",
+    "attractors": "coexisting attractors and the largest Lyapunov exponent of the forced "
+                  "motion of an oscillator with clearance, viscous damping and dry "
+                  "friction, over two parameters",
 }
 assert tuple(TITLES) == FILE_KINDS
 

@@ -8,7 +8,7 @@ picture needs.
 - frequency-response files (``responses``): ``resonance_curves``, ``bifurcation``;
 - branch files (``branches``): ``branch``, ``multipliers``;
 - curve files (``loci``): ``curves``;
-- basins files (``basins``): ``basin_map``.
+- basins files and maps of attractors (``basins``): ``basin_map``, ``attractor_count``.
 
 What every picture shares (a new Axes, the slice shown, colours, titles) is in
 ``axes``.  Each name is imported on first use, so that importing this package does not
@@ -24,6 +24,7 @@ _EXPORTS = {
     "animate": "histories", "period_amplitude": "sweeps", "period_image": "sweeps",
     "resonance_curves": "responses", "bifurcation": "responses", "branch": "branches",
     "multipliers": "branches", "curves": "loci", "basin_map": "basins",
+    "attractor_count": "basins",
 }
 
 __all__ = list(_EXPORTS)
