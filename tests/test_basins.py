@@ -17,6 +17,8 @@ from sweep.motion.checks import model_record
 #: region at omega = 2.1 rad/s a large orbit that enters both springs and a family in
 #: the gap are both stable.
 BISTABLE = dict(m=1.0, k1=4.0, k2=8.0, l=0.5, c=0.2, ffmax=0.1, f0=1.0)
+#: A bilinear oscillator against a hard one-sided stop (stiffness ratio 100).
+HARD_STOP = dict(m=1.0, k1=100.0, k2=1.0, l=0.0, c=0.1, ffmax=0.0, f0=1.0)
 OMEGA = 2.1
 GRID = {"x0": np.linspace(-2.0, 2.5, 25), "v0": np.linspace(-4.0, 4.0, 25)}
 
@@ -239,3 +241,27 @@ def test_a_map_of_attractors_is_a_file_and_a_picture_with_its_fold_curve(tmp_pat
         sweep.attractor_map(params, {"x0": [2.0]}, {"x0": [0.0], "v0": [0.0]})
     with pytest.raises(ValueError, match="needs forcing"):
         sweep.attractor_map(params, {"omega": [2.0], "f0": [0.0]}, {"x0": [0.0], "v0": [0.0]})
+
+
+def test_a_map_of_attractors_loses_the_period_one_orbit_across_the_period_doubling():
+    """Against a hard stop the period-1 orbit doubles where ``bifurcation_curve`` puts
+    the branch's period doubling in (omega, c): below the curve it is an attractor of
+    every cell of the map, above it none is of one forcing period."""
+    stop = {k: v for k, v in HARD_STOP.items() if k != "omega"}
+    branch = sweep.continuation(stop, 1.5, 3.5, step=0.01)
+    doubling = [i for i, s in enumerate(branch.special.values) if s == "period_doubling"]
+    assert len(doubling) == 1
+    curve = sweep.bifurcation_curve(branch, doubling[0], "c", 0.05, 0.3)
+    c = np.array([0.1, 0.15, 0.2, 0.25])
+    omega = np.linspace(2.3, 2.8, 11)
+    ds = sweep.attractor_map({k: v for k, v in stop.items() if k != "c"},
+                             {"omega": omega, "c": c},
+                             {"x0": [-0.5, 0.0, 0.2], "v0": [-1.0, 0.0, 1.0]})
+    checked = 0
+    for j, damping in enumerate(c):
+        at = np.interp(damping, curve.c.values, curve.omega.values)
+        for i, w in enumerate(omega):
+            if abs(w - at) > 0.03:
+                assert int(ds.orbits_of_order_1[i, j]) == (1 if w < at else 0), (w, damping)
+                checked += 1
+    assert checked >= 40  # all but the cells at 2.55 rad/s, 0.013 rad/s from the curve
