@@ -114,7 +114,7 @@ def basins_rows(grids, repeats):
             t_run = median_time(lambda: settle(cases, settings), repeats)
             periods = float(ds.periods_run.sum())
             mean = max(1, round(periods / ds.basin.size))
-            sweep_kwargs = dict(t_end=mean * period, method="exact", max_cycles=20 * mean)
+            sweep_kwargs = dict(t_end=mean * period, method="exact", max_cycles=4 * mean)
             t_sweep = median_time(lambda: run(starts, p, **sweep_kwargs), repeats)
             rate_basins = periods / t_all
             rate_sweep = ds.basin.size * mean / t_sweep
