@@ -3,12 +3,15 @@ points of a branch found by continuation, scipy runs restarted at every event, a
 properties every attractor must have on seeded random scenes."""
 
 import math
+import signal
+import sys
 
 import numpy as np
 import pytest
 
 import sweep
 from baselines import scipy_forced
+from helpers import read_terminal, run_on_terminal
 from sweep._kernels.monodromy import strobe_map
 from sweep.cli.commands import main
 from sweep.motion.checks import model_record
@@ -265,3 +268,19 @@ def test_a_map_of_attractors_loses_the_period_one_orbit_across_the_period_doubli
                 assert int(ds.orbits_of_order_1[i, j]) == (1 if w < at else 0), (w, damping)
                 checked += 1
     assert checked >= 40  # all but the cells at 2.55 rad/s, 0.013 rad/s from the curve
+
+
+@pytest.mark.slow
+def test_an_interrupted_sweep_basins_ends_in_one_line_and_leaves_no_file(tmp_path):
+    config = tmp_path / "big.toml"
+    config.write_text(BASINS_TOML.replace("num = 12", "num = 300").replace("num = 10",
+                                                                         "num = 300"))
+    out = tmp_path / "big.nc"
+    proc, terminal = run_on_terminal([sys.executable, "-m", "sweep.cli", "basins",
+                                      str(config), "-o", str(out), "--threads", "1"])
+    assert "/90000" in read_terminal(terminal, until="/90000", timeout=120)
+    proc.send_signal(signal.SIGINT)
+    err = read_terminal(terminal, timeout=120)
+    assert proc.wait(timeout=120) == 130
+    assert "interrupted" in err and "Traceback" not in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["big.toml"]
