@@ -113,7 +113,8 @@ def test_every_attractor_is_a_distinct_stable_orbit_on_random_scenes(seed):
                      l=rng.uniform(0.0, 1.0), c=rng.uniform(0.1, 0.5),
                      ffmax=rng.choice([0.0, rng.uniform(0.02, 0.3) * f0]), f0=f0,
                      omega=rng.uniform(0.5, 4.0))
-    ds = sweep.basins(p, {"x0": np.linspace(-2, 2, 11), "v0": np.linspace(-3, 3, 11)})
+    ds = sweep.basins(p, {"x0": np.linspace(-2, 2, 11), "v0": np.linspace(-3, 3, 11)},
+                      max_periods=600)
     model = model_record(p)
     for a in range(ds.sizes["attractor"]):
         z, order = _points(ds, a)[:, 0], int(ds.attractor_order[a])
@@ -179,6 +180,7 @@ def test_bad_basins_input_is_refused():
         sweep.basins(forced, {"x0": [0.0], "v0": [math.nan]})
 
 
+@pytest.mark.slow
 def test_a_map_of_attractors_counts_two_motions_between_the_fold_curves():
     """Over (omega, f0) the number of coexisting orbits of one forcing period changes
     where ``bifurcation_curve`` puts the folds of the branch: two between the curve's
@@ -246,6 +248,7 @@ def test_a_map_of_attractors_is_a_file_and_a_picture_with_its_fold_curve(tmp_pat
         sweep.attractor_map(params, {"omega": [2.0], "f0": [0.0]}, {"x0": [0.0], "v0": [0.0]})
 
 
+@pytest.mark.slow
 def test_a_map_of_attractors_loses_the_period_one_orbit_across_the_period_doubling():
     """Against a hard stop the period-1 orbit doubles where ``bifurcation_curve`` puts
     the branch's period doubling in (omega, c): below the curve it is an attractor of

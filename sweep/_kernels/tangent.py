@@ -17,7 +17,7 @@ plane onto a line (v is pinned while stuck): its r22 is 0 exactly.
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import njit
 
 from .monodromy import strobe_map
 from .record import model_of
@@ -42,11 +42,13 @@ def largest_exponent(model, x, v, q, logs):
     return logs[0].sum() * model.omega / (2.0 * math.pi * logs.shape[1])
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def largest_exponents(cases, state, periods, out):
     """out[i] = the largest exponent [1/s] over ``periods`` forcing periods from the state
-    state[:, i] of the model of cases[i] (rows in ``sweep._names.CASE_COLUMNS``)."""
-    for i in prange(cases.shape[0]):
+    state[:, i] of the model of cases[i] (rows in ``sweep._names.CASE_COLUMNS``).  One
+    thread: it runs only the starts that settled on nothing, and a parallel loop costs
+    more to compile than it saves there."""
+    for i in range(cases.shape[0]):
         q = np.array([1.0, 0.0])
         out[i] = largest_exponent(model_of(cases[i]), state[0, i], state[1, i], q,
                                   np.empty((2, periods)))

@@ -20,7 +20,6 @@ import xarray as xr
 
 from .._kernels.tangent import largest_exponents
 from .._names import BASINS_DEFAULTS, LYAPUNOV_DEFAULTS, MODEL_FIELDS, RESPONSE_DEFAULTS, attrs
-from ..batch.blocks import threads as _threads
 from ..batch.cases import axis_coord, case_table, check_axes, check_forcing, fixed_params
 from ..io.netcdf import global_attrs
 from ..model import Params
@@ -104,9 +103,7 @@ def attractor_map(params: Params | Mapping[str, float],
     if lost.size:
         before_kernels(largest_exponents)
         found = np.empty(lost.size)
-        with _threads(None if threads is None else whole_number("threads", threads, 1)):
-            largest_exponents(cases[lost], np.ascontiguousarray(state[:, lost]), lyapunov,
-                              found)
+        largest_exponents(cases[lost], np.ascontiguousarray(state[:, lost]), lyapunov, found)
         exponents[lost] = found
     n_starts = checked["x0"].size * checked["v0"].size
     cells = [_cell(cases[first], settled, exponents, first, n_starts, settings,
