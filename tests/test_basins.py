@@ -8,6 +8,7 @@ import sys
 
 import numpy as np
 import pytest
+import xarray as xr
 
 import sweep
 from baselines import scipy_forced
@@ -287,3 +288,22 @@ def test_an_interrupted_sweep_basins_ends_in_one_line_and_leaves_no_file(tmp_pat
     assert proc.wait(timeout=120) == 130
     assert "interrupted" in err and "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["big.toml"]
+
+
+@pytest.mark.parametrize("chaotic", [False, True])
+def test_basins_written_as_they_go_read_back_as_the_ones_in_memory(tmp_path, chaotic):
+    """``output=``: the file, opened, is the Dataset of the run in memory (the history
+    aside), however the starts are cut into blocks; against the hard stop at 2.8 rad/s
+    (chaos) no start settles on an orbit of order <= 2, and the file has no attractor."""
+    params = dict(HARD_STOP, omega=2.8) if chaotic else dict(BISTABLE, omega=OMEGA)
+    starts = {"x0": np.linspace(-2.0, 2.5, 13), "v0": np.linspace(-4.0, 4.0, 9)}
+    kwargs = dict(max_order=2, max_periods=300) if chaotic else {}
+    memory = sweep.basins(params, starts, **kwargs)
+    for chunk in (256, 7):
+        path = tmp_path / f"b{chunk}.nc"
+        with sweep.basins(params, starts, chunk=chunk, output=path, **kwargs) as written:
+            written.load()
+            assert written.attrs.pop("history")
+            xr.testing.assert_identical(memory, written)
+    assert sweep.basins(params, starts, chunk=7, **kwargs).identical(memory)
+    assert (memory.sizes["attractor"] == 0) == chaotic

@@ -78,7 +78,7 @@ def test_a_frequency_response_on_dask_equals_the_local_one(client):
 
 
 @pytest.mark.slow
-def test_basins_on_dask_equal_the_local_ones(client):
+def test_basins_on_dask_equal_the_local_ones(client, tmp_path):
     from sweep import basins
 
     params = dict(k2=8.0, l=0.5, c=0.2, ffmax=0.1, f0=1.0, omega=2.1)
@@ -89,6 +89,11 @@ def test_basins_on_dask_equal_the_local_ones(client):
                     progress=lambda done, total: seen.append((done, total)))
     xr.testing.assert_identical(local, remote)
     assert seen[-1] == (63, 63)
+    with basins(params, starts, scheduler=client, chunk=10,
+                output=tmp_path / "b.nc") as written:
+        written.load()
+        written.attrs.pop("history")
+        xr.testing.assert_identical(local, written)
 
 
 @pytest.mark.slow

@@ -25,7 +25,7 @@ import netCDF4
 import numpy as np
 
 from .._names import COMPRESSION_NAMES, DEFAULT_COMPRESSION, PER_CYCLE, RUN_SUMMARY, STATUSES, attrs
-from ..io.netcdf import history_attr, publish, temporary_path
+from ..io.netcdf import discard, history_attr, publish, temporary_path
 from .period_map import MapBuilder, write_map
 
 #: netCDF types of the per-case summaries.  The status is a character array (xarray
@@ -284,10 +284,4 @@ class SweepWriter:
             self.thread.join()
         if self.map is not None:
             self.map.close()
-        try:
-            if self.nc.isopen():
-                self.nc.close()
-        except (AttributeError, RuntimeError):
-            pass
-        if os.path.exists(self.tmp):
-            os.remove(self.tmp)
+        discard(self.nc, self.tmp)

@@ -135,16 +135,15 @@ def _response(args: argparse.Namespace) -> None:
 def _basins(args: argparse.Namespace) -> None:
     _notice_compiling("basins")
     from ..forced.basins import basins
-    from ..io.netcdf import write_netcdf
 
     kwargs = _definition_kwargs(args, "basins", {
         "transient": args.transient, "tolerance": args.tolerance,
         "max_periods": args.max_periods, "max_order": args.max_order,
         "group_tolerance": args.group_tolerance, "threads": args.threads})
     kwargs["starts"] = kwargs.pop("axes")
-    ds = basins(**kwargs)
+    # written block by block as the starts finish, under a temporary name until complete
+    ds = basins(**kwargs, output=args.output)
     raise_if_interrupted()
-    write_netcdf(ds, args.output)
     found = ", ".join(f"{kind} of order {order}: {100 * f:.1f} %" for kind, order, f in
                       zip(ds.attractor_kind.values, ds.attractor_order.values,
                           ds.basin_fraction.values))

@@ -24,8 +24,9 @@ from ..batch.cases import axis_coord, case_table, check_axes, check_forcing, fix
 from ..io.netcdf import global_attrs
 from ..model import Params
 from ..motion.checks import before_kernels, finite_float, whole_number
-from .attractors import Settled, group
-from .basins import STARTS_PER_BLOCK, settle, settled_of, solved
+from .attractors import Grouper, Settled
+from .attractors import solved
+from .basins import STARTS_PER_BLOCK, settle, settled_of
 from .response import check_settings
 
 Progress = Callable[[int, int], None]
@@ -120,8 +121,9 @@ def _cell(row, settled: Settled, exponents, first, n_starts, settings, tolerance
     part = slice(first, first + n_starts)
     mine = Settled(settled.order[part], settled.points[part], settled.x_max[part],
                    settled.x_min[part], settled.amplitude[part])
-    labels = group(mine, p.l, p.omega, tolerance)
-    found = solved(p, mine, labels, settings, curves=False) if labels.max() >= 0 else []
+    grouper = Grouper(p.l, p.omega, tolerance)
+    grouper.add(mine)
+    found, _ = solved(p, grouper, settings.max_order, curves=False)
     candidates = [a["lyapunov"] for a in found] + list(exponents[part][mine.order == 0])
     amplitudes = [a["amplitude"] for a in found]
     return {

@@ -80,10 +80,7 @@ def write_netcdf(ds: xr.Dataset, path: str | os.PathLike, *,
     path = Path(path)
     ds = ds.copy(deep=False)
     ds.attrs["history"] = history_attr(history)
-    encoding = {name: {"_FillValue": None} for name in ds.coords
-                if ds[name].dtype.kind == "f"}
-    encoding |= {name: {"dtype": "S1"} for name in ds.variables
-                 if ds[name].dtype.kind in "OUS"}
+    encoding = netcdf_encoding(ds)
     tmp = temporary_path(path)
     try:
         ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4", encoding=encoding)
@@ -93,6 +90,15 @@ def write_netcdf(ds: xr.Dataset, path: str | os.PathLike, *,
             os.remove(tmp)
         raise
     return path
+
+
+def netcdf_encoding(ds: xr.Dataset) -> dict:
+    """How ``write_netcdf`` encodes ``ds``: float coordinates without ``_FillValue``,
+    strings as character arrays."""
+    encoding = {name: {"_FillValue": None} for name in ds.coords
+                if ds[name].dtype.kind == "f"}
+    return encoding | {name: {"dtype": "S1"} for name in ds.variables
+                       if ds[name].dtype.kind in "OUS"}
 
 
 def temporary_path(path: Path) -> str:
@@ -105,6 +111,18 @@ def temporary_path(path: Path) -> str:
     fd, tmp = tempfile.mkstemp(prefix=f".{Path(path).name}.", suffix=".part", dir=folder)
     os.close(fd)
     return tmp
+
+
+def discard(nc, tmp: str) -> None:
+    """Close the netCDF4 Dataset ``nc`` (when open) and remove its temporary file
+    ``tmp``: what an interrupted or failed write leaves is nothing."""
+    try:
+        if nc is not None and nc.isopen():
+            nc.close()
+    except (AttributeError, RuntimeError):
+        pass
+    if os.path.exists(tmp):
+        os.remove(tmp)
 
 
 def publish(tmp: str, path: Path) -> None:
