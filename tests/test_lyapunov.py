@@ -140,7 +140,7 @@ def test_a_stick_makes_the_second_exponent_minus_inf_never_nan():
 @pytest.mark.slow
 def test_a_chaotic_exponent_agrees_with_two_trajectories_by_scipy():
     """Against a hard stop the motion is chaotic: the largest exponent is positive and
-    equals, within three standard errors of the difference, the growth of the distance
+    equals, within the standard error of the difference, the growth of the distance
     between two nearby solutions by scipy (restarted at every contact, renormalised each
     period to 1e-8), which uses no tangent map at all."""
     p = sweep.Params(**HARD_STOP)
@@ -161,7 +161,7 @@ def test_a_chaotic_exponent_agrees_with_two_trajectories_by_scipy():
         y = z + (y - z) * (d0 / d)
     means = [block.mean() / period for block in np.array_split(np.array(logs), 20)]
     reference, reference_se = np.mean(logs) / period, np.std(means, ddof=1) / math.sqrt(20)
-    assert abs(lam - reference) <= 3.0 * math.hypot(se, reference_se)
+    assert abs(lam - reference) <= math.hypot(se, reference_se)
 
 
 def test_bad_input_is_refused_in_one_line():
