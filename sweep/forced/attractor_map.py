@@ -24,8 +24,7 @@ from ..batch.cases import axis_coord, case_table, check_axes, check_forcing, fix
 from ..io.netcdf import global_attrs
 from ..model import Params
 from ..motion.checks import before_kernels, finite_float, whole_number
-from .attractors import Grouper, Settled
-from .attractors import solved
+from .attractors import Grouper, Settled, solved
 from .basins import STARTS_PER_BLOCK, settle, settled_of
 from .response import check_settings
 
@@ -119,8 +118,7 @@ def _cell(row, settled: Settled, exponents, first, n_starts, settings, tolerance
     first case)."""
     p = Params(**{name: float(value) for name, value in zip(MODEL_FIELDS, row)})
     part = slice(first, first + n_starts)
-    mine = Settled(settled.order[part], settled.points[part], settled.x_max[part],
-                   settled.x_min[part], settled.amplitude[part])
+    mine = settled.take(part)
     grouper = Grouper(p.l, p.omega, tolerance)
     grouper.add(mine)
     found, _ = solved(p, grouper, settings.max_order, curves=False)

@@ -47,6 +47,11 @@ class Settled:
     x_min: np.ndarray
     amplitude: np.ndarray
 
+    def take(self, runs: slice) -> Settled:
+        """The runs ``runs`` (a slice) of these."""
+        return Settled(self.order[runs], self.points[runs], self.x_max[runs],
+                       self.x_min[runs], self.amplitude[runs])
+
 
 def kinds_of(settled: Settled, l: float) -> np.ndarray:
     """The kind of what each run reached (``KINDS`` index; -1: unresolved)."""
@@ -94,7 +99,7 @@ class Grouper:
             self.orders.append(order)
             self.shapes.append(shape)
             self.radii.append(radius)
-            self.first.append(_row(settled, first))
+            self.first.append(settled.take(slice(first, first + 1)))
         return labels
 
     def _label(self, settled, members, kind, order, labels) -> list:
@@ -134,12 +139,6 @@ def relabel(labels: np.ndarray, final: np.ndarray) -> np.ndarray:
     if final.size == 0:
         return np.full(labels.shape, -1, dtype=labels.dtype)
     return np.where(labels >= 0, final[np.maximum(labels, 0)], -1)
-
-
-def _row(settled: Settled, i: int) -> Settled:
-    """Run i of ``settled`` as a ``Settled`` of one run."""
-    return Settled(settled.order[i:i + 1], settled.points[i:i + 1], settled.x_max[i:i + 1],
-                   settled.x_min[i:i + 1], settled.amplitude[i:i + 1])
 
 
 def shapes(settled: Settled, members: np.ndarray, order: int, family: bool,
