@@ -23,9 +23,10 @@ from .._names import BASINS_DEFAULTS, LYAPUNOV_DEFAULTS, MODEL_FIELDS, RESPONSE_
 from ..batch.cases import axis_coord, case_table, check_axes, check_forcing, fixed_params
 from ..io.netcdf import global_attrs
 from ..model import Params
-from ..motion.checks import before_kernels, finite_float, whole_number
+from ..motion.checks import before_kernels, whole_number
 from .attractors import Grouper, Settled, solved
-from .basins import STARTS_PER_BLOCK, settle, settled_of
+from .basins import STARTS_PER_BLOCK, check_starts, checked_group_tolerance, settle, \
+    settled_of
 from .response import check_settings
 
 Progress = Callable[[int, int], None]
@@ -73,19 +74,14 @@ def attractor_map(params: Params | Mapping[str, float],
         (over the attractors) and ``highest_order``.  Global attribute
         ``kind = "attractors"``.
     """
-    names = list(starts) if isinstance(starts, Mapping) else []
-    if sorted(names) != ["v0", "x0"]:
-        raise ValueError("starts must be a mapping of exactly x0 [m] and v0 [m/s] to "
-                         f"values, got {names or type(starts).__name__}")
+    check_starts(starts)
     if not isinstance(axes, Mapping) or not axes or {"x0", "v0"} & set(axes):
         given = list(axes) if isinstance(axes, Mapping) else axes
         raise ValueError("axes must map the parameters of the map (omega, f0, l, ...; not "
                          f"x0 or v0) to values, got {given!r}")
     params = fixed_params(params, axes)
     settings, _ = check_settings(transient, tolerance, max_periods, max_order, 0)
-    group_tolerance = finite_float("group_tolerance", group_tolerance, "1")
-    if not 0.0 < group_tolerance < 1.0:
-        raise ValueError(f"group_tolerance must be in (0, 1), got {group_tolerance:g}")
+    group_tolerance = checked_group_tolerance(group_tolerance)
     lyapunov = whole_number("lyapunov", lyapunov, 1, "forcing periods of the exponent")
     fixed = params.as_dict() | {"x0": 0.0, "v0": 0.0}
     checked = check_axes(dict(axes) | dict(starts), fixed, "grid")

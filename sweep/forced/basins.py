@@ -91,18 +91,13 @@ def basins(params: Params | Mapping[str, float], starts: Mapping[str, Sequence[f
         the share of starts labelled -1.  Global attribute ``kind = "basins"``.  The
         same, with or without ``output``, locally or on Dask.
     """
-    names = list(starts) if isinstance(starts, Mapping) else []
-    if sorted(names) != ["v0", "x0"]:
-        raise ValueError("starts must be a mapping of exactly x0 [m] and v0 [m/s] to "
-                         f"values, got {names or type(starts).__name__}")
+    check_starts(starts)
     params = fixed_params(params, starts)
     if params.f0 <= 0.0:
         raise ValueError(f"basins need forcing: f0 must be > 0 [N], got {params.f0} (free "
                          "vibration settles at rest)")
     settings, _ = check_settings(transient, tolerance, max_periods, max_order, 0)
-    group_tolerance = finite_float("group_tolerance", group_tolerance, "1")
-    if not 0.0 < group_tolerance < 1.0:
-        raise ValueError(f"group_tolerance must be in (0, 1), got {group_tolerance:g}")
+    group_tolerance = checked_group_tolerance(group_tolerance)
     fixed = params.as_dict() | {"x0": 0.0, "v0": 0.0}
     checked = check_axes(starts, fixed, "grid")
     cases = case_table(fixed, checked, "grid")
@@ -136,6 +131,22 @@ def basins(params: Params | Mapping[str, float], starts: Mapping[str, Sequence[f
         sink.abandon()
         raise
     return open_file(output)
+
+
+def check_starts(starts) -> None:
+    """Refuse starts that are not a mapping of exactly x0 and v0 to values."""
+    names = list(starts) if isinstance(starts, Mapping) else []
+    if sorted(names) != ["v0", "x0"]:
+        raise ValueError("starts must be a mapping of exactly x0 [m] and v0 [m/s] to "
+                         f"values, got {names or type(starts).__name__}")
+
+
+def checked_group_tolerance(value) -> float:
+    """The grouping tolerance as a float in (0, 1), or ValueError."""
+    value = finite_float("group_tolerance", value, "1")
+    if not 0.0 < value < 1.0:
+        raise ValueError(f"group_tolerance must be in (0, 1), got {value:g}")
+    return value
 
 
 class _InMemory:
