@@ -275,7 +275,8 @@ def test_a_map_of_attractors_loses_the_period_one_orbit_across_the_period_doubli
 
 
 @pytest.mark.slow
-def test_an_interrupted_sweep_basins_ends_in_one_line_and_leaves_no_file(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_an_interrupted_sweep_basins_ends_in_one_line_and_leaves_no_file(tmp_path, sig):
     config = tmp_path / "big.toml"
     config.write_text(BASINS_TOML.replace("num = 12", "num = 300").replace("num = 10",
                                                                          "num = 300"))
@@ -283,9 +284,9 @@ def test_an_interrupted_sweep_basins_ends_in_one_line_and_leaves_no_file(tmp_pat
     proc, terminal = run_on_terminal([sys.executable, "-m", "sweep.cli", "basins",
                                       str(config), "-o", str(out), "--threads", "1"])
     assert "/90000" in read_terminal(terminal, until="/90000", timeout=120)
-    proc.send_signal(signal.SIGINT)
+    proc.send_signal(sig)
     err = read_terminal(terminal, timeout=120)
-    assert proc.wait(timeout=120) == 130
+    assert proc.wait(timeout=120) == 128 + sig
     assert "interrupted" in err and "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["big.toml"]
 

@@ -250,3 +250,29 @@ def test_sweep_response_lyapunov_and_its_bifurcation_picture(tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert "no Lyapunov exponents: run sweep response with --lyapunov" in err
     assert len(err.splitlines()) == 1
+
+
+@pytest.mark.slow
+def test_a_long_run_of_the_exponents_answers_ctrl_c_at_once(tmp_path):
+    """Two million periods take about a minute; an interrupt a second into them ends the
+    call with KeyboardInterrupt within a call of the kernel, not at its end."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    script = tmp_path / "long.py"
+    script.write_text("import sweep\n"
+                      f"p = sweep.Params(**{HARD_STOP!r})\n"
+                      "sweep.lyapunov(p, periods=20, transient=0)\n"
+                      "print('go', flush=True)\n"
+                      "sweep.lyapunov(p, periods=2_000_000, transient=0)\n")
+    proc = subprocess.Popen([sys.executable, str(script)], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "go"
+    time.sleep(1.0)
+    sent = time.monotonic()
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert time.monotonic() - sent < 5.0
+    assert proc.returncode != 0 and "KeyboardInterrupt" in err

@@ -91,16 +91,18 @@ def attractor_map(params: Params | Mapping[str, float],
     if np.any(f0 <= 0.0):
         raise ValueError("a map of attractors needs forcing: f0 must be > 0 [N] in every "
                          f"cell, got {f0[np.argmax(f0 <= 0.0)]:g}")
-    out, strobe, state = settle(cases, settings, threads, progress, scheduler,
-                                whole_number("chunk", chunk, 1))
+    chunk = whole_number("chunk", chunk, 1)
+    out, strobe, state = settle(cases, settings, threads, progress, scheduler, chunk)
     settled = settled_of(out, strobe)
     exponents = np.full(cases.shape[0], np.nan)
     lost = np.flatnonzero(settled.order == 0)
     if lost.size:
         before_kernels(largest_exponents)
-        found = np.empty(lost.size)
-        largest_exponents(cases[lost], np.ascontiguousarray(state[:, lost]), lyapunov, found)
-        exponents[lost] = found
+        for block in np.array_split(lost, -(-lost.size // chunk)):  # the unit of interruption
+            found = np.empty(block.size)
+            largest_exponents(cases[block], np.ascontiguousarray(state[:, block]), lyapunov,
+                              found)
+            exponents[block] = found
     n_starts = checked["x0"].size * checked["v0"].size
     cells = [_cell(cases[first], settled, exponents, first, n_starts, settings,
                    group_tolerance) for first in range(0, cases.shape[0], n_starts)]

@@ -76,11 +76,10 @@ def lyapunov(params: Params, x0: float = 0.0, v0: float = 0.0, *,
     model = model_record(params)
     before_kernels(tangent_growth)
     q = np.array([1.0, 0.0])
-    nu = tangent_frequency(model)
-    x, v, _, ok = tangent_growth(model, x0, v0, q, np.empty((2, transient)), nu)
+    x, v, _, ok = _grown(model, x0, v0, q, np.empty((2, transient)))
     logs = np.empty((2, periods))
     if ok:
-        x, v, stuck, ok = tangent_growth(model, x, v, q, logs, nu)
+        x, v, stuck, ok = _grown(model, x, v, q, logs)
     if not ok:
         raise ValueError("a forcing period exceeded its event bound (the motion chatters "
                          f"without end) from x0 = {x0:g} m, v0 = {v0:g} m/s")
@@ -98,6 +97,25 @@ def lyapunov(params: Params, x0: float = 0.0, v0: float = 0.0, *,
                     method="Benettin QR renormalisation of the exact tangent map, period "
                            "by period")
     return ds
+
+
+#: Forcing periods per call of the kernel: the unit of interruption (a long run answers
+#: Ctrl-C within a call).
+PERIODS_PER_CALL = 1000
+
+
+def _grown(model, x, v, q, logs):
+    """``tangent_growth`` into ``logs`` (2, n), ``PERIODS_PER_CALL`` periods a call."""
+    nu = tangent_frequency(model)
+    stuck = 0
+    for first in range(0, logs.shape[1], PERIODS_PER_CALL):
+        part = np.empty((2, min(PERIODS_PER_CALL, logs.shape[1] - first)))
+        x, v, sticks, ok = tangent_growth(model, x, v, q, part, nu)
+        logs[:, first:first + part.shape[1]] = part
+        stuck += sticks
+        if not ok:
+            return x, v, stuck, False
+    return x, v, stuck, True
 
 
 def exponents_of(logs: np.ndarray, period: float,
