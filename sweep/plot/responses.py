@@ -9,6 +9,7 @@ from collections.abc import Mapping
 import numpy as np
 import xarray as xr
 
+from .._names import LYAPUNOV_DEFAULTS
 from .._names import label as _label
 from .._names import unit as _unit
 from .axes import line_colours, new_axes, slice_of, title
@@ -75,7 +76,8 @@ def bifurcation(ds: xr.Dataset, ax=None, *, against: str | None = None,
         raise ValueError(f"colour_by must be None or 'lyapunov', got {colour_by!r}")
     if colour_by and "largest_lyapunov" not in ds:
         raise ValueError("this response has no Lyapunov exponents: run sweep response "
-                         "with --lyapunov (or frequency_response(..., lyapunov=200))")
+                         "with --lyapunov (or frequency_response(..., lyapunov="
+                         f"{LYAPUNOV_DEFAULTS['response']}))")
     if colour_by and along is not None:
         raise ValueError("colour by the Lyapunov exponent or along a parameter, not both")
     ax = new_axes(ax)
