@@ -10,12 +10,15 @@ record's own force, and the residual is simulated minus measured x.  With white 
 and a this is the maximum-likelihood estimate, and its Wald intervals, from the
 Jacobian of that residual, are the right size.
 
-The residual holds every sample of x and the samples of a that the equation error
-used (away from velocity zeros, where friction makes a jump and a jump crossing a
-sample would make the residual jump with the parameters), each signal weighted by its
-noise.  A record driven by a measured, noisy force is cut into stretches of a few
-periods, each simulated from its own fitted state (multiple shooting): the force's
-noise then moves the simulation only within a stretch, not over the whole record.
+The residual holds every sample of x and the samples of a away from friction's jumps
+(where a jump crossing a sample would make the residual jump with the parameters),
+each signal weighted by its noise: first the samples the equation error used, away
+from the velocity zeros of an estimated v, then, once fitted, every sample but a few
+about each jump of the fitted simulation, with one more Gauss-Newton step (not under
+a noisy measured force, whose noise moves the simulated jumps).  A record
+driven by a measured, noisy force is cut into stretches of a few periods, each
+simulated from its own fitted state (multiple shooting): the force's noise then moves
+the simulation only within a stretch, not over the whole record.
 
 ``sweep`` keeps the paper's gap [0, l]: each run is made in x - x_gap and shifted back.
 """
@@ -28,12 +31,9 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 from scipy import optimize
 
-from sweep.motion.checks import METHODS, check_time_grid
-from sweep.model import Params
-from sweep.motion.simulation import run_kernel
-
 from .data import Signals
-from .derivative import MIN_WINDOW, choose_window, force_noise, noise_level
+from .derivative import force_noise, noise_level
+from .simulated import Record, away_from_jumps, initial_state, piece, simulate, stretches
 
 #: Parameters the output error can adjust, in the order of its vector.
 ORDER = ("k1", "k2", "c", "ffmax", "f_bias", "m", "x_gap", "l", "x_upper")
@@ -55,40 +55,6 @@ DIFF_STEP = 1e-7
 START = 0.1
 #: Noisy copies of a measured force drawn for its share of the covariance.
 FORCE_DRAWS = 32
-#: A record under a measured noisy force is shot in stretches of about this many periods
-#: of its motion, and of at least MIN_STRETCH samples.
-STRETCH_PERIODS = 3.0
-MIN_STRETCH = 400
-_EXACT = METHODS["exact"][0]
-
-
-@dataclass
-class Record:
-    """One record as the output error sees it: the signals, the samples of a in the
-    residual, a start for its initial state and the noise of x and a."""
-
-    sig: Signals
-    x0: float
-    v0: float
-    used_a: np.ndarray | None = None
-    noise_x: float = 1.0
-    noise_a: float = 1.0
-
-    def residual(self, x_sim, a_sim, n) -> np.ndarray:
-        """Weighted simulated minus measured x and a on the first n samples."""
-        rx = (x_sim - self.sig.x[:n]) / self.noise_x
-        if self.used_a is None:
-            return rx
-        used = self.used_a[:n]
-        return np.concatenate([rx, (a_sim[used] - self.sig.a[:n][used]) / self.noise_a])
-
-    @property
-    def n(self) -> int:
-        return len(self.sig.x)
-
-    def stage_length(self, stage: float) -> int:
-        """The samples of the residual on a fraction ``stage`` of the record."""
-        return max(int(stage * self.n), min(self.n, 16))
 
 
 @dataclass
@@ -125,45 +91,8 @@ class OutputErrorFit:
     records: list[Record] = field(default_factory=list, repr=False)
     #: The residual changes drawn from a measured force's noise (None without one).
     force_changes: np.ndarray | None = field(default=None, repr=False)
-
-
-def simulate(values: dict[str, float], record: Record, x0: float, v0: float,
-             n: int | None = None) -> tuple[np.ndarray, np.ndarray]:
-    """x [m] and a [m/s^2] of the model with these values (k1, k2, c, ffmax, f_bias,
-    m, x_gap, x_upper) from (x0, v0) in the data's frame, at the record's first n
-    samples."""
-    sig = record.sig
-    n = record.n if n is None else n
-    t = sig.t[:n] - sig.t[0]
-    bias = values.get("f_bias", 0.0)
-    # f0 cos(omega t) runs exactly from t = 0; otherwise the force's samples are used
-    exact = sig.harmonic is not None and bias == 0.0 and sig.t[0] == 0.0
-    f0, omega = sig.harmonic if exact else (0.0, 0.0)
-    force = None
-    if sig.f is not None and f0 == 0.0:
-        force = np.vstack([t, sig.f[:n] + bias])
-    elif bias != 0.0:
-        force = np.array([[0.0, max(t[-1], sig.dt)], [bias, bias]])
-    l = max(values["x_upper"] - values["x_gap"], 0.0)
-    model = Params(m=values["m"], k1=values["k1"], k2=values["k2"], l=l, c=values["c"],
-                   ffmax=values["ffmax"], f0=f0, omega=omega)
-    grid = check_time_grid(model, float(t[-1]), sig.dt, "exact")
-    samples = run_kernel(model, x0 - values["x_gap"], v0, grid, _EXACT, True,
-                         force=force)[0]
-    return samples[0][:n] + values["x_gap"], samples[2][:n]
-
-
-def initial_state(sig: Signals, window: int) -> tuple[float, float]:
-    """(x0, v0) from a cubic through the record's first samples: ``window`` of them, or
-    when that is shorter than the velocity filter would take at this noise, as many
-    as it would (a given v has window 1, and a cubic through a few noisy samples
-    starts the state fit far off)."""
-    if window < MIN_WINDOW:
-        window = choose_window(sig.x, sig.dt, noise_level(sig.x))
-    w = int(min(max(window, MIN_WINDOW), len(sig.x)))
-    tau = sig.t[:w] - sig.t[0]
-    poly = np.polynomial.Polynomial.fit(tau, sig.x[:w], 3)
-    return float(poly(0.0)), float(poly.deriv()(0.0))
+    #: Each record's samples of a in the residual (None: x alone), for a refit.
+    used_a: list[np.ndarray | None] = field(default_factory=list, repr=False)
 
 
 class _Vector:
@@ -212,8 +141,8 @@ def fit(signals: list[Signals], start: dict[str, float], free: list[str],
         noise_x = max(noise_x, 1e-12 * float(np.max(np.abs(sig.x))), 1e-300)
         noise_a = max(noise_a, 1e-12 * float(np.max(np.abs(sig.a))), 1e-300)
         for part in stretches(sig):
-            piece = _piece(sig, part)
-            records.append(Record(piece, *initial_state(piece, window),
+            part_sig = piece(sig, part)
+            records.append(Record(part_sig, *initial_state(part_sig, window),
                                   None if used is None else used[part], noise_x, noise_a))
             pieces.append((i, part))
     fixed = {n: v for n, v in start.items() if n not in free}
@@ -238,11 +167,14 @@ def fit(signals: list[Signals], start: dict[str, float], free: list[str],
     fun, jac = _jacobian(residual, k, _rows(records, 1.0), upper)
     res = optimize.least_squares(fun, p, bounds=(lower, upper), x_scale="jac", jac=jac,
                                  max_nfev=200)
-    p, r = res.x, res.fun
+    p, r, J = res.x, res.fun, res.jac
     evaluations = states.nfev + res.nfev + states.njev * 2 + res.njev * (k + 2)
+    if _away_from_jumps(records, vec.values(p), vec.states(p), J, _covariance(J, r, p.size)):
+        p, r, J = _step_on_new_samples(residual, k, records, p, (lower, upper))
+        evaluations += k + 4
     changes = _force_noise_changes(records, lambda on: residual(p, on=on) - r,
                                    vec.values(p)["m"])
-    cov = _covariance(res.jac, r, p.size) + force_share(res.jac, changes)
+    cov = _covariance(J, r, p.size) + force_share(J, changes)
     sd = np.sqrt(np.maximum(np.diag(cov), 0.0))
     values = vec.values(p)
     stderr = dict(zip(free, sd[:k]))
@@ -266,7 +198,67 @@ def fit(signals: list[Signals], start: dict[str, float], free: list[str],
     return OutputErrorFit(values, stderr, cov[:k, :k], list(free), firsts, rms,
                           _rms(np.concatenate(x_errors)), noise_x, int(evaluations),
                           accepted, why, by_record, shot, float(r @ r), int(r.size),
-                          res.jac, r, records, changes)
+                          J, r, records, changes, _per_record(records, pieces, signals))
+
+
+def _away_from_jumps(records: list[Record], values: dict[str, float], states,
+                     J: np.ndarray, cov: np.ndarray) -> bool:
+    """Each record's samples of a set to those away from the fitted simulation's
+    friction jumps (``simulated.away_from_jumps``), each jump's time known from the
+    standard error of the simulated v (from x's rows of the Jacobian J, differenced in
+    time, and the covariance cov); True where that changed any.
+
+    The samples a record starts with are the equation error's, away from the velocity
+    zeros of an estimated v: half its filter's window about each, which leaves out the
+    deepest part of every swing (14 % of a record that turns often).  The simulation
+    places its jumps to a fraction of a sample, unless a noisy force drives it."""
+    changed = False
+    for (rec, of_x, _), state in zip(list(_layout(records)), states):
+        # a noisy measured force moves the simulated jumps by more than the parameters'
+        # covariance says (by its own noise, within each stretch): such a record keeps
+        # the equation error's samples
+        if rec.used_a is None or force_noise(rec.sig.f, rec.sig.harmonic):
+            continue
+        # the simulated v's sensitivities, [m/s per unit of each parameter and state]
+        dv = np.gradient(J[of_x] * rec.noise_x, rec.sig.dt, axis=0)
+        spread_v = np.sqrt(np.maximum(np.einsum("ij,jk,ik->i", dv, cov, dv), 0.0))
+        keep = away_from_jumps(values, rec, *state, spread_v)
+        changed |= not np.array_equal(keep, rec.used_a)
+        rec.used_a = keep
+    return changed
+
+
+def _step_on_new_samples(residual, n_params: int, records: list[Record], p: np.ndarray,
+                         bounds):
+    """One Gauss-Newton step from the fit ``p`` on the records' new samples of a (the
+    fit moves by a fraction of its standard errors when samples are added): (p, the
+    residual and the Jacobian there), the step taken only where it lowers the sum of
+    squares."""
+    fun, jac = _jacobian(residual, n_params, _rows(records, 1.0), bounds[1])
+    r = fun(p)
+    J = jac(p)
+    scale = np.linalg.norm(J, axis=0)
+    scale[scale == 0.0] = 1.0
+    trial = np.clip(p + np.linalg.lstsq(J / scale, -r, rcond=None)[0] / scale, *bounds)
+    r_trial = residual(trial)
+    if r_trial @ r_trial < r @ r:
+        return trial, r_trial, J
+    return p, r, J
+
+
+def _per_record(records: list[Record], pieces, signals) -> list[np.ndarray | None]:
+    """Each signal's samples of a in the residual, from its stretches'."""
+    out = []
+    for i, sig in enumerate(signals):
+        parts = [(part, rec.used_a) for rec, (j, part) in zip(records, pieces) if j == i]
+        if any(used is None for _, used in parts):
+            out.append(None)
+            continue
+        used = np.zeros(len(sig.x), bool)
+        for part, keep in parts:
+            used[part] = keep
+        out.append(used)
+    return out
 
 
 def _stacked(records: list[Record], values: dict[str, float], states, stage: float = 1.0):
@@ -307,26 +299,10 @@ def tracking_limit(n: int) -> float:
     return min(TRACKING, 1.0 + TRACKING_SLACK + TRACKING_Z / math.sqrt(max(n, 1)))
 
 
-def stretches(sig: Signals) -> list[slice]:
-    """The stretches of a record shot each from its own state: the whole record, unless
-    a measured force carries noise (then about ``STRETCH_PERIODS`` periods of the motion's
-    dominant frequency each, at least ``MIN_STRETCH`` samples)."""
-    n = len(sig.x)
-    if not force_noise(sig.f, sig.harmonic):
-        return [slice(0, n)]
-    # periods in the record: the spectrum's peak above its lowest bins, where the drift
-    # of the centre of an asymmetric, decaying motion lies
-    spectrum = np.abs(np.fft.rfft(sig.x - np.mean(sig.x)))
-    periods = int(np.argmax(spectrum[3:])) + 3 if spectrum.size > 4 else 1
-    size = max(int(n * STRETCH_PERIODS / periods), MIN_STRETCH)
-    edges = np.linspace(0, n, max(n // size, 1) + 1).round().astype(int)
-    return [slice(int(a), int(b)) for a, b in zip(edges[:-1], edges[1:])]
-
-
 def fitted_record(fit: OutputErrorFit, sig: Signals, index: int):
     """The fitted model's x [m] and a [m/s^2] over record ``index`` (its signals
     ``sig``), each stretch simulated from its fitted state."""
-    parts = [simulate(fit.values, Record(_piece(sig, part), *state), *state)
+    parts = [simulate(fit.values, Record(piece(sig, part), *state), *state)
              for i, part, state in fit.stretches if i == index]
     return np.concatenate([x for x, _ in parts]), np.concatenate([a for _, a in parts])
 
@@ -335,14 +311,6 @@ def _rows(records: list[Record], stage: float) -> list[slice]:
     """Each record's rows in the stacked residual on a fraction ``stage`` of it."""
     return [slice(of_x.start, (of_a or of_x).stop)
             for _, of_x, of_a in _layout(records, stage)]
-
-
-def _piece(sig: Signals, part: slice) -> Signals:
-    if part == slice(0, len(sig.x)):
-        return sig
-    cut = {name: getattr(sig, name)[part] for name in ("t", "x", "a", "v", "f")
-           if getattr(sig, name) is not None}
-    return replace(sig, **cut)
 
 
 def _jacobian(residual, n_params: int, rows: list[slice], upper=None):

@@ -43,10 +43,12 @@ def refine(result: FitResult, problem: Problem, signals) -> oe.OutputErrorFit | 
                 fitted = without
             else:
                 result.params, result.notes = kept
-        held = {}
+        held, smaller = {}, []
         if fitted.accepted:
-            fitted = _terms_dropped_by_output_error(result, signals, problem, fitted)
-            fitted, held = _terms_by_output_error(result, problem, signals, fitted)
+            fitted, smaller = _terms_dropped_by_output_error(result, signals, problem,
+                                                             fitted)
+            fitted, held, added = _terms_by_output_error(result, problem, signals, fitted)
+            smaller += added
     except (ValueError, np.linalg.LinAlgError) as err:
         result.notes.append(f"output error not used ({err}): the estimates are the "
                             "equation error's")
@@ -72,6 +74,8 @@ def refine(result: FitResult, problem: Problem, signals) -> oe.OutputErrorFit | 
             # for it is kept exactly when its estimate happens to lie far from 0
             lo, hi = result.params[name].ci95
             result.params[name].ci95 = (min(lo, 0.0), max(hi, 0.0))
+    for fit in smaller:
+        _widened(result.params, fit)
     if problem.fit_m:
         result.m = fitted.values["m"]
     result.estimator = "output error"
@@ -105,19 +109,20 @@ def _disagreements(before: dict[str, Estimate], after: dict[str, Estimate],
 LABELS = {"c": "viscous damping", "ffmax": "dry friction", "f_bias": "a constant force"}
 
 
-def _fit(signals, problem: Problem, start: dict[str, float],
-         free: list[str]) -> oe.OutputErrorFit:
+def _fit(signals, problem: Problem, start: dict[str, float], free: list[str],
+         used_a=None) -> oe.OutputErrorFit:
     """The output error from ``start`` with the names ``free`` adjusted, each record with
-    its velocity filter's window and the samples of a the equation error used."""
+    its velocity filter's window and the samples of a ``used_a`` (by default the
+    equation error's)."""
     return oe.fit(signals, start, free, [r.window for r in problem.records],
-                  [r.used for r in problem.records])
+                  used_a or [r.used for r in problem.records])
 
 
 def _fit_if_it_follows(signals, problem: Problem, start: dict[str, float],
-                       free: list[str]) -> oe.OutputErrorFit | None:
+                       free: list[str], used_a=None) -> oe.OutputErrorFit | None:
     """``_fit``, or None where it fails or does not follow the data."""
     try:
-        again = _fit(signals, problem, start, free)
+        again = _fit(signals, problem, start, free, used_a)
     except (ValueError, np.linalg.LinAlgError):
         return None
     return again if again.accepted else None
@@ -126,19 +131,23 @@ def _fit_if_it_follows(signals, problem: Problem, start: dict[str, float],
 def _refit(signals, problem: Problem, fitted: oe.OutputErrorFit, free: list[str],
            changed: dict[str, float]) -> oe.OutputErrorFit | None:
     """The output error again from ``fitted``'s estimate with the values ``changed`` and
-    the names ``free`` adjusted; None where it fails or does not follow the data."""
+    the names ``free`` adjusted, on its samples of a; None where it fails or does not
+    follow the data."""
     start = {n: v for n, v in fitted.values.items() if n != "l"} | changed
-    return _fit_if_it_follows(signals, problem, start, free)
+    return _fit_if_it_follows(signals, problem, start, free, fitted.used_a)
 
 
 def _terms_dropped_by_output_error(result: FitResult, signals, problem: Problem,
-                                   fitted: oe.OutputErrorFit) -> oe.OutputErrorFit:
+                                   fitted: oe.OutputErrorFit):
     """Each of c, ffmax and f_bias that the equation error kept, judged on the output
-    error's criterion: left out where its squared Wald statistic (the covariance with a
-    measured force's share) is below BIC's price ln n and leaving it out moves no other
+    error's criterion: where its squared Wald statistic (the covariance with a measured
+    force's share) is below BIC's price ln n, the fit is redone without it, and it is
+    left out where that fit follows the data, unless leaving it out moves another
     estimate by more than ``MOVED`` of the standard errors the smaller model would have
-    (linearised); the fit is then redone without it and kept where it follows the data."""
+    (linearised): it is then kept, and the smaller fit returned beside the final one
+    (``_widened``).  Returns the final fit and the smaller fits."""
     price = math.log(max(fitted.n_residuals, 2))
+    smaller = []
     for name in [n for n in LABELS if n in fitted.names]:
         i, cov = fitted.names.index(name), fitted.covariance
         value, var = fitted.values[name], cov[i, i]
@@ -147,23 +156,47 @@ def _terms_dropped_by_output_error(result: FitResult, signals, problem: Problem,
         moved = [k for j, k in enumerate(fitted.names) if j != i and abs(
             cov[j, i] / var * value) > MOVED * math.sqrt(max(cov[j, j] - cov[j, i] ** 2 / var,
                                                            1e-300))]
-        if moved:
-            continue
         without = _refit(signals, problem, fitted, [n for n in fitted.names if n != name],
                          {name: 0.0})
         if without is None:
             continue
         z2 = value * value / var
-        result.params[name] = Estimate.fixed_at(0.0, "not supported by the output error")
         result.model_selection[name] = {"supported": False, "delta_bic": z2 - price,
                                         "decided_by": "output error"}
         result.notes = [n for n in result.notes if not n.startswith(f"{LABELS[name]} is")]
+        if moved:
+            result.model_selection[name]["kept"] = True
+            result.notes.append(_kept_note(name, moved))
+            smaller.append(without)
+            continue
+        result.params[name] = Estimate.fixed_at(0.0, "not supported by the output error")
         result.notes.append(
             f"{LABELS[name]} is not supported by the output error (BIC on its likelihood "
             f"lower without it by {price - z2:.3g}), though the equation error kept it: "
             "left out")
         fitted = without
-    return fitted
+    return fitted, smaller
+
+
+def _kept_note(name: str, moved: list[str]) -> str:
+    return (f"{LABELS[name]} is not supported by the output error's BIC ({name} is not "
+            "needed to explain the data), but it is kept in the fit: without it "
+            f"{', '.join(moved)} would move by more than {MOVED:g} of the standard errors "
+            f"reported, so its interval reaches 0 and every other interval also holds "
+            f"the fit without {name}")
+
+
+def _widened(params: dict[str, Estimate], smaller: oe.OutputErrorFit) -> None:
+    """Each interval widened to hold the smaller fit's, for a term kept only because
+    leaving it out moves the others: it is kept exactly when its estimate happens to lie
+    far from 0, and the others then lean with it; where the term does not act, the
+    smaller fit's intervals are the ones that hold the truth."""
+    for name, sd in oe.edge_covariance(smaller).items():
+        est = params.get(name)
+        if est is None or not est.identifiable or name in LABELS:
+            continue
+        lo, hi = wald(smaller.values[name], sd, name).ci95
+        est.ci95 = (min(est.ci95[0], lo), max(est.ci95[1], hi))
 
 
 def _terms_by_output_error(result: FitResult, problem: Problem, signals,
@@ -177,9 +210,10 @@ def _terms_by_output_error(result: FitResult, problem: Problem, signals,
     would then not hold the truth: a small damping left out pulls the friction).  A term
     whose linearised step (``output_error.score``) gains less than half the price and
     moves nothing by half of ``MOVED`` is not refitted.  Returns the final fit and the
-    equation error's estimates of the terms it adds."""
+    equation error's estimates of the terms it adds, and the smaller fits of the terms
+    kept only for the others' sake (``_widened``)."""
     price = math.log(max(fitted.n_residuals, 2))
-    held = {}
+    held, smaller = {}, []
     for name, label in LABELS.items():
         est = result.params.get(name)
         if est is None or not est.fixed:
@@ -209,19 +243,16 @@ def _terms_by_output_error(result: FitResult, problem: Problem, signals,
             result.model_selection[name] = {"supported": True, "delta_bic": gain - price,
                                             "decided_by": "output error"}
         elif moved:
-            note = (f"{label} is not supported by the output error's BIC either ({name} is "
-                    "not needed to explain the data), but it is kept in the fit: without it "
-                    f"{', '.join(moved)} would move by more than {MOVED:g} of the standard "
-                    f"errors reported, so its interval (which reaches 0) says how large "
-                    f"{name} may be")
+            note = _kept_note(name, moved)
             result.model_selection[name] |= {"kept": True}
+            smaller.append(fitted)
         if gain > price or moved:
             result.notes = [n for n in result.notes if not n.startswith(f"{label} is not")]
             result.notes.append(note)
             # identifiable now: the output error fits it (its interval comes below)
             held[name], result.params[name] = est, Estimate(with_it.values[name])
             fitted = with_it
-    return fitted, held
+    return fitted, held, smaller
 
 
 def _springs_by_output_error(result: FitResult, problem: Problem, signals,

@@ -11,7 +11,8 @@ to a force measured rather than known), from its own seed.  v is either estimate
 Printed per scene and parameter: coverage of the 95 % interval, mean error over the
 spread of the estimates (|value| <= 0.3 means no lean that matters), mean relative
 error, the time per fit, and the spread and the reported standard error against the
-Cramer-Rao bound of the exact model at the truth (``cramer_rao``).
+Cramer-Rao bound of the exact model at the truth, with a measured force's noise where
+the scene has one (``tests/cramer_rao.py``).
 """
 
 from __future__ import annotations
@@ -26,51 +27,9 @@ import numpy as np
 
 # the scenes and the independent baselines are the tests' own
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+import cramer_rao  # noqa: E402
 from coverage_scenes import NAMES, SCENES, noisy_fit, record, truth  # noqa: E402
 
-from identify import output_error as oe  # noqa: E402
-from identify.data import Signals  # noqa: E402
-
-
-def cramer_rao(key: str, names: list[str]) -> dict[str, float]:
-    """Standard deviations of the Cramer-Rao bound at the truth for the parameters
-    ``names`` (l from x_gap and x_upper): the exact model's sensitivities, by central
-    differences, of x and a at every sample (but a at the start) to those parameters and
-    to the initial state, each signal weighted by its true noise (the scene's level).
-    The force is taken as known: with a force measured with noise the bound is higher,
-    and this one is a floor under it."""
-    scene = SCENES[key]
-    rec = record(scene)
-    true = truth(scene)
-    values = {n: true[n] for n in ("k1", "k2", "c", "ffmax", "m", "x_gap", "x_upper")}
-    values["f_bias"] = 0.0
-    sig = Signals(rec["t"], rec["x"], rec["a"], f=rec["f"])
-    noise_x, noise_a = (scene.level * float(np.sqrt(np.mean(s * s)))
-                        for s in (rec["x"], rec["a"]))
-    free = [n for n in names if n != "l"]
-
-    def model(theta):
-        x0, v0 = theta[-2:]
-        x, a = oe.simulate(values | dict(zip(free, theta[:-2])), oe.Record(sig, x0, v0), x0,
-                           v0)
-        # a at t = 0 is left out: from rest it sits on friction's jump, which v0 moves
-        return np.concatenate([x / noise_x, a[1:] / noise_a])
-
-    theta = np.array([values[n] for n in free] + [scene.x0 + scene.gap, 0.0])
-    columns = []
-    for j in range(theta.size):
-        h = 1e-6 * max(abs(theta[j]), 1.0)
-        up, down = theta.copy(), theta.copy()
-        up[j] += h
-        down[j] -= h
-        columns.append((model(up) - model(down)) / (2.0 * h))
-    J = np.array(columns).T
-    cov = np.linalg.inv(J.T @ J)
-    sd = {n: float(np.sqrt(cov[i, i])) for i, n in enumerate(free)}
-    if "l" in names:
-        i, j = free.index("x_gap"), free.index("x_upper")
-        sd["l"] = float(np.sqrt(cov[i, i] + cov[j, j] - 2.0 * cov[i, j]))
-    return sd
 
 def coverage(key: str, draws: int, v_given: bool) -> dict:
     """Coverage, lean and cost of one scene over ``draws`` noise draws."""
@@ -101,10 +60,14 @@ def coverage(key: str, draws: int, v_given: bool) -> dict:
                        "mean_rel": float(err.mean() / (abs(true[name]) or true["l"])),
                        "spread": float(err.std(ddof=1)),
                        "stderr": float(np.mean([sd for *_, sd in pairs]))}
-    # the bound holds x and a only: against it, the rows with v estimated
-    bound = {} if v_given else cramer_rao(key, list(table))
-    for name, sd in bound.items():
-        table[name]["crb"] = sd
+    # the bounds hold x and a (and the force) only: against them, the rows with v
+    # estimated; with the force's noise where it is measured
+    if not v_given:
+        known = cramer_rao.known_force(key, list(table))
+        noisy = cramer_rao.measured_force(key, list(table)) if scene.force_measured \
+            else known
+        for name in known:
+            table[name] |= {"crb_known_force": known[name], "crb": noisy[name]}
     return {"scene": key, "v_given": v_given, "draws": draws, "seconds": seconds,
             "output_error": estimators.count("output error"), "table": table}
 
@@ -140,12 +103,14 @@ def main() -> None:
                 f"{n} {e['mean_rel']:+.1e}" for n, e in r["table"].items()))
     print("\nprecision against the Cramer-Rao bound at the truth, v estimated: spread of "
           "the estimates / bound (mean reported standard error / bound); * the force "
-          "measured with noise, the bound taken with it known (a floor)")
+          "measured with noise: the bound holds it, and [in brackets] the bound with the "
+          "force known over it")
     for r in results:
         if not r["v_given"]:
             star = "*" if SCENES[r["scene"]].force_measured else ""
             print(f"  {r['scene']}{star}: " + ", ".join(
                 f"{n} {e['spread'] / e['crb']:.2f} ({e['stderr'] / e['crb']:.2f})"
+                + (f" [{e['crb'] / e['crb_known_force']:.2f}]" if star else "")
                 for n, e in r["table"].items() if "crb" in e))
     fallbacks = [f"{r['scene']} ({'given' if r['v_given'] else 'est.'}): "
                  f"{r['draws'] - r['output_error']}" for r in results

@@ -7,13 +7,18 @@ A 95 % interval holds the truth in a fraction of 100 draws that is binomial abou
 chance of 0.2 % if the level is right), each scene's parameters pooled in [0.90, 0.98].
 The mean error over the spread of the estimates must be within 0.3 (a lean the
 intervals would hide), the mean relative error within 0.2 % (springs and edges) and
-1 % (c and ffmax).  Two forced scenes run 40 draws each; the other forced scenes, slower,
-are in the benchmark's table (``scripts/bench_identify_coverage.py``).
+1 % (c and ffmax).  The mean reported standard errors must also lie within 1.5 times
+the Cramér–Rao bound of the exact model (``tests/cramer_rao.py``), with the noise of a
+measured force in it.  The rest of the scenes, and the same draws with v
+given, are in the benchmark's table (``scripts/bench_identify_coverage.py``).
 """
+
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
+import cramer_rao
 import identify
 from coverage_scenes import NAMES, SCENES, noisy_fit, noisy_record, random_scene, record, \
     truth
@@ -21,21 +26,24 @@ from coverage_scenes import NAMES, SCENES, noisy_fit, noisy_record, random_scene
 pytestmark = pytest.mark.slow
 
 DRAWS = 100
+#: The largest mean reported standard error, in units of the Cramér–Rao bound.
+EFFICIENCY = 1.5
 ACCURACY = {"c": 0.01, "ffmax": 0.01}
 
 
 @pytest.fixture(scope="module")
 def records():
-    return {key: record(SCENES[key]) for key in ("a", "c", "d")}
+    return {key: record(SCENES[key]) for key in ("a", "c", "d", "h")}
 
 
 @pytest.mark.parametrize("key,v_given", [("a", False), ("a", True), ("c", False),
-                                         ("c", True), ("d", False)])
+                                         ("c", True), ("d", False), ("h", False)])
 def test_default_intervals_cover_and_estimates_do_not_lean(records, key, v_given):
     scene, rec = SCENES[key], records[key]
     true = truth(scene)
     errors = {n: [] for n in NAMES}
     hits = {n: 0 for n in NAMES}
+    stderr = {n: [] for n in NAMES}
     for seed in range(DRAWS):
         result = noisy_fit(scene, rec, 1000 + seed, v_given)
         assert result.estimator == "output error", result.notes
@@ -46,17 +54,22 @@ def test_default_intervals_cover_and_estimates_do_not_lean(records, key, v_given
             lo, hi = est.ci95
             assert lo < est.value < hi
             errors[name].append(est.value - true[name])
+            stderr[name].append(est.stderr)
             hits[name] += lo <= true[name] <= hi
     determined = [n for n in NAMES if errors[n]]
     # the scene's own verdicts: scene c never reaches spring 2
     expected = {"k1", "c", "ffmax", "x_upper"} if key == "c" else set(NAMES) - {"m"}
     assert set(determined) == expected
+    # the bound from x and a: a given v only adds information
+    bound = cramer_rao.known_force(key, determined)
     for name in determined:
         assert len(errors[name]) == DRAWS, name  # determined in every draw
         err = np.asarray(errors[name])
         assert 0.88 <= hits[name] / DRAWS <= 1.0, (name, hits[name])
         assert abs(err.mean()) <= 0.3 * err.std(ddof=1), (name, err.mean(), err.std())
         assert abs(err.mean()) <= ACCURACY.get(name, 0.002) * abs(true[name]), name
+        assert np.mean(stderr[name]) <= EFFICIENCY * bound[name], (
+            name, np.mean(stderr[name]) / bound[name])
     pooled = sum(hits[n] for n in determined) / (DRAWS * len(determined))
     assert 0.90 <= pooled <= 0.98, (pooled, hits)
 
@@ -86,7 +99,6 @@ def test_random_free_scenes_cover_with_terms_chosen_by_the_final_estimate(level)
     assert max(worst)[0] < 4.0, sorted(worst)[-3:]
 
 
-FORCED_DRAWS = 40
 
 
 @pytest.fixture(scope="module")
@@ -95,22 +107,24 @@ def forced_records():
 
 
 @pytest.mark.parametrize("key", ["f", "g", "b2"])
-def test_forced_records_cover_and_are_as_precise_as_the_equation_error(forced_records, key):
-    """Three forced records of 20 s, v estimated, 40 noise draws each: a harmonic drive
-    whose force is measured with 1 % noise (f: shot in stretches, each from its own
-    state), a record that enters a soft spring only 0.08 m deep under an exact drive
+def test_forced_records_cover_and_are_as_precise_as_the_bound_allows(forced_records, key):
+    """Three forced records of 20 s, v estimated, 100 noise draws each: a harmonic
+    drive whose force is measured with 1 % noise (f: shot in stretches, each from its
+    own state), a record that enters a soft spring only 0.08 m deep under an exact drive
     (g: a spring the equation error's reach rule leaves out, decided again by the
-    output error), and a multisine measured with noise (b2).  The intervals pooled cover
-    at about their level, no parameter below 0.85 (three binomial standard deviations
-    at 40 draws), no estimate leans, every bound stated holds, a constant force that
-    does not act is claimed in at most 2 draws, and on f the output error is at least
-    as precise as the equation error beside it (fitted in one piece, 1.2 to 2 times
-    less precise on this record and 68 to 177 times on one of 40 s)."""
+    output error) and a multisine measured with noise (b2).  The intervals cover at
+    their level, no estimate leans, every bound stated holds, a constant force that
+    does not act is claimed in at most 3 draws, the mean standard error of each
+    parameter is within 1.5 times the Cramér–Rao bound with the force's noise, and on f
+    the output error is at least as precise as the equation error beside it (fitted in
+    one piece, 1.2 to 2 times less precise on this record and 68 to 177 times on one of
+    40 s)."""
     scene, rec = SCENES[key], forced_records[key]
     true = truth(scene)
     hits, errors = {n: 0 for n in NAMES}, {n: [] for n in NAMES}
+    stderr = {n: [] for n in NAMES}
     false_forces = []
-    for seed in range(FORCED_DRAWS):
+    for seed in range(DRAWS):
         result = noisy_fit(scene, rec, 2000 + seed, False)
         assert result.estimator == "output error", result.notes
         for name in NAMES:
@@ -123,6 +137,7 @@ def test_forced_records_cover_and_are_as_precise_as_the_equation_error(forced_re
                 continue
             lo, hi = est.ci95
             errors[name].append(est.value - true[name])
+            stderr[name].append(est.stderr)
             hits[name] += lo <= true[name] <= hi
         if key == "f":
             for name in ("k1", "k2", "c"):
@@ -131,14 +146,35 @@ def test_forced_records_cover_and_are_as_precise_as_the_equation_error(forced_re
         if not (f_bias.fixed or f_bias.ci95[0] <= 0.0 <= f_bias.ci95[1]):
             false_forces.append((seed, f_bias.value / f_bias.stderr))
     # no constant force acts: one claimed beyond its interval is BIC's false alarm
-    assert len(false_forces) <= 2, false_forces
+    assert len(false_forces) <= 3, false_forces
     determined = [n for n in NAMES if errors[n]]
     expected = {"k2", "c", "ffmax", "x_gap"} if key == "g" else set(NAMES) - {"m"}
     assert set(determined) == expected
+    bound = cramer_rao.measured_force(key, determined)
     for name in determined:
         err = np.asarray(errors[name])
-        assert len(err) == FORCED_DRAWS, name
-        assert hits[name] / FORCED_DRAWS >= 0.85, (name, hits[name])
+        assert len(err) == DRAWS, name
+        assert 0.88 <= hits[name] / DRAWS <= 1.0, (name, hits[name])
         assert abs(err.mean()) <= 0.3 * err.std(ddof=1), (name, err.mean(), err.std())
-    pooled = sum(hits[n] for n in determined) / (FORCED_DRAWS * len(determined))
-    assert 0.90 <= pooled <= 0.99, (pooled, hits)
+        assert np.mean(stderr[name]) <= EFFICIENCY * bound[name], (
+            name, np.mean(stderr[name]) / bound[name])
+    pooled = sum(hits[n] for n in determined) / (DRAWS * len(determined))
+    assert 0.90 <= pooled <= 0.98, (pooled, hits)
+
+
+def test_the_bound_with_a_noisy_force_is_the_dense_one_and_above_the_known_force_one():
+    """The Kalman filter's bound (``cramer_rao.measured_force``) on a 1.5 s record of
+    scene f equals the dense Schur complement of the joint information of parameters
+    and every force sample, with the force's noise at zero equals the whole-record
+    bound with the force known (two linearisations: one-step and whole-record
+    differences), and lies above it with the noise."""
+    scene = replace(SCENES["f"], t_end=1.5)
+    names = ["k1", "k2", "c", "ffmax", "x_gap", "x_upper", "l"]
+    noisy = cramer_rao.measured_force("f", names, scene)
+    dense = cramer_rao.dense_measured_force(scene, names)
+    known = cramer_rao.known_force("f", names, scene)
+    exact_force = cramer_rao.measured_force("f", names, scene, force_noise=0.0)
+    for name in names:
+        assert noisy[name] == pytest.approx(dense[name], rel=2e-3), name
+        assert exact_force[name] == pytest.approx(known[name], rel=2e-3), name
+        assert noisy[name] > 1.05 * known[name], name
