@@ -195,3 +195,7 @@ def nelder_mead_edges(problem, start, step, xatol, maxiter):
                     f[i] = _profile(prefix, xs, cross, simplex[i], allowed, signed)
     best = np.argmin(f)
     return min(simplex[best, 0], simplex[best, 1]), max(simplex[best, 0], simplex[best, 1])
+
+
+#: The jitted functions a fit calls first (``sweep.motion.checks.before_kernels``).
+KERNELS = (normal_equations, nnls_at, sse_grid, nelder_mead_edges)

@@ -34,6 +34,9 @@ from dataclasses import replace
 import numpy as np
 
 from sweep.io import TIME
+from sweep.motion.checks import before_kernels
+
+from ._nnls import KERNELS
 
 from .checks import EdgesSeen, check_frames, check_units, frame_offsets, in_units
 from .data import Signals, check_signals, time_variable
@@ -156,6 +159,7 @@ def fit_records(records: Sequence[Signals | Mapping], m: float | None = None, *,
         raise ValueError("fit_m needs a measured force f: without one the equation of "
                          "motion fixes the parameters only relative to m")
     checked = [note for note in map(check_units, signals) if note]
+    before_kernels(*KERNELS)  # a command's notice when they are to be compiled
     signals, ready, offsets, frame_note = _in_one_frame(signals, m, fit_m, own_offsets)
     problem = Problem(ready, m, fit_m)
     result, best = point_fit(problem)

@@ -73,7 +73,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``identify`` console command; returns the exit status."""
     args = _build_parser().parse_args(join_negative_values(sys.argv[1:] if argv is None
                                                            else argv))
-    return run_command("identify", lambda: _identify(args))
+    try:
+        return run_command("identify", lambda: _identify(args))
+    finally:
+        if "sweep.motion.checks" in sys.modules:  # the notice belongs to this command only
+            sys.modules["sweep.motion.checks"].compile_notice = None
 
 
 def command() -> None:
@@ -84,8 +88,12 @@ def command() -> None:
 
 def _identify(args) -> None:
     # numpy, numba and scipy load here, once an interrupt ends the command in one line
+    from sweep.motion.checks import notice_compiling
+
     from .api import fit_records
     from .data import load
+
+    notice_compiling("identify")
 
     records = [load(path, time=args.time_col, x=args.x_col, a=args.a_col,
                     v=None if args.no_v else args.v_col,

@@ -143,7 +143,7 @@ def load(path: str | Path, *, time: str = "t", x: str = "x", a: str = "a",
 
 
 def _load_csv(path, time, x, a, v, f_col):
-    header, table = read_csv(path)
+    header, table, read_notes = read_csv(path)
     wanted = {"time": time, "x": x, "a": a} | ({} if f_col is None else {"f": f_col})
     missing = [col for col in wanted.values() if col not in header]
     if missing:
@@ -153,7 +153,8 @@ def _load_csv(path, time, x, a, v, f_col):
     columns = {key: table[:, header.index(col)] for key, col in
                list(wanted.items()) + optional}
     used_f = dict(optional).get("f")
-    notes = (f"{path.name}: force from its column {used_f!r}",) if used_f else ()
+    notes = (*read_notes, *((f"{path.name}: force from its column {used_f!r}",) if used_f
+                            else ()))
     return check_signals(columns["time"], columns["x"], columns["a"], columns.get("v"),
                          columns.get("f"), name=path.name, notes=notes)
 

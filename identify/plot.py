@@ -59,7 +59,7 @@ def fit_diagnostics(result, t=None, x=None, a=None, f=None, fig=None, *,
         predicted = np.where(used, predict_acceleration(x_i, v, m, p, x_gap, x_upper, f_i), np.nan)
         ax = axes[1 + i]
         ax.plot(t_i, a_i - predicted, color=colour if several else "C2", lw=0.5)
-        ax.set_ylabel("residual a\n[m/s2]")
+        ax.set_ylabel("residual a\n[m/s²]")
         ax.set_title(f"{name}: residual at the samples used (stick, slow and "
                      "filter-margin samples left out)", fontsize=_TITLE_SIZE)
         ax.grid(True, alpha=0.3)
@@ -74,11 +74,12 @@ def fit_diagnostics(result, t=None, x=None, a=None, f=None, fig=None, *,
             ax1.axvline(edge, color="0.25", lw=0.8, ls=":")
             ax1.annotate(f" {name}", (edge, 0.02), xycoords=("data", "axes fraction"),
                          ha="left", va="bottom", fontsize=7, color="0.25")
-    for name, edge in (("x_upper", "lower_bound"), ("x_gap", "upper_bound")):
+    # each unresolved edge's band a colour of its own, so that the legend tells them apart
+    for name, edge, band in (("x_upper", "lower_bound", "C1"), ("x_gap", "upper_bound", "C4")):
         bound = getattr(result.params[name], edge)
         if not result.params[name].identifiable and np.isfinite(bound):
             span = (bound, np.max(x_all)) if name == "x_upper" else (np.min(x_all), bound)
-            ax1.axvspan(*span, color="C1", alpha=0.08,
+            ax1.axvspan(*span, color=band, alpha=0.12,
                         label=f"{name} undetermined: beyond here")
     ax1.set_xlabel("x [m]")
     ax1.set_ylabel("restoring force [N]")

@@ -9,13 +9,13 @@ derived from a table here, never typed.
 #: Model parameters in the paper's order: name -> (units, long name).
 PARAMETERS: dict[str, tuple[str, str]] = {
     "m": ("kg", "mass"),
-    "k1": ("N/m", "stiffness of spring 1 (x > l)"),
-    "k2": ("N/m", "stiffness of spring 2 (x < 0)"),
+    "k1": ("N/m", "stiffness of spring 1"),
+    "k2": ("N/m", "stiffness of spring 2"),
     "l": ("m", "clearance"),
-    "c": ("N s/m", "viscous damping coefficient"),
+    "c": ("N s/m", "viscous damping"),
     "ffmax": ("N", "largest dry friction force"),
     "f0": ("N", "forcing amplitude"),
-    "omega": ("rad/s", "forcing angular frequency"),
+    "omega": ("rad/s", "forcing frequency"),
 }
 
 #: Default values of the parameters: the paper's first case.
@@ -82,7 +82,7 @@ RUN_SUMMARY: dict[str, tuple[str, str]] = {
     "n_cycles": ("1", "number of complete cycles"),
     "rest_time": ("s", "time the motion stops for good"),
     "rest_position": ("m", "position of rest, or the limit of a creep"),
-    "status": ("1", "outcome of the run: " + ", ".join(STATUSES)),
+    "status": ("", "outcome of the run: " + ", ".join(STATUSES)),
     "event_limit_hit": ("1", "1 where the run hit the event bound"),
 }
 
@@ -155,7 +155,7 @@ _UNRESOLVED = ("1", "share of the starts that settled on no orbit of order <= ma
 FILE_VARIABLES: dict[str, dict[str, tuple[str, str]]] = {
     "simulation": {
         "event_time": ("s", "time of event"),
-        "event_kind": ("1", "kind of event: " + ", ".join(EVENT_KINDS)),
+        "event_kind": ("", "kind of event: " + ", ".join(EVENT_KINDS)),
         "event_x": ("m", "displacement at event"),
         "event_v": ("m/s", "velocity at event"),
         "steady_poincare_x": ("m", "stroboscopic x of the steady state"),
@@ -167,8 +167,7 @@ FILE_VARIABLES: dict[str, dict[str, tuple[str, str]]] = {
         "poincare_v": ("m/s", "stroboscopic v at t = n 2 pi / omega"),
         "largest_lyapunov": ("1/s", "largest Lyapunov exponent over the periods run on "
                                     "from the steady state (> 0: chaos)"),
-        "direction": ("1", "direction of the continuation along the continued axis "
-                           "(global attribute continued)"),
+        "direction": ("", "sweep direction (up, down)"),
     },
     "branch": {
         "newton_iterations": ("1", "corrector iterations at this point (-1: past the "
@@ -178,7 +177,7 @@ FILE_VARIABLES: dict[str, dict[str, tuple[str, str]]] = {
         "points": ("1", "points on the branch"),
         "branch_end": ("", "why the branch ended: " + "; ".join(
             f"{k}: {v}" for k, v in BRANCH_ENDS.items())),
-        "point": ("1", "point index along the branch"),
+        "point": ("", "point index along the branch"),
     },
     "curve": {
         "special": ("", "codimension-two points on the curve: " + ", ".join(CURVE_POINTS)
@@ -188,9 +187,9 @@ FILE_VARIABLES: dict[str, dict[str, tuple[str, str]]] = {
         "curve_end": ("", "why the curve ended at its first and its last point (start: "
                           "the curve was followed one way): " + "; ".join(
                               f"{k}: {v}" for k, v in CURVE_ENDS.items())),
-        "point": ("1", "point index along the curve"),
+        "point": ("", "point index along the curve"),
         "curve_kind": ("", "the kind of each curve: " + ", ".join(CURVE_KINDS)),
-        "curve": ("1", "curve index"),
+        "curve": ("", "curve index"),
     },
     "basins": {
         "basin": ("1", "label of the attractor the run from (x0, v0) settled on, whose "
@@ -244,7 +243,7 @@ FILE_VARIABLES: dict[str, dict[str, tuple[str, str]]] = {
     },
     "sweep": {
         "map_period": ("s", "period at a given amplitude, pooled over x0"),
-        "map_amplitude": ("m", "amplitude (x_max - following x_min) / 2"),
+        "map_amplitude": ("m", "amplitude"),
     },
 }
 
@@ -258,34 +257,34 @@ FILE_KINDS: tuple[str, ...] = ("simulation", "sweep", "response", "branch", "cur
 #: name ``time``, for a calendar axis.  Files written before kept it as ``time`` in
 #: seconds since 1970-01-01 (``sweep.io.open_file`` renames it).
 TIME = "t"
-TIME_ATTRS: dict[str, str] = {"units": "s", "long_name": "time since the start of the run"}
+TIME_ATTRS: dict[str, str] = {"units": "s", "long_name": "time from the start"}
 
-#: Index dimensions: name -> long name (units "1").
+#: Index dimensions: name -> long name (no units: an index counts, it measures nothing).
+#: Every long name that labels an axis fits xarray's own labels ("long name [units]",
+#: which it wraps past 30 characters and a default figure then cuts).
 INDEX_DIMS: dict[str, str] = {
-    "cycle": "cycle index (counts the maxima)",
+    "cycle": "cycle (one per maximum)",
     "event": "event index",
     "case": "case",
     "strobe": "stroboscopic sample index",
-    "multiplier": "Floquet multiplier index (largest modulus first)",
-    "exponent": "Lyapunov exponent index (largest first)",
+    "multiplier": "Floquet multiplier",
+    "exponent": "Lyapunov exponent",
     "attractor": "attractor label",
-    "orbit_sample": "sample along an attractor's orbit",
+    "orbit_sample": "sample along the orbit",
 }
 
 
 def attrs(name: str, kind: str | None = None) -> dict[str, str]:
     """CF attributes ``units`` and ``long_name`` of a named quantity (in a file of
     ``kind``, where ``FILE_VARIABLES`` gives it a meaning of its own)."""
-    if name in FILE_VARIABLES.get(kind, {}):
-        unit, long_name = FILE_VARIABLES[kind][name]
-        return ({"units": unit} if unit else {}) | {"long_name": long_name}
-    for table in (INPUTS, HISTORY, FORCE_HISTORY, PER_CYCLE, RUN_SUMMARY, STEADY_OUTPUTS,
-                  ORBIT_OUTPUTS):
+    for table in (FILE_VARIABLES.get(kind, {}), INPUTS, HISTORY, FORCE_HISTORY, PER_CYCLE,
+                  RUN_SUMMARY, STEADY_OUTPUTS, ORBIT_OUTPUTS):
         if name in table:
             unit, long_name = table[name]
-            return {"units": unit, "long_name": long_name}
+            # words and indices carry no units (xarray would label them "[1]")
+            return ({"units": unit} if unit else {}) | {"long_name": long_name}
     if name in INDEX_DIMS:
-        return {"units": "1", "long_name": INDEX_DIMS[name]}
+        return {"long_name": INDEX_DIMS[name]}
     raise KeyError(f"no units and long name for {name!r}")
 
 

@@ -12,13 +12,17 @@ gets it in one of them, and Python runs its handler in the main thread all the s
 
 from __future__ import annotations
 
+import os
 import signal
+import sys
 import threading
 from collections.abc import Iterator
 from contextlib import contextmanager
 
 #: The signals that end a command.
 HELD = (signal.SIGINT, signal.SIGTERM)
+#: The exit status of a command ended by a signal: the shell's 128 + its number.
+SIGNAL_STATUS = {signal.SIGINT: 130, signal.SIGTERM: 143}
 
 _depth = 0  # how many holds are open in the main thread
 _before: dict[int, object] = {}  # the handlers the outermost hold replaced
@@ -91,3 +95,18 @@ def hold_signals_while_compiling() -> None:
 
 
 _registered = False
+
+
+def end_at_once_on_signals(prog: str) -> None:
+    """Until a command sets its own handlers, SIGINT and SIGTERM end the process at once
+    with one line and 128 + the signal: a console command calls this before it imports
+    anything more (its modules, numpy, numba), so that no moment of its start ends in a
+    traceback.  Nothing is open yet that would need closing."""
+
+    def end(signum, frame):
+        sys.stderr.write(f"{prog}: interrupted\n")
+        sys.stderr.flush()
+        os._exit(SIGNAL_STATUS[signum])
+
+    for sig in HELD:
+        signal.signal(sig, end)

@@ -112,3 +112,11 @@ def run_script(monkeypatch, name, *argv, as_main=True):
     monkeypatch.syspath_prepend(str(SCRIPTS))
     monkeypatch.setattr(sys, "argv", [name, *map(str, argv)])
     return runpy.run_path(str(SCRIPTS / name), run_name="__main__" if as_main else "<run_path>")
+
+
+def measures(var) -> bool:
+    """Whether a file's variable measures something, and so carries units: not a word
+    (a status, a kind) and not an index (cycle, event, case, point, curve)."""
+    from sweep._names import INDEX_DIMS
+
+    return var.dtype.kind not in "OUS" and var.name not in (*INDEX_DIMS, "point", "curve")

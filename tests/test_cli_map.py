@@ -2,6 +2,7 @@
 
 import math
 import signal
+import subprocess
 import sys
 import time
 
@@ -159,3 +160,37 @@ def test_map_on_a_local_cluster_equals_the_local_run(tmp_path):
         assert "--local-cluster" in b.attrs.pop("history")
         assert "--local-cluster" not in a.attrs.pop("history")
         xr.testing.assert_identical(a.load(), b.load())
+
+
+@pytest.mark.parametrize("command", ["map", "response"])
+def test_a_local_cluster_without_dask_is_one_line_that_says_how_to_get_it(tmp_path, command):
+    # Dask made unimportable, as in the README's first install (no extras)
+    code = ("import sys; sys.modules['dask'] = None; "
+            "from sweep.cli.commands import command; command()")
+    res = subprocess.run([sys.executable, "-c", code, command, "-o", "out.nc",
+                          "--local-cluster"], capture_output=True, text=True, cwd=tmp_path,
+                         timeout=300)
+    lines = res.stderr.strip().splitlines()
+    assert res.returncode == 2 and len(lines) == 1, res.stderr
+    assert "needs Dask" in lines[0] and "pip install '.[dask]'" in lines[0], lines
+    assert not list(tmp_path.iterdir())
+
+
+def test_a_selection_on_a_map_draws_that_slice_or_says_what_can_be_selected(tmp_path,
+                                                                             capsys):
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(SMALL)
+    path = tmp_path / "map.nc"
+    assert main(["map", str(cfg), "--quiet", "-o", str(path)]) == 0
+    png = tmp_path / "l1.png"
+    assert main(["plot", str(path), "--sel", "l=1", "-o", str(png)]) == 0
+    assert png.stat().st_size > 10_000
+    capsys.readouterr()
+    for args, needle in (
+            (["--kind", "map-image", "--sel", "l=1"], "--sel picks one value of every"),
+            (["--along", "l", "--sel", "l=1"], "--sel l picks one value of l"),
+            (["--sel", "c=0.3"], "not a dimension of this picture's data")):
+        assert main(["plot", str(path), *args, "-o", str(tmp_path / "x.png")]) == 2
+        lines = capsys.readouterr().err.strip().splitlines()
+        assert len(lines) == 1 and needle in lines[0], lines
+    assert not (tmp_path / "x.png").exists()

@@ -9,7 +9,7 @@ import xarray as xr
 from sweep import Params, __version__, simulate
 from sweep.cli import main
 from sweep.io import open_file, read_netcdf, write_netcdf
-from helpers import run_command
+from helpers import measures, run_command
 
 
 def run_cli(*args):
@@ -32,7 +32,8 @@ def test_bare_simulate_writes_the_papers_first_case(tmp_path):
     assert ds.attrs["method"] == "exact" and ds.attrs["dt"] == 1e-3
     assert ds.sizes["t"] == 30001
     for name in list(ds.data_vars) + list(ds.coords):
-        assert "units" in ds[name].attrs and "long_name" in ds[name].attrs, name
+        assert "long_name" in ds[name].attrs, name
+        assert ("units" in ds[name].attrs) == measures(ds[name]), name
     np.testing.assert_allclose(ds.period.values[:8], math.pi + 0.5, rtol=1e-12)
     assert ds.event_kind.values[0] == "start_turn"
     ds.close()
@@ -71,6 +72,8 @@ def test_flags_reach_the_model(tmp_path):
     (["--method", "euler"], "invalid choice: 'euler'"),
     (["--k1", "stiff"], "invalid float value: 'stiff'"),
     (["--t-end", "3.5e6"], "3.5e+09 samples"),
+    (["--x0", "1e300", "--k1", "1e300"], "leaves double precision"),
+    (["--x0", "1e200", "--k1", "1e200", "--events-only"], "leaves double precision"),
 ])
 @pytest.mark.slow
 def test_bad_input_is_one_line_exit_2_and_no_file(tmp_path, args, needle):
@@ -148,3 +151,18 @@ def test_written_files_get_the_usual_permissions(tmp_path):
     umask = os.umask(0)
     os.umask(umask)
     assert stat.S_IMODE(os.stat(path).st_mode) == 0o666 & ~umask
+
+
+@pytest.mark.parametrize("ffmax, t_end", [(0.2, 10.0), (0.6, 30.0), (0.0, 7.3)])
+def test_the_summary_line_says_what_the_cycle_axis_holds(tmp_path, capsys, ffmax, t_end):
+    out = tmp_path / "run.nc"
+    assert main(["simulate", "--c", "0.1", "--ffmax", str(ffmax), "--x0", "3", "--t-end",
+                 str(t_end), "-o", str(out)]) == 0
+    line = capsys.readouterr().err.strip().splitlines()[-1]
+    with open_file(out) as ds:
+        complete = int(np.isfinite(ds.period.values).sum())
+        slots = ds.sizes["cycle"]
+        assert int(ds.n_cycles) == complete
+    assert f"{complete} cycles" in line, line
+    if slots != complete:
+        assert f"{slots} maxima on the cycle axis" in line, line

@@ -193,6 +193,17 @@ def test_titles_break_between_settings_never_inside_one():
     plt.close(fig)
 
 
+def test_a_title_never_breaks_inside_parentheses():
+    from sweep.plot.axes import wrap
+
+    fig, ax = plt.subplots(figsize=(3.0, 3.0))
+    text = "Period over amplitude and l (white: not covered by the sweep's runs)"
+    lines = wrap(text, ax, 9).split("\n")
+    assert len(lines) > 1
+    assert all(line.count("(") == line.count(")") for line in lines), lines
+    plt.close(fig)
+
+
 def test_a_period_map_labels_a_tick_near_every_line():
     ds = sweep.run({"x0": np.linspace(1.5, 5, 30), "l": [0.0, 0.5, 1.0, 2.0]}, {"c": 0.0})
     ax = sweep.plot.period_amplitude(ds, along="l")
@@ -216,3 +227,27 @@ def test_over_names_the_slice_of_the_response_it_drew():
     ax = sweep.plot.branch(branch, over=response)
     assert "brute force at l = 0.45 m" in " ".join(ax.get_title().split())
     plt.close("all")
+
+
+@pytest.mark.slow
+def test_identify_says_when_it_compiles_and_only_after_the_checks(tmp_path):
+    # numba's cache pointed at an empty folder: the first fit compiles everything
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"), OPENBLAS_NUM_THREADS="1")
+    t = np.arange(5000) * 2e-3
+    rng = np.random.default_rng(1)
+    x = 2.0 * np.cos(2.0 * t) * np.exp(-0.1 * t) + 0.01 * rng.standard_normal(t.size)
+    a = -4.0 * x + 0.04 * rng.standard_normal(t.size)
+    record = tmp_path / "r.csv"
+    np.savetxt(record, np.column_stack([t, x, a]), delimiter=",", header="t,x,a",
+               comments="")
+    command = [sys.executable, "-c", "from identify.cli import command; command()",
+               str(record), "-o", str(tmp_path / "fit.json")]
+    res = subprocess.run(command, env=env, capture_output=True, text=True, timeout=900)
+    assert res.returncode == 2 and "compiling" not in res.stderr  # no mass: refused first
+    res = subprocess.run([*command, "--m", "1"], env=env, capture_output=True, text=True,
+                         timeout=900)
+    assert res.returncode == 0, res.stderr
+    assert res.stderr.splitlines()[0].startswith("identify: compiling the numba kernels")
+    res = subprocess.run([*command, "--m", "1"], env=env, capture_output=True, text=True,
+                         timeout=900)
+    assert res.returncode == 0 and "compiling" not in res.stderr

@@ -420,3 +420,38 @@ def re_search(pattern, text):
     import re
 
     return re.search(pattern, text) is not None
+
+
+def test_pictures_keep_every_marker_in_sight():
+    """Two special points at one point of a branch are drawn one inside the other, the
+    later smaller and on top; on the multipliers' plane only the multiplier a special
+    point is about is ringed, so that the zeros a stick phase puts at the origin stay in
+    sight, and are counted in the legend."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    ds = sweep.continuation(HYSTERESIS, 2.3, 1.8, step=0.05).load()
+    special = ds.special.values.astype(object)
+    special[3], special[4] = "family_end grazing_2", "fold"
+    ds["special"] = (ds.special.dims, special)
+    ax = sweep.plot.branch(ds)
+    at = [line for line in ax.lines if line.get_marker() in ("P", "v")
+          and np.allclose(line.get_xdata(), ds.omega.values[3])]
+    (end,), (graze,) = ([line for line in at if line.get_marker() == m] for m in "Pv")
+    assert graze.get_zorder() > end.get_zorder()
+    assert graze.get_markersize() < end.get_markersize()
+    plt.close("all")
+    real, imag = ds.multiplier_real.values.copy(), ds.multiplier_imag.values.copy()
+    real[4, 1] = imag[4, 1] = 0.0  # the second multiplier of a stick phase
+    ds["multiplier_real"] = (ds.multiplier_real.dims, real)
+    ds["multiplier_imag"] = (ds.multiplier_imag.dims, imag)
+    ax = sweep.plot.multipliers(ds)
+    rings = [c for c in ax.collections if len(c.get_offsets()) and
+             not np.any(c.get_facecolor()[:, 3])]
+    ringed = np.concatenate([c.get_offsets() for c in rings])
+    assert not np.any(np.all(ringed == 0.0, axis=1)), ringed
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert "0 (a stick phase): 1 point" in labels, labels
+    plt.close("all")

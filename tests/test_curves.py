@@ -199,10 +199,13 @@ def branch_file(tmp_path_factory):
     return folder
 
 
-def test_sweep_continue_writes_every_fold_curve_of_a_branch_file(branch_file, capsys):
+def test_sweep_continue_writes_every_fold_curve_of_a_branch_file(branch_file, capsys,
+                                                                 monkeypatch, tmp_path):
     toml = branch_file / "curves.toml"
-    toml.write_text(f'[curve]\nfrom_file = "{branch_file / "branch.nc"}"\nkind = "fold"\n'
+    # the branch file named beside the definition, the command run from elsewhere
+    toml.write_text('[curve]\nfrom_file = "branch.nc"\nkind = "fold"\n'
                     'parameter = "f0"\nstart = 0.5\nstop = 1.2\n')
+    monkeypatch.chdir(tmp_path)
     assert main(["continue", str(toml), "-o", str(branch_file / "curves.nc")]) == 0
     assert "2 curve(s) of fold in omega and f0" in capsys.readouterr().err
     with read_netcdf(branch_file / "curves.nc") as ds:

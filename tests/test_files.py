@@ -24,7 +24,7 @@ def test_a_history_reads_in_float_seconds_and_selects_by_them(tmp_path, name):
     path = write_kind(name, tmp_path / "run.nc")
     with xr.open_dataset(path) as ds:
         assert ds.t.dtype == np.float64 and "time" not in ds.variables
-        assert ds.t.attrs == {"units": "s", "long_name": "time since the start of the run"}
+        assert ds.t.attrs == {"units": "s", "long_name": "time from the start"}
         dt = float(ds.attrs["dt"])
         t = float(ds.t[len(ds.t) // 2])
         # a float selects the sample, exactly and to the nearest
@@ -46,6 +46,23 @@ def test_every_string_reads_back_as_one_dtype_and_no_flag_as_a_float(tmp_path, n
                 assert ds[flag].dtype.kind == "i", (flag, ds[flag].dtype)
         if name == "zip sweep" or "sweep" in name:
             assert ds.status.dtype == object
+
+
+@pytest.mark.parametrize("name", list(FILES))
+def test_xarray_labels_every_axis_on_one_line_and_words_without_units(tmp_path, name):
+    """xarray's own plots label an axis "long name [units]", wrapped past 30 characters
+    (a default figure then cuts the second line): every coordinate's label fits one line,
+    and no string or index carries units (a title would read "direction = down [1]")."""
+    from xarray.plot.utils import label_from_attrs
+
+    path = write_kind(name, tmp_path / "f.nc")
+    with xr.open_dataset(path) as ds:
+        for coord in ds.coords:
+            assert "\n" not in label_from_attrs(ds[coord]), (coord, ds[coord].attrs)
+        for var in ds.variables:
+            if ds[var].dtype.kind in "OUS" or var in ("cycle", "event", "case", "point",
+                                                      "curve", "multiplier", "exponent"):
+                assert "units" not in ds[var].attrs, (var, ds[var].attrs)
 
 
 def test_branch_flags_are_integers_padded_by_their_own_value(tmp_path):

@@ -425,3 +425,29 @@ def test_diagnostics_draw_every_record(tmp_path):
     fig.savefig(tmp_path / "two.png")
     with pytest.raises(ValueError, match="2 record"):
         fit_diagnostics(result, records=records[:1])
+
+
+def test_diagnostics_tell_the_unresolved_edges_apart(tmp_path):
+    """A record that touches neither spring: both edges' bands drawn, each a colour of
+    its own in the legend, and the residual in the units the other labels write."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from matplotlib.colors import to_rgba
+
+    from identify.plot import fit_diagnostics
+
+    p = Params(m=1.0, k1=9.0, k2=4.0, l=12.0, c=0.3, ffmax=0.05, f0=1.0, omega=1.5)
+    ds = simulate(p, 6.0, 0.0, t_end=20.0, dt=1e-3)
+    xn, an = noisy(ds.x.values, ds.a.values, seed=3)
+    result = identify.fit(ds.t.values, xn, an, m=1.0,
+                          f=1.0 * np.cos(1.5 * ds.t.values))
+    assert not result["x_gap"].identifiable and not result["x_upper"].identifiable
+    fig = fit_diagnostics(result, records=[{"t": ds.t.values, "x": xn, "a": an,
+                                            "f": np.cos(1.5 * ds.t.values)}])
+    legend = fig.axes[0].get_legend()
+    bands = {t.get_text(): to_rgba(h.get_facecolor()) for t, h in
+             zip(legend.get_texts(), legend.legend_handles) if "beyond here" in t.get_text()}
+    assert len(bands) == 2 and len(set(bands.values())) == 2, bands
+    assert fig.axes[1].get_ylabel() == "residual a\n[m/s²]"
+    fig.savefig(tmp_path / "bands.png")

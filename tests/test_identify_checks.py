@@ -193,3 +193,36 @@ def test_an_interrupted_two_record_fit_ends_in_one_line(tmp_path):
     proc.send_signal(signal.SIGTERM)
     _, err = proc.communicate(timeout=120)
     assert proc.returncode == 143 and err.strip() == "identify: interrupted", err[-2000:]
+
+
+def test_csv_files_as_other_tools_write_them_read_as_the_plain_one(tmp_path):
+    """Semicolons with decimal commas, tabs, and ISO 8601 timestamps in the time column
+    give the plain CSV file's signals (timestamps to the nanosecond), each with a note;
+    a header of one column, and a value that is no number, are one line each."""
+    t = np.arange(2000) * 1e-3
+    x, a = np.cos(2.0 * t), -4.0 * np.cos(2.0 * t)
+    rows = [tuple(map(float, r)) for r in zip(t, x, a)]
+    plain = tmp_path / "plain.csv"
+    plain.write_text("t,x,a\n" + "".join(f"{r[0]!r},{r[1]!r},{r[2]!r}\n" for r in rows))
+    (tmp_path / "semi.csv").write_text("t;x;a\n" + "".join(
+        f"{r[0]!r};{r[1]!r};{r[2]!r}\n".replace(".", ",") for r in rows))
+    (tmp_path / "tab.csv").write_text("t\tx\ta\n" + "".join(
+        f"{r[0]!r}\t{r[1]!r}\t{r[2]!r}\n" for r in rows))
+    stamps = np.datetime64("2026-12-22T14:05:00.125", "ns") + np.arange(2000) * \
+        np.timedelta64(1_000_000, "ns")
+    (tmp_path / "iso.csv").write_text("t,x,a\n" + "".join(
+        f"{s},{r[1]!r},{r[2]!r}\n" for s, r in zip(stamps, rows)))
+    reference = identify.load(plain)
+    for name, note in (("semi.csv", "semicolons"), ("tab.csv", "tabs"),
+                       ("iso.csv", "timestamps")):
+        sig = identify.load(tmp_path / name)
+        np.testing.assert_allclose(sig.t, reference.t, rtol=0, atol=1e-12)
+        np.testing.assert_array_equal(sig.x, reference.x)
+        np.testing.assert_array_equal(sig.a, reference.a)
+        assert any(note in n for n in sig.notes), (name, sig.notes)
+    (tmp_path / "pipes.csv").write_text("t|x|a\n0|1|2\n")
+    with pytest.raises(ValueError, match="names one column.*commas, semicolons or tabs"):
+        identify.load(tmp_path / "pipes.csv")
+    (tmp_path / "word.csv").write_text("t;x;a\n0;1;2\n0,001;one;2\n")
+    with pytest.raises(ValueError, match="not a number.*'one'.*separator ';'"):
+        identify.load(tmp_path / "word.csv")

@@ -27,6 +27,7 @@ ALLOWED = {
     "sweep.forced": (*_ONE_RUN, "sweep.motion", "sweep.batch"),
     "sweep.plot": (*_BASE, "sweep.model", "sweep.io", "sweep.batch.period_map"),
     "sweep.cli": ("sweep",),
+    "sweep.console": ("sweep.signals", "sweep.cli"),
     "sweep": ("sweep._lazy", "sweep._version"),
     # identification builds on the public API, the model, one run, files and pictures
     "identify": ("identify", "=sweep", "sweep.signals", "sweep.model", "sweep.motion", "sweep.io",

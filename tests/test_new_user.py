@@ -149,7 +149,9 @@ def test_the_eq8_legend_appears_only_where_eq8_is_drawn():
     assert "c = 0.3 N s/m" in flat(ax.get_title())
     undamped = sweep.run({"x0": np.linspace(1.5, 5, 20), "l": [0.5, 1.0]}, {"c": 0.0})
     ax = plot.period_amplitude(undamped, along="l")
-    assert ax.get_legend().get_title().get_text() == "solid: sweep; dashed: eq. 8"
+    legend = ax.get_legend().get_title().get_text()
+    # said in words: the line is the undamped closed form
+    assert legend == "solid: sweep; dashed: closed form, no damping (paper's eq. 8)", legend
     plt.close("all")
 
 

@@ -11,6 +11,7 @@ from sweep import Params, period_map, run, simulate
 from sweep.io import open_file, read_netcdf, write_netcdf
 from sweep.batch.period_map import MAP_DIM, with_period_map
 from sweep.motion.metrics import PER_CYCLE
+from helpers import measures
 
 
 def eq8(x_max, l, k1=4.0, k2=4.0, m=1.0):
@@ -106,7 +107,8 @@ def test_file_round_trip_carries_the_metadata(tmp_path):
     for attr in ("m", "k1", "k2", "ffmax", "v0", "t_end", "dt", "max_cycles", "source"):
         assert attr in back.attrs, attr
     for name in list(back.data_vars) + list(back.coords):
-        assert {"units", "long_name"} <= set(back[name].attrs), name
+        assert "long_name" in back[name].attrs, name
+        assert ("units" in back[name].attrs) == measures(back[name]), name
     assert back.map_period.dims == (MAP_DIM, "l")
     # the file adds only its history: the time and command that wrote it
     read = read_netcdf(path).load()

@@ -21,11 +21,19 @@ from .blocks import SweepSettings, compute_chunk, concatenate
 CONNECT_TIMEOUT = 10.0
 
 
-def _client(scheduler: Any, stack: contextlib.ExitStack):
+def distributed():
+    """``dask.distributed``, or a ValueError that says how to install it."""
     try:
-        from dask.distributed import Client, LocalCluster
-    except ImportError:  # pragma: no cover - depends on the environment
-        raise ValueError("Dask is not installed: pip install 'gapvib[dask]'") from None
+        import dask.distributed
+    except ImportError:
+        raise ValueError("running on Dask (a scheduler or a local cluster) needs Dask, "
+                         "which is not installed: pip install '.[dask]' in the project's "
+                         "folder, or pip install 'dask[distributed]'") from None
+    return dask.distributed
+
+
+def _client(scheduler: Any, stack: contextlib.ExitStack):
+    Client, LocalCluster = distributed().Client, distributed().LocalCluster
     if isinstance(scheduler, Client):
         return scheduler
     if scheduler == "local":
@@ -64,9 +72,9 @@ def map_blocks(function, cases, args: tuple, scheduler: Any, *, chunk: int,
     On an interrupt the tasks are cancelled and the cluster closed quietly (Dask's own
     warnings about the cancelled tasks are not shown), and the KeyboardInterrupt goes on.
     """
-    from dask.distributed import as_completed
-
     from .blocks import as_table
+
+    as_completed = distributed().as_completed
 
     table = as_table(cases)
     with contextlib.ExitStack() as stack:

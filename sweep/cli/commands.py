@@ -53,7 +53,7 @@ def _simulate(args: argparse.Namespace) -> None:
                       force=force)
     write_netcdf(ds, args.output)
     summary = (f"amplitude {float(ds.steady_amplitude):g} m" if args.steady_state else
-               f"{int(ds.n_cycles)} cycles, status {ds.status.item()}")
+               f"{_cycles(ds)}, status {ds.status.item()}")
     print(f"wrote {args.output}: {ds.sizes.get(TIME, 0)} samples, "
           f"{ds.sizes['event']} events, {summary}", file=sys.stderr)
 
@@ -77,6 +77,9 @@ def _definition_kwargs(args: argparse.Namespace, kind: str, overrides: dict) -> 
     units = {"map": "cases", "basins": "starts"}
     kwargs["progress"] = _progress_bar(args, kind, units.get(kind, "steady states"))
     if args.scheduler or args.local_cluster:
+        from ..batch.distributed import distributed
+
+        distributed()  # before anything runs: Dask is an optional part
         kwargs["scheduler"] = args.scheduler or "local"
         kwargs.pop("threads", None)
     return kwargs
@@ -213,6 +216,16 @@ def _continue(args: argparse.Namespace) -> None:
           file=sys.stderr)
 
 
+def _cycles(ds) -> str:
+    """What a run's ``cycle`` axis holds: one entry per maximum, the last without the
+    next maximum its period and amplitude need."""
+    n, slots = int(ds.n_cycles), ds.sizes["cycle"]
+    if slots == n:
+        return f"{n} cycles"
+    return (f"{n} cycles ({slots} maxima on the cycle axis: the last {slots - n} without "
+            "a next maximum, period and amplitude NaN)")
+
+
 def _branch_file(source: str):
     """The branch file ``source`` (``from_file`` of a continuation or curve file),
     loaded; a one-line error when it is another kind of file."""
@@ -256,15 +269,9 @@ def _curves(args: argparse.Namespace, definition) -> None:
 
 
 def _notice_compiling(command: str) -> None:
-    """Have the API say on stderr when it compiles the kernels: only when they are not
-    cached yet, and only once it has checked the inputs."""
-    from ..motion import checks
+    from ..motion.checks import notice_compiling
 
-    def notice() -> None:
-        print(f"sweep {command}: compiling the numba kernels (the first run after an "
-              "install; cached for later runs)", file=sys.stderr, flush=True)
-
-    checks.compile_notice = notice
+    notice_compiling(f"sweep {command}")
 
 
 def command() -> None:

@@ -167,7 +167,12 @@ def load(path: str | Path | None, kind: str = "map") -> SweepDefinition:
         text = path.read_text()
     except OSError as err:
         raise ValueError(f"cannot read sweep file {str(path)!r}: {err.strerror}") from None
-    return parse(text, str(path), kind)
+    definition = parse(text, str(path), kind)
+    # a file a definition names lies beside it, wherever the command runs
+    for table in (definition.continuation, definition.curve):
+        if "from_file" in table:
+            table["from_file"] = str(path.parent / Path(table["from_file"]).expanduser())
+    return definition
 
 
 def parse(text: str, where: str = "<string>", kind: str = "map") -> SweepDefinition:

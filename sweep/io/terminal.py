@@ -13,6 +13,8 @@ import signal
 import sys
 from collections.abc import Callable, Sequence
 
+from ..signals import SIGNAL_STATUS
+
 #: A negative number in any notation argparse would take for an option (-1e-2, -.5e3).
 _NEGATIVE = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^-(inf|nan)$", re.IGNORECASE)
 
@@ -73,8 +75,6 @@ def print_quietly(text: str) -> None:
         os.dup2(devnull, sys.stdout.fileno())
 
 
-#: The exit status of a command ended by a signal: the shell's 128 + its number.
-SIGNAL_STATUS = {signal.SIGINT: 130, signal.SIGTERM: 143}
 #: The signal that ended the running command (None while none has come).
 _received: int | None = None
 

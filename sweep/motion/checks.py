@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 
 import numpy as np
 
@@ -118,6 +119,19 @@ def event_bound(params: Params | Model, t_end: float) -> int:
 #: Called with no arguments before kernels that numba's cache on disk does not hold are
 #: compiled (after the inputs are checked); the command line sets it to say so.
 compile_notice = None
+
+
+def notice_compiling(prog: str) -> None:
+    """Have the API say on stderr, once, when it compiles kernels for the command
+    ``prog`` (only when they are not cached yet, and only once it has checked the
+    inputs); a command clears it when it ends (``compile_notice = None``)."""
+    global compile_notice
+
+    def notice() -> None:
+        print(f"{prog}: compiling the numba kernels (the first run after an install; "
+              "cached for later runs)", file=sys.stderr, flush=True)
+
+    compile_notice = notice
 
 
 def before_kernels(*kernels) -> None:

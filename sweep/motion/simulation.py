@@ -118,6 +118,7 @@ def simulate(params: Params, x0: float, v0: float = RUN_DEFAULTS["v0"],
     code = METHODS[method][0]
     samples, log, status, rest_t, rest_x, limit_hit = run_kernel(params, x0, v0, grid, code,
                                                                  store, force=samples_f)
+    _check_finite(log, samples, params, x0, v0)
     if limit_hit:
         warnings.warn(
             f"the run was stopped at the event bound {event_bound(params, t_end)} "
@@ -140,6 +141,20 @@ def simulate(params: Params, x0: float, v0: float = RUN_DEFAULTS["v0"],
                                f"{samples_f[0, 0]:g} to {samples_f[0, -1]:g} s, linear "
                                "between them")
     return ds
+
+
+def _check_finite(log: np.ndarray, samples, params: Params, x0: float, v0: float) -> None:
+    """ValueError where the motion leaves double precision (an inf or NaN in the events
+    or the samples): such values are out of the model's reach, and a file of them would
+    say nothing."""
+    values = [log[[LOG_T, LOG_X, LOG_V]]] + ([] if samples is None else list(samples))
+    if all(np.isfinite(v).all() for v in values):
+        return
+    raise ValueError(
+        f"the motion from x0 = {x0:g} m, v0 = {v0:g} m/s leaves double precision "
+        f"(k1 = {params.k1:g}, k2 = {params.k2:g} N/m, m = {params.m:g} kg, f0 = "
+        f"{params.f0:g} N): its displacement, velocity or acceleration overflows; scale "
+        "the problem (units of mm or km, a smaller x0 or stiffness)")
 
 
 def check_force(force, params: Params, t_end: float, method: str) -> np.ndarray:

@@ -27,6 +27,21 @@ def swept(ds: xr.Dataset) -> list[str]:
     return [n for n in str(ds.attrs.get("swept", "")).split() if n in ds.coords]
 
 
+def line_axis(dims, along, sel, picture: str):
+    """The dimension a picture draws across (its lines, or an image's rows): ``along``
+    where given (one of ``dims``), otherwise the first of ``dims`` that ``sel`` does not
+    pick (None when it picks every one).  ValueError where ``along`` is not one of
+    ``dims``, or where ``sel`` picks it too."""
+    sel = sel or {}
+    if along is not None and along not in dims:
+        raise ValueError(f"along must be one of the swept dimensions {list(dims)}, got "
+                         f"{along!r}")
+    if along is not None and along in sel:
+        raise ValueError(f"--sel {along} picks one value of {along}, across which "
+                         f"{picture} is drawn (--along {along}): give one or the other")
+    return along if along is not None else next((d for d in dims if d not in sel), None)
+
+
 def slice_of(obj, keep, sel):
     """``obj`` at the ``sel`` values (nearest) and every other dimension not in ``keep``
     at its first value: (the slice, notes saying which values were used)."""
@@ -66,7 +81,7 @@ def wrap(text: str, where, fontsize: float) -> str:
     """``text`` wrapped to the width of ``where`` (a Figure, or Axes for their own
     title): a title is never cut at the figure's edge.  A line of settings ("c = 0.2 N
     s/m, ffmax = 0.1 N") breaks only after a comma or semicolon, never inside
-    "name = value unit"."""
+    "name = value unit", and no line breaks inside parentheses."""
     fig = getattr(where, "figure", where)
     share = where.get_position().width if where is not fig else 0.95
     chars = max(30, int(share * fig.get_figwidth() * 72 / (0.62 * fontsize)))
@@ -74,6 +89,8 @@ def wrap(text: str, where, fontsize: float) -> str:
     def fill(line: str) -> str:
         if "=" in line:
             line = re.sub(r"(?<![,;]) ", _KEEP, line)
+        # nor inside parentheses: "(white: not covered)" stays whole
+        line = re.sub(r"\([^()]*\)", lambda m: m.group(0).replace(" ", _KEEP), line)
         return textwrap.fill(line, chars, break_long_words=False).replace(_KEEP, " ")
 
     return "\n".join(fill(line) for line in text.split("\n"))

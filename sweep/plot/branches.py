@@ -12,7 +12,7 @@ import xarray as xr
 from .._names import MODEL_FIELDS, SPECIAL_POINTS
 from .._names import label as _label
 from .._names import unit as _unit
-from .axes import colours, new_axes, slice_of, title
+from .axes import colours, line_axis, new_axes, slice_of, title
 
 #: Marker of each special point.
 MARKERS = {"fold": "o", "period_doubling": "s", "branch_point": "D", "grazing_1": "^",
@@ -24,10 +24,7 @@ def _lines(ds: xr.Dataset, along, sel):
     """The branches to draw: [(label or None, one branch)], the name colouring them,
     and the notes of the slice."""
     others = [d for d in ds.special.dims if d != "point"]
-    if along is not None and along not in others:
-        raise ValueError(f"along must be one of the swept dimensions {others}, got {along!r}")
-    along = along if along is not None else (others[0] if others and others[0] not in
-                                             (sel or {}) else None)
+    along = line_axis(others, along, sel, "each branch")
     sub, notes = slice_of(ds, [along, "point", "multiplier"], sel)
     if along is None:
         return [(None, sub)], along, notes
@@ -64,8 +61,12 @@ def branch(ds: xr.Dataset, ax=None, *, over: xr.Dataset | None = None,
         ax.plot(p, np.where(stable, amp, np.nan), "-", color=colour, lw=1.8, label=label)
         ax.plot(p, np.where(joined, amp, np.nan), "--", color=colour, lw=1.2)
         for i, names in enumerate(line.special.values):
-            for name in str(names).split():
-                ax.plot(p[i], amp[i], MARKERS[name], color=colour, mec="k", ms=7, zorder=5)
+            names = str(names).split()
+            # several at one point (a grazing where a family ends): drawn one inside the
+            # other, the later smaller and on top, so that each stays in sight
+            for k, name in enumerate(names):
+                ax.plot(p[i], amp[i], MARKERS[name], color=colour, mec="k",
+                        ms=7 + 5 * (len(names) - 1 - k), zorder=5 + k)
                 seen.add(name)
         if over is not None:
             notes = list(dict.fromkeys([*notes, *_draw_over(ax, over, ds, line, parameter)]))
@@ -127,17 +128,25 @@ def multipliers(ds: xr.Dataset, ax=None, *, sel: Mapping[str, float] | None = No
     ax.plot(np.cos(theta), np.sin(theta), color="0.3", lw=1.0, label="unit circle")
     values = np.concatenate([_branch_points(line)[parameter].values for _, line in lines])
     norm = matplotlib.colors.Normalize(np.nanmin(values), np.nanmax(values))
+    zeros = 0
     for _, line in lines:
         line = _branch_points(line)
         p = np.repeat(line[parameter].values, 2)
         re = line.multiplier_real.values.ravel()
         im = line.multiplier_imag.values.ravel()
         points = ax.scatter(re, im, c=p, cmap="viridis", norm=norm, s=10, zorder=3)
-        ringed = np.repeat(line.special.values != "", 2)
+        # the multiplier a special point is about: the largest, with its conjugate (the
+        # other of a real pair may be 0, where a stick puts many and a ring hides them)
+        largest = np.tile([True, False], line.sizes["point"])
+        ringed = np.repeat(line.special.values != "", 2) & (largest | (im != 0.0))
         ax.scatter(re[ringed], im[ringed], s=60, facecolors="none", edgecolors="k",
                    zorder=4)
+        zeros += int(np.sum((re == 0.0) & (im == 0.0)))
     ax.figure.colorbar(points, ax=ax, label=_label(parameter))
     ax.scatter([], [], s=60, facecolors="none", edgecolors="k", label="special point")
+    if zeros:
+        ax.scatter([0.0], [0.0], marker="x", s=40, color="C3", zorder=5,
+                   label=f"0 (a stick phase): {zeros} point{'s' * (zeros != 1)}")
     ax.axhline(0, color="0.7", lw=0.6)
     ax.axvline(0, color="0.7", lw=0.6)
     ax.set_aspect("equal", adjustable="datalim")

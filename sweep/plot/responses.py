@@ -12,7 +12,7 @@ import xarray as xr
 from .._names import LYAPUNOV_DEFAULTS
 from .._names import label as _label
 from .._names import unit as _unit
-from .axes import line_colours, new_axes, slice_of, title
+from .axes import line_axis, line_colours, new_axes, slice_of, title
 
 
 def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None,
@@ -27,10 +27,7 @@ def resonance_curves(ds: xr.Dataset, ax=None, *, along: str | None = None,
     ax = new_axes(ax)
     lead = ds.amplitude.dims[0]
     others = [d for d in ds.amplitude.dims if d not in (lead, "direction")]
-    if along is not None and along not in others:
-        raise ValueError(f"along must be one of the swept dimensions {others}, got {along!r}")
-    along = along if along is not None else (others[0] if others and others[0] not in
-                                             (sel or {}) else None)
+    along = line_axis(others, along, sel, "each resonance curve")
     sub, notes = slice_of(ds[["amplitude", "period_ratio"]], [lead, along, "direction"], sel)
     omega = sub[lead].values
     values = sub[along].values if along is not None else [None]

@@ -14,7 +14,12 @@ from .._names import label as _label
 from .._names import unit as _unit
 from ..batch.period_map import MAP_DIM, MAP_VAR, period_map
 from ..model import undamped_period
-from .axes import line_colours, new_axes, slice_of, swept, title, value_range
+from .axes import line_axis, line_colours, new_axes, slice_of, swept, title, value_range
+
+
+#: What the dashed lines of a period map are, in words a reader without the paper
+#: follows.
+EQ8 = "closed form, no damping (paper's eq. 8)"
 
 
 def period_amplitude(ds: xr.Dataset, ax=None, *, along: str | None = None, eq8: bool = True,
@@ -42,7 +47,7 @@ def period_amplitude(ds: xr.Dataset, ax=None, *, along: str | None = None, eq8: 
         return _cycle_points(ds, ax, colour=along or inputs[0], x=against, sel=sel)
     pm = period_map(ds) if pm is None else pm
     others = [d for d in pm.dims if d != MAP_DIM]
-    along = along if along is not None else (others[0] if others else None)
+    along = line_axis(others, along, sel, "each line of the map")
     pm, notes = slice_of(pm, [MAP_DIM, along], sel)
     amp = pm[MAP_DIM].values
     values = pm[along].values if along is not None else [None]
@@ -59,10 +64,10 @@ def period_amplitude(ds: xr.Dataset, ax=None, *, along: str | None = None, eq8: 
     _log_period_axis(ax, pm.values)
     ax.grid(True, alpha=0.3)
     if keyed and along is not None:
-        ax.legend(fontsize=8, title="solid: sweep; dashed: eq. 8" if drew_eq8 else None,
+        ax.legend(fontsize=8, title=f"solid: sweep; dashed: {EQ8}" if drew_eq8 else None,
                   title_fontsize=8)
     elif drew_eq8:
-        ax.plot([], [], "k--", lw=1.0, label="eq. 8")
+        ax.plot([], [], "k--", lw=1.0, label=EQ8)
         ax.legend(fontsize=8)
     title(ax, "Period against amplitude (pooled over x0)", ds, notes)
     return ax
@@ -155,10 +160,14 @@ def period_image(ds: xr.Dataset, ax=None, *, along: str | None = None,
     others = [d for d in pm.dims if d != MAP_DIM]
     if not others:
         raise ValueError("a colour map needs a swept parameter besides x0")
-    along = along or others[0]
-    if along not in others:
+    if along is not None and along not in others:
         raise ValueError(f"along must be one of {others} (x0 is pooled into the map), got "
                          f"{along!r}")
+    along = line_axis(others, along, sel, "the colour map's rows")
+    if along is None:
+        raise ValueError(f"--sel picks one value of every swept parameter besides x0 "
+                         f"({', '.join(others)}), and the colour map draws its rows "
+                         "across one: leave one out, or --kind map for the lines")
     pm, notes = slice_of(pm, [MAP_DIM, along], sel)
     pm = pm.sortby(along).transpose(along, MAP_DIM)
     values = pm.values
