@@ -58,9 +58,10 @@ LONG_RUNS = {
                        "[params]\nf0 = 1.0\nc = 0.2\nffmax = 0.1\n"
                        "[sweep]\nomega = {start = 0.5, stop = 4.0, num = 3000}\n"),
     "sweep continue": (["continue", "long.toml"],
-                       "[params]\nf0 = 1.0\nc = 0.2\nffmax = 0.1\nl = 0.5\n"
+                       "[params]\nf0 = 1.0\nc = 0.2\nffmax = 0.1\n"
                        "[continuation]\nparameter = 'omega'\nstart = 4.0\nstop = 0.5\n"
-                       "step = 0.0002\n"),
+                       "step = 0.0002\nmax_points = 100000\n"
+                       "[sweep]\nl = [0.0, 0.25, 0.5, 0.75, 1.0, 1.5]\n"),
     "identify": (["record.csv", "--m", "1", "--intervals", "bootstrap", "--n-boot", "2000"],
                  None),
 }
@@ -75,7 +76,7 @@ def _noisy_free_record(path):
     rng = np.random.default_rng(0)
     x, a = (s + 0.01 * np.std(s) * rng.standard_normal(s.size) for s in (ds.x.values,
                                                                         ds.a.values))
-    np.savetxt(path, np.column_stack([ds.time.values, x, a]), delimiter=",",
+    np.savetxt(path, np.column_stack([ds.t.values, x, a]), delimiter=",",
                header="t,x,a", comments="")
 
 

@@ -184,7 +184,10 @@ def test_an_interrupted_two_record_fit_ends_in_one_line(tmp_path):
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=120)
         assert proc.returncode == 130, (delay, proc.returncode, err[-2000:])
-        assert err.strip() == "identify: interrupted", (delay, err[-2000:])
+        # one line, after the notice of a compilation where the cache is empty
+        *before, last = err.strip().splitlines()
+        assert last == "identify: interrupted", (delay, err[-2000:])
+        assert all(line.startswith("identify: compiling") for line in before), err
         assert not out.exists()
     proc = subprocess.Popen([sys.executable, "-c", "from identify.cli import command; "
                              "command()", *paths, "--m", "1", "-o", str(out)],
